@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(arkiosk VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Augmented-reality kiosk appliance (a modern ECRC Grasp)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+# --- build options --------------------------------------------------------
+option(ARKIOSK_WERROR "Treat compiler warnings as errors (CI sets this)" OFF)
+option(ARKIOSK_BUILD_TESTS "Build the unit and HIL tests" ON)
+option(ARKIOSK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+set(ARKIOSK_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address;undefined' or 'thread'")
+
+include(ArkioskWarnings)
+include(ArkioskDependencies)
+include(ArkioskModule)
+
+if(ARKIOSK_BUILD_TESTS)
+  enable_testing()
+endif()
+
+# Modules, in dependency order (see docs/architecture.md).
+add_subdirectory(host/core)
+add_subdirectory(host/app)
+
+if(ARKIOSK_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(ARKIOSK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+arkiosk_write_module_graph("${CMAKE_BINARY_DIR}/module-graph.md")
+arkiosk_print_backend_summary()
