@@ -1,0 +1,13 @@
+arkiosk_module(core KIND core
+  SOURCES
+    src/camera.cpp
+    src/config.cpp
+    src/depth.cpp
+    src/error.cpp
+    src/gl_projection.cpp
+    src/log.cpp
+    src/state_store.cpp
+    src/time.cpp
+    src/transform.cpp
+  PUBLIC_LIBS Eigen3::Eigen tl::expected nlohmann_json::nlohmann_json spdlog::spdlog
+  PRIVATE_LIBS tomlplusplus::tomlplusplus)

@@ -1,0 +1,32 @@
+#pragma once
+// Conversions between depth-buffer values and camera-space Z (the paper's
+// "hardware specific Z values are transformed into camera coordinates").
+//
+// Window depth d in [0, 1] is what glDepthRangef(0, 1) writes for a perspective
+// projection with near n and far f:   d = (f (z - n)) / (z (f - n)),
+// and back:                             z = f n / (f - d (f - n)).
+// A depth map holds camera-space Z in metres; 0 (or NaN) means "no data".
+#include <cstdint>
+#include <span>
+
+#include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/gl_projection.hpp"
+
+namespace arkiosk {
+
+double window_depth_to_z(double window_depth, ClipRange clip);
+double z_to_window_depth(double z, ClipRange clip);
+
+// Fixed-point depth buffers (GL_DEPTH_COMPONENT16 / 24 / 32 as unsigned normalized).
+std::uint32_t z_to_depth_buffer(double z, int bits, ClipRange clip);
+double depth_buffer_to_z(std::uint32_t value, int bits, ClipRange clip);
+
+// A whole read-back depth buffer (float window depths) to a depth map in metres.
+// Pixels still at the clear value 1.0 (nothing drawn) become 0: no data.
+Status window_depths_to_depth_map(std::span<const float> window_depths, ClipRange clip,
+                                  std::span<float> depth_map);
+
+// A sensor that measures distance along the ray gives r; the paper's depth is Z.
+Result<double> ray_distance_to_z(const CameraModel& camera, const Vec2& pixel, double distance);
+
+}  // namespace arkiosk

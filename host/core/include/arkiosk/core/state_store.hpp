@@ -1,0 +1,53 @@
+#pragma once
+// The versioned, atomic store for calibration state (JSON under /var/lib/arkiosk).
+//
+// save() writes a temporary file in the same directory, fsyncs it, renames it over
+// the old document and fsyncs the directory. A crash or power cut at any point leaves
+// either the old document or the new one, never a torn file.
+//
+// On disk: {"arkiosk_state": 1, "kind": "...", "schema": N, "saved_unix_ns": ...,
+//           "data": {...}}. "arkiosk_state" is the envelope's version, "schema" the
+// version of the payload that its module defines.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "arkiosk/core/error.hpp"
+
+namespace arkiosk {
+
+struct StateDocument {
+  std::string kind;    // what the payload is, e.g. "camera_calibration"
+  int schema = 1;      // payload version, owned by the module that writes it
+  std::int64_t saved_unix_ns = 0;
+  nlohmann::json data;
+};
+
+class StateStore {
+ public:
+  static constexpr int kEnvelopeVersion = 1;
+
+  // Creates the directory if needed and removes temporary files a crash left behind.
+  static Result<StateStore> open(const std::filesystem::path& directory);
+
+  // Names are [a-z0-9_-]{1,64}; the file is <directory>/<name>.json.
+  Status save(std::string_view name, const StateDocument& document) const;
+
+  // Fails with not_found when absent, parse when the file is not a valid envelope,
+  // version when it is newer than this build understands, and invalid_argument when
+  // its kind is not expected_kind.
+  Result<StateDocument> load(std::string_view name, std::string_view expected_kind) const;
+
+  bool exists(std::string_view name) const;
+  std::filesystem::path path_of(std::string_view name) const;
+  const std::filesystem::path& directory() const { return dir_; }
+
+ private:
+  explicit StateStore(std::filesystem::path dir) : dir_(std::move(dir)) {}
+  std::filesystem::path dir_;
+};
+
+}  // namespace arkiosk

@@ -1,0 +1,164 @@
+#include "arkiosk/core/state_store.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <fstream>
+#include <signal.h>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "arkiosk/core/time.hpp"
+
+namespace arkiosk {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::string_view kTempMarker = ".tmp-";
+
+std::string errno_text(const std::string& what, const fs::path& path) {
+  return what + " " + path.string() + ": " + std::strerror(errno);
+}
+
+Status validate_name(std::string_view name) {
+  const bool ok = !name.empty() && name.size() <= 64 &&
+                  name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") ==
+                      std::string_view::npos;
+  if (ok) return {};
+  return fail(Errc::invalid_argument, "state name '" + std::string(name) +
+                                          "' must be 1-64 characters of a-z, 0-9, '_' or '-'");
+}
+
+Status write_all(int fd, const std::string& bytes, const fs::path& path) {
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return fail(Errc::io, errno_text("cannot write", path));
+    done += static_cast<std::size_t>(n);
+  }
+  return {};
+}
+
+Status fsync_directory(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return fail(Errc::io, errno_text("cannot open directory", dir));
+  const int rc = ::fsync(fd);
+  const int saved = errno;
+  ::close(fd);
+  errno = saved;
+  if (rc != 0) return fail(Errc::io, errno_text("cannot fsync directory", dir));
+  return {};
+}
+
+// Temporary files are ".<name>.json.tmp-<pid>-<n>"; one whose writer is gone is debris.
+bool is_orphan_temp(const fs::path& file) {
+  const std::string name = file.filename().string();
+  const auto marker = name.find(kTempMarker);
+  if (name.empty() || name[0] != '.' || marker == std::string::npos) return false;
+  const long pid = std::strtol(name.c_str() + marker + kTempMarker.size(), nullptr, 10);
+  return pid <= 0 || (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH);
+}
+
+}  // namespace
+
+Result<StateStore> StateStore::open(const fs::path& directory) {
+  std::error_code ec;
+  fs::create_directories(directory, ec);
+  if (ec || !fs::is_directory(directory)) {
+    return fail(Errc::io, "cannot create state directory " + directory.string() + ": " +
+                              (ec ? ec.message() : "a file of that name is in the way"));
+  }
+  for (const auto& item : fs::directory_iterator(directory, ec)) {
+    if (item.is_regular_file() && is_orphan_temp(item.path())) fs::remove(item.path(), ec);
+  }
+  return StateStore(directory);
+}
+
+fs::path StateStore::path_of(std::string_view name) const {
+  return dir_ / (std::string(name) + ".json");
+}
+
+bool StateStore::exists(std::string_view name) const {
+  return validate_name(name) && fs::exists(path_of(name));
+}
+
+Status StateStore::save(std::string_view name, const StateDocument& doc) const {
+  if (auto ok = validate_name(name); !ok) return ok;
+  if (doc.kind.empty()) return fail(Errc::invalid_argument, "state document needs a kind");
+
+  const nlohmann::json envelope = {{"arkiosk_state", kEnvelopeVersion},
+                                   {"kind", doc.kind},
+                                   {"schema", doc.schema},
+                                   {"saved_unix_ns", wall_clock_ns()},
+                                   {"data", doc.data}};
+  const std::string bytes = envelope.dump(2) + "\n";
+
+  static std::atomic<unsigned> counter{0};
+  const fs::path final_path = path_of(name);
+  const fs::path temp = dir_ / ("." + std::string(name) + ".json" + std::string(kTempMarker) +
+                                std::to_string(::getpid()) + "-" + std::to_string(counter++));
+
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) return fail(Errc::io, errno_text("cannot create", temp));
+  Status written = write_all(fd, bytes, temp);
+  if (written && ::fsync(fd) != 0) written = fail(Errc::io, errno_text("cannot fsync", temp));
+  if (::close(fd) != 0 && written) written = fail(Errc::io, errno_text("cannot close", temp));
+  if (written && ::rename(temp.c_str(), final_path.c_str()) != 0)
+    written = fail(Errc::io, errno_text("cannot rename into place", final_path));
+  if (!written) {
+    ::unlink(temp.c_str());  // the old document is untouched
+    return written;
+  }
+  return fsync_directory(dir_);
+}
+
+Result<StateDocument> StateStore::load(std::string_view name,
+                                       std::string_view expected_kind) const {
+  if (auto ok = validate_name(name); !ok) return tl::unexpected(ok.error());
+  const fs::path path = path_of(name);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (!fs::exists(path)) return fail(Errc::not_found, path.string() + ": no saved state");
+    return fail(Errc::io, path.string() + ": cannot open");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+
+  const auto json = nlohmann::json::parse(text.str(), nullptr, /*allow_exceptions=*/false);
+  const auto bad = [&](const std::string& why) {
+    return fail(Errc::parse, path.string() + ": not an arkiosk state document: " + why);
+  };
+  if (json.is_discarded()) return bad("the JSON is malformed or truncated");
+  if (!json.is_object()) return bad("the top level is not an object");
+  const auto version = json.find("arkiosk_state");
+  if (version == json.end() || !version->is_number_integer())
+    return bad("no integer \"arkiosk_state\" version");
+  if (version->get<int>() > kEnvelopeVersion || version->get<int>() < 1) {
+    return fail(Errc::version, path.string() + ": state format version " +
+                                   std::to_string(version->get<int>()) +
+                                   " is not supported (this build reads 1 to " +
+                                   std::to_string(kEnvelopeVersion) + ")");
+  }
+  const auto kind = json.find("kind");
+  const auto schema = json.find("schema");
+  const auto saved = json.find("saved_unix_ns");
+  const auto data = json.find("data");
+  if (kind == json.end() || !kind->is_string()) return bad("no string \"kind\"");
+  if (schema == json.end() || !schema->is_number_integer()) return bad("no integer \"schema\"");
+  if (saved == json.end() || !saved->is_number_integer())
+    return bad("no integer \"saved_unix_ns\"");
+  if (data == json.end()) return bad("no \"data\"");
+  if (kind->get<std::string>() != expected_kind) {
+    return fail(Errc::invalid_argument, path.string() + ": holds a '" + kind->get<std::string>() +
+                                            "' document, expected '" +
+                                            std::string(expected_kind) + "'");
+  }
+  return StateDocument{kind->get<std::string>(), schema->get<int>(),
+                       saved->get<std::int64_t>(), *data};
+}
+
+}  // namespace arkiosk
