@@ -1,0 +1,12 @@
+arkiosk_module(app KIND app
+  SOURCES
+    src/cli.cpp
+    src/self_check.cpp
+    src/settings.cpp
+  MODULES core
+  PRIVATE_LIBS CLI11::CLI11)
+target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
+
+add_executable(arkiosk src/main.cpp)
+target_link_libraries(arkiosk PRIVATE arkiosk::app arkiosk_project_options)
+install(TARGETS arkiosk RUNTIME DESTINATION bin)

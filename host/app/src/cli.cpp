@@ -1,0 +1,176 @@
+#include "arkiosk/app/cli.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include "arkiosk/app/self_check.hpp"
+#include "arkiosk/app/settings.hpp"
+#include "arkiosk/core/log.hpp"
+
+namespace arkiosk::app {
+namespace {
+
+constexpr int kOk = 0;
+constexpr int kFailed = 1;
+constexpr int kUsage = 2;
+
+struct Options {
+  std::string config_path;
+  std::string log_level;
+};
+
+// Loads the configuration: --config if given (it must exist), else the box's default
+// file if present, else the built-in defaults.
+int load_configuration(const Options& options, Settings& settings, std::string& source) {
+  ConfigSchema schema;
+  bind_settings(schema, settings);
+  source = options.config_path;
+  if (source.empty() && std::filesystem::exists(kDefaultConfigPath)) source = kDefaultConfigPath;
+  if (!source.empty()) {
+    if (auto loaded = schema.load_file(source); !loaded) {
+      std::cerr << "arkiosk: configuration rejected:\n" << loaded.error().message << "\n";
+      return kUsage;
+    }
+  }
+  if (auto valid = validate_settings(settings, source.empty() ? "defaults" : source); !valid) {
+    std::cerr << "arkiosk: configuration rejected:\n" << valid.error().message << "\n";
+    return kUsage;
+  }
+  const std::string level = options.log_level.empty() ? settings.log_level : options.log_level;
+  if (auto ok = set_log_level(level); !ok) {
+    std::cerr << "arkiosk: " << ok.error().message << "\n";
+    return kUsage;
+  }
+  return kOk;
+}
+
+int command_demo(const Settings& settings) {
+  auto log = logger("app");
+  log->info("the emulated kiosk (camera, tracker, renderer) is not built yet; "
+            "running the core self-check instead");
+  char scratch_template[] = "/tmp/arkiosk-demo-XXXXXX";
+  const char* scratch = ::mkdtemp(scratch_template);
+  if (scratch == nullptr) {
+    log->error("cannot create a scratch directory under /tmp");
+    return kFailed;
+  }
+  auto report = run_self_check(settings, scratch);
+  std::error_code ec;
+  std::filesystem::remove_all(scratch, ec);
+  if (!report) {
+    log->error("self-check could not run: {}", report.error().message);
+    return kFailed;
+  }
+  std::cout << report->dump(2) << "\n";
+  const auto& checks = report->at("checks");
+  log->info("Eq. 1 vs GL projection: max {:.2e} px over {} points, row down: {}",
+            checks["projection"]["max_error_px"].get<double>(),
+            checks["projection"]["points"].get<int>(),
+            checks["projection"]["row_down"].get<bool>());
+  log->info("depth buffer <-> camera Z: max relative error {:.2e}; one {}-bit step is "
+            "{:.3f} mm at 1 m",
+            checks["depth"]["max_relative_error"].get<double>(),
+            checks["depth"]["depth_bits"].get<int>(),
+            checks["depth"]["step_mm_at_1m"].get<double>());
+  log->info("state store round trip: {}", checks["state_store"]["ok"].get<bool>() ? "ok" : "FAILED");
+  const bool ok = report->at("ok").get<bool>();
+  (ok ? log->info("self-check passed") : log->error("self-check FAILED"));
+  return ok ? kOk : kFailed;
+}
+
+int not_yet(const std::string& verb, const std::string& issue) {
+  logger("app")->error("'arkiosk {}' is not available in this build yet; it arrives with {}",
+                       verb, issue);
+  return kFailed;
+}
+
+}  // namespace
+
+int run_cli(int argc, char** argv) {
+  CLI::App app{"arkiosk: augmented-reality kiosk appliance (occlusion, collision and gravity "
+               "between real and virtual objects)",
+               "arkiosk"};
+  app.set_version_flag("--version", "arkiosk " ARKIOSK_VERSION);
+  app.require_subcommand(0, 1);  // none: validate the configuration, then show help
+  app.fallthrough();
+
+  Options options;
+  app.add_option("--config", options.config_path, "configuration file (TOML)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error, critical, off");
+
+  // The action to run once the configuration is loaded.
+  std::function<int(const Settings&)> action;
+  const auto set_action = [&](CLI::App* cmd, std::function<int(const Settings&)> fn) {
+    cmd->callback([&action, fn] { action = fn; });
+  };
+
+  set_action(app.add_subcommand("demo", "run the appliance's main job on its emulated devices"),
+             command_demo);
+  set_action(app.add_subcommand("run", "run the kiosk on the configured devices"),
+             [](const Settings&) { return not_yet("run", "the real-time loop (issue #7)"); });
+
+  auto* calibrate = app.add_subcommand("calibrate", "calibrate the camera and pointer, register "
+                                                    "real objects");
+  calibrate->require_subcommand(1);
+  for (const char* verb : {"camera", "pivot", "register"}) {
+    set_action(calibrate->add_subcommand(verb, std::string("calibrate: ") + verb),
+               [verb](const Settings&) {
+                 return not_yet(std::string("calibrate ") + verb, "calibration (issue #4)");
+               });
+  }
+
+  auto* tracker = app.add_subcommand("tracker", "the 6D tracker: list, record");
+  tracker->require_subcommand(1);
+  for (const char* verb : {"list", "record"}) {
+    set_action(tracker->add_subcommand(verb, std::string("tracker: ") + verb),
+               [verb](const Settings&) {
+                 return not_yet(std::string("tracker ") + verb, "the tracker driver (issue #3)");
+               });
+  }
+
+  auto* render = app.add_subcommand("render", "render a still of a scene to a file");
+  render->require_subcommand(1);
+  set_action(render->add_subcommand("still", "render one frame headless to a PNG"),
+             [](const Settings&) { return not_yet("render still", "the renderer (issue #5)"); });
+
+  auto* config = app.add_subcommand("config", "the configuration");
+  config->require_subcommand(1);
+  set_action(config->add_subcommand("check", "validate the configuration and exit"),
+             [](const Settings&) {
+               logger("app")->info("configuration is valid");
+               return kOk;
+             });
+  set_action(config->add_subcommand("show", "print every key with its effective value"),
+             [](const Settings& s) {
+               Settings copy = s;
+               ConfigSchema schema;
+               bind_settings(schema, copy);
+               std::cout << schema.describe();
+               return kOk;
+             });
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kOk : kUsage;
+  }
+
+  Settings settings;
+  std::string source;
+  if (const int rc = load_configuration(options, settings, source); rc != kOk) return rc;
+  if (!action) {
+    std::cerr << app.help();
+    return kUsage;
+  }
+  return action(settings);
+}
+
+}  // namespace arkiosk::app

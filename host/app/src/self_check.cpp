@@ -1,0 +1,106 @@
+#include "arkiosk/app/self_check.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/depth.hpp"
+#include "arkiosk/core/gl_projection.hpp"
+#include "arkiosk/core/state_store.hpp"
+
+namespace arkiosk::app {
+namespace {
+
+Intrinsics nominal_intrinsics(const Settings& s) {
+  Intrinsics k;
+  k.fx = k.fy = 0.5 * s.camera_width /
+                std::tan(0.5 * s.camera_hfov_deg * std::numbers::pi / 180.0);
+  k.cx = 0.5 * (s.camera_width - 1);
+  k.cy = 0.5 * (s.camera_height - 1);
+  return k;
+}
+
+// Eq. 1 against the GL projection on points spread through the view frustum.
+nlohmann::json check_projection(const CameraModel& camera, const Mat4& projection,
+                                ClipRange clip) {
+  std::mt19937 rng(1995);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double worst = 0.0;
+  const int n = 10000;
+  for (int i = 0; i < n; ++i) {
+    const double z = clip.near_m + unit(rng) * (clip.far_m - clip.near_m);
+    const Vec2 pixel(unit(rng) * camera.size().width - 0.5,
+                     unit(rng) * camera.size().height - 0.5);
+    const Vec3 p = *camera.unproject(pixel, z);
+    const Vec2 eq1 = *camera.project(p);
+    const Vec3 window = *clip_to_window(projection, p, camera.size());
+    worst = std::max(worst, (window_to_pixel(window.head<2>(), camera.size()) - eq1).norm());
+  }
+  // A point below the optical axis (y down) must land below the centre row, which in
+  // GL's bottom-left window coordinates is a smaller y.
+  const Vec3 below(0.0, 0.1, 1.0);
+  const bool row_down = camera.project(below)->y() > camera.intrinsics().cy &&
+                        clip_to_window(projection, below, camera.size())->y() <
+                            0.5 * camera.size().height;
+  return {{"points", n}, {"max_error_px", worst}, {"row_down", row_down},
+          {"ok", worst < 1e-6 && row_down}};
+}
+
+nlohmann::json check_depth(ClipRange clip, int bits) {
+  double worst = 0.0;
+  const int n = 1000;
+  for (int i = 0; i < n; ++i) {
+    const double z = clip.near_m + (clip.far_m - clip.near_m) * i / (n - 1);
+    const double back = window_depth_to_z(z_to_window_depth(z, clip), clip);
+    worst = std::max(worst, std::abs(back - z) / z);
+  }
+  // The size of one depth-buffer step at a distance: how finely the hardware resolves Z.
+  const auto step_mm = [&](double z) {
+    const std::uint32_t v = z_to_depth_buffer(z, bits, clip);
+    return 1000.0 * (depth_buffer_to_z(v + 1, bits, clip) - depth_buffer_to_z(v, bits, clip));
+  };
+  const double mid = 0.5 * (clip.near_m + clip.far_m);
+  return {{"max_relative_error", worst},
+          {"depth_bits", bits},
+          {"step_mm_at_1m", step_mm(1.0)},
+          {"step_mm_at_mid", step_mm(mid)},
+          {"ok", worst < 1e-9}};
+}
+
+nlohmann::json check_state_store(const std::filesystem::path& dir) {
+  auto store = StateStore::open(dir);
+  if (!store) return {{"ok", false}, {"error", store.error().message}};
+  const StateDocument doc{"self_check", 1, 0, {{"pi", std::numbers::pi}, {"rows", {1, 2, 3}}}};
+  if (auto saved = store->save("self-check", doc); !saved)
+    return {{"ok", false}, {"error", saved.error().message}};
+  auto loaded = store->load("self-check", "self_check");
+  if (!loaded) return {{"ok", false}, {"error", loaded.error().message}};
+  return {{"path", store->path_of("self-check").string()}, {"ok", loaded->data == doc.data}};
+}
+
+}  // namespace
+
+Result<nlohmann::json> run_self_check(const Settings& settings,
+                                      const std::filesystem::path& scratch_dir) {
+  const ImageSize size{settings.camera_width, settings.camera_height};
+  auto camera = CameraModel::create(nominal_intrinsics(settings), size);
+  if (!camera) return tl::unexpected(camera.error());
+  const ClipRange clip{settings.render_near_m, settings.render_far_m};
+  auto projection = gl_projection(camera->intrinsics(), size, clip);
+  if (!projection) return tl::unexpected(projection.error());
+
+  nlohmann::json checks = {{"projection", check_projection(*camera, *projection, clip)},
+                           {"depth", check_depth(clip, settings.render_depth_bits)},
+                           {"state_store", check_state_store(scratch_dir)}};
+  bool ok = true;
+  for (const auto& [name, check] : checks.items()) ok = ok && check.at("ok").get<bool>();
+  const auto& k = camera->intrinsics();
+  return nlohmann::json{
+      {"camera", {{"width", size.width}, {"height", size.height}, {"fx", k.fx}, {"fy", k.fy},
+                  {"cx", k.cx}, {"cy", k.cy}}},
+      {"checks", checks},
+      {"ok", ok}};
+}
+
+}  // namespace arkiosk::app
