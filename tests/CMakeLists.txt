@@ -1,0 +1,38 @@
+include(GoogleTest)
+
+# arkiosk_unit_test(<name> SOURCES <files> LIBS <targets>)
+function(arkiosk_unit_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main arkiosk_project_options)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)
+endfunction()
+
+arkiosk_unit_test(core_camera_test SOURCES core/camera_test.cpp
+  LIBS arkiosk::core opencv_core opencv_calib3d)
+arkiosk_unit_test(core_gl_projection_test SOURCES core/gl_projection_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_depth_test SOURCES core/depth_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_transform_test SOURCES core/transform_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_config_test SOURCES core/config_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_state_store_test SOURCES core/state_store_test.cpp LIBS arkiosk::core)
+
+# The real GPU path: Mesa's llvmpipe rasterises through the projection (EGL surfaceless).
+arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
+  LIBS arkiosk::core PkgConfig::EGL PkgConfig::GLESV2)
+
+# The arkiosk command, run as a user would.
+add_test(NAME app_cli
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/cli_test.sh" $<TARGET_FILE:arkiosk>
+          "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
+set_tests_properties(app_cli PROPERTIES TIMEOUT 120)
+
+# docs/architecture.md must show the module graph CMake really built.
+add_test(NAME docs_module_graph
+  COMMAND ${CMAKE_COMMAND} -DGENERATED=${CMAKE_BINARY_DIR}/module-graph.md
+          -DDOC=${PROJECT_SOURCE_DIR}/docs/architecture.md
+          -P "${CMAKE_CURRENT_SOURCE_DIR}/docs/check_module_graph.cmake")
+
+# etc/arkiosk.toml documents every key with its default: it must load and match the code.
+add_test(NAME etc_example_config
+  COMMAND bash -c "tail -n +4 \"$1\" | diff -u - <(\"$0\" --config \"$1\" config show)"
+          $<TARGET_FILE:arkiosk> "${PROJECT_SOURCE_DIR}/etc/arkiosk.toml")

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The arkiosk command as a user runs it: help, version, configuration errors, exit codes.
+# usage: cli_test.sh ARKIOSK DATA_DIR
+set -u
+arkiosk=$1
+data=$2
+failures=0
+out=$(mktemp) err=$(mktemp)
+trap 'rm -f "$out" "$err"' EXIT
+
+# expect CODE DESCRIPTION -- ARGS...: runs arkiosk, checks the exit code.
+expect() {
+  local want=$1 what=$2
+  shift 3
+  "$arkiosk" "$@" >"$out" 2>"$err"
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "FAIL: $what: exit $got, expected $want"; cat "$err"; failures=$((failures + 1))
+  else
+    echo "ok: $what (exit $got)"
+  fi
+}
+# contains FILE TEXT DESCRIPTION
+contains() {
+  if grep -qF -- "$2" "$1"; then echo "ok: $3"; else
+    echo "FAIL: $3: '$2' not in output:"; cat "$1"; failures=$((failures + 1)); fi
+}
+
+expect 0 "--help" -- --help
+for sub in demo run calibrate tracker render config; do
+  contains "$out" "  $sub " "--help lists '$sub'"
+done
+
+expect 0 "--version" -- --version
+contains "$out" "arkiosk 0." "--version prints the version"
+
+expect 2 "a bad key in --config is a usage error" -- --config "$data/bad-key.toml"
+contains "$err" "bad-key.toml:3:1: unknown key 'camera.widht'" "the message names the file, line and key"
+contains "$err" "did you mean 'camera.width'" "the message suggests the right key"
+
+expect 2 "near beyond far is refused" -- --config "$data/bad-value.toml" config check
+contains "$err" "render.near_m = 5.000000 must be less than render.far_m = 1.000000" "both keys are named"
+
+expect 2 "a TOML syntax error is refused" -- --config "$data/bad-syntax.toml" config check
+contains "$err" "bad-syntax.toml:1:" "the syntax error names the file and line"
+
+expect 2 "a missing --config file is a usage error" -- --config "$data/absent.toml" demo
+contains "$err" "absent.toml" "the missing file is named"
+
+expect 2 "an unknown subcommand is a usage error" -- frobnicate
+expect 2 "an unknown log level is a usage error" -- --log-level loud config check
+contains "$err" "log level 'loud'" "the bad level is named"
+
+expect 0 "a good configuration passes config check" -- --config "$data/good.toml" config check
+expect 0 "config show prints the effective values" -- --config "$data/good.toml" config show
+contains "$out" "width = 800" "config show reflects the file"
+contains "$out" "level = \"warn\"" "config show reflects the log level"
+
+expect 0 "demo runs the self-check" -- --config "$data/good.toml" demo
+contains "$out" "\"ok\": true" "the demo's JSON reports success"
+
+expect 1 "a verb not built yet fails honestly" -- tracker list
+contains "$err" "not available in this build yet" "and says so"
+
+echo "$failures failed"
+[ "$failures" -eq 0 ]
