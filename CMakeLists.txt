@@ -15,6 +15,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 option(ARKIOSK_WERROR "Treat compiler warnings as errors (CI sets this)" OFF)
 option(ARKIOSK_BUILD_TESTS "Build the unit and HIL tests" ON)
 option(ARKIOSK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(ARKIOSK_FUZZ "Build tests/fuzz as libFuzzer binaries (needs clang)" OFF)
 set(ARKIOSK_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address;undefined' or 'thread'")
 
 include(ArkioskWarnings)

@@ -15,6 +15,7 @@ arkiosk_unit_test(core_depth_test SOURCES core/depth_test.cpp LIBS arkiosk::core
 arkiosk_unit_test(core_transform_test SOURCES core/transform_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_config_test SOURCES core/config_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_state_store_test SOURCES core/state_store_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_time_test SOURCES core/time_test.cpp LIBS arkiosk::core)
 
 # The real GPU path: Mesa's llvmpipe rasterises through the projection (EGL surfaceless).
 arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
@@ -36,3 +37,10 @@ add_test(NAME docs_module_graph
 add_test(NAME etc_example_config
   COMMAND bash -c "tail -n +4 \"$1\" | diff -u - <(\"$0\" --config \"$1\" config show)"
           $<TARGET_FILE:arkiosk> "${PROJECT_SOURCE_DIR}/etc/arkiosk.toml")
+add_subdirectory(fuzz)
+
+# Configuration itself: missing dependencies are named, backends switch off explicitly.
+add_test(NAME cmake_missing_dependency
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/cmake/missing_dependency_test.sh"
+          "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/missing-dependency")
+set_tests_properties(cmake_missing_dependency PROPERTIES TIMEOUT 300)

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <fstream>
+#include <limits>
 #include <signal.h>
 #include <sstream>
 #include <sys/stat.h>
@@ -116,6 +117,45 @@ Status StateStore::save(std::string_view name, const StateDocument& doc) const {
   return fsync_directory(dir_);
 }
 
+Result<StateDocument> parse_state_document(std::string_view text, std::string_view source,
+                                           std::string_view expected_kind) {
+  const std::string where(source);
+  const auto json = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  const auto bad = [&](const std::string& why) {
+    return fail(Errc::parse, where + ": not an arkiosk state document: " + why);
+  };
+  if (json.is_discarded()) return bad("the JSON is malformed or truncated");
+  if (!json.is_object()) return bad("the top level is not an object");
+  const auto version = json.find("arkiosk_state");
+  if (version == json.end() || !version->is_number_integer())
+    return bad("no integer \"arkiosk_state\" version");
+  const auto v = version->get<std::int64_t>();
+  if (v > StateStore::kEnvelopeVersion || v < 1) {
+    return fail(Errc::version, where + ": state format version " + std::to_string(v) +
+                                   " is not supported (this build reads 1 to " +
+                                   std::to_string(StateStore::kEnvelopeVersion) + ")");
+  }
+  const auto kind = json.find("kind");
+  const auto schema = json.find("schema");
+  const auto saved = json.find("saved_unix_ns");
+  const auto data = json.find("data");
+  if (kind == json.end() || !kind->is_string()) return bad("no string \"kind\"");
+  if (schema == json.end() || !schema->is_number_integer()) return bad("no integer \"schema\"");
+  const auto schema_version = schema->get<std::int64_t>();
+  if (schema_version < 1 || schema_version > std::numeric_limits<int>::max())
+    return bad("\"schema\" " + std::to_string(schema_version) + " is not a positive version");
+  if (saved == json.end() || !saved->is_number_integer())
+    return bad("no integer \"saved_unix_ns\"");
+  if (data == json.end()) return bad("no \"data\"");
+  if (kind->get<std::string>() != expected_kind) {
+    return fail(Errc::invalid_argument, where + ": holds a '" + kind->get<std::string>() +
+                                            "' document, expected '" +
+                                            std::string(expected_kind) + "'");
+  }
+  return StateDocument{kind->get<std::string>(), static_cast<int>(schema_version),
+                       saved->get<std::int64_t>(), *data};
+}
+
 Result<StateDocument> StateStore::load(std::string_view name,
                                        std::string_view expected_kind) const {
   if (auto ok = validate_name(name); !ok) return tl::unexpected(ok.error());
@@ -127,38 +167,8 @@ Result<StateDocument> StateStore::load(std::string_view name,
   }
   std::ostringstream text;
   text << in.rdbuf();
-
-  const auto json = nlohmann::json::parse(text.str(), nullptr, /*allow_exceptions=*/false);
-  const auto bad = [&](const std::string& why) {
-    return fail(Errc::parse, path.string() + ": not an arkiosk state document: " + why);
-  };
-  if (json.is_discarded()) return bad("the JSON is malformed or truncated");
-  if (!json.is_object()) return bad("the top level is not an object");
-  const auto version = json.find("arkiosk_state");
-  if (version == json.end() || !version->is_number_integer())
-    return bad("no integer \"arkiosk_state\" version");
-  if (version->get<int>() > kEnvelopeVersion || version->get<int>() < 1) {
-    return fail(Errc::version, path.string() + ": state format version " +
-                                   std::to_string(version->get<int>()) +
-                                   " is not supported (this build reads 1 to " +
-                                   std::to_string(kEnvelopeVersion) + ")");
-  }
-  const auto kind = json.find("kind");
-  const auto schema = json.find("schema");
-  const auto saved = json.find("saved_unix_ns");
-  const auto data = json.find("data");
-  if (kind == json.end() || !kind->is_string()) return bad("no string \"kind\"");
-  if (schema == json.end() || !schema->is_number_integer()) return bad("no integer \"schema\"");
-  if (saved == json.end() || !saved->is_number_integer())
-    return bad("no integer \"saved_unix_ns\"");
-  if (data == json.end()) return bad("no \"data\"");
-  if (kind->get<std::string>() != expected_kind) {
-    return fail(Errc::invalid_argument, path.string() + ": holds a '" + kind->get<std::string>() +
-                                            "' document, expected '" +
-                                            std::string(expected_kind) + "'");
-  }
-  return StateDocument{kind->get<std::string>(), schema->get<int>(),
-                       saved->get<std::int64_t>(), *data};
+  if (in.bad()) return fail(Errc::io, path.string() + ": read failed");
+  return parse_state_document(text.str(), path.string(), expected_kind);
 }
 
 }  // namespace arkiosk

@@ -26,6 +26,11 @@ struct StateDocument {
   nlohmann::json data;
 };
 
+// The pure parser behind StateStore::load(): bytes to a document, never throwing.
+// `source` names the input in messages. Errors as for StateStore::load().
+Result<StateDocument> parse_state_document(std::string_view text, std::string_view source,
+                                           std::string_view expected_kind);
+
 class StateStore {
  public:
   static constexpr int kEnvelopeVersion = 1;

@@ -1,0 +1,30 @@
+// Fuzz target: the appliance's real configuration schema over arbitrary bytes.
+// Properties: never crashes; a rejected input changes no setting and its message names
+// the input; an accepted one leaves every setting inside its declared range.
+#include <cstdint>
+#include <string_view>
+
+#include "fuzz_require.hpp"
+
+#include "arkiosk/app/settings.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  arkiosk::app::Settings settings;
+  const arkiosk::app::Settings defaults;
+  arkiosk::ConfigSchema schema;
+  arkiosk::app::bind_settings(schema, settings);
+  const auto loaded = schema.load_string(text, "fuzz.toml");
+  if (!loaded) {
+    fuzz_require(loaded.error().message.rfind("fuzz.toml:", 0) == 0, "error names the input");
+    fuzz_require(settings.camera_width == defaults.camera_width &&
+                settings.render_near_m == defaults.render_near_m &&
+                settings.log_level == defaults.log_level && settings.state_dir == defaults.state_dir,
+            "a rejected file changed a setting");
+  } else {
+    fuzz_require(settings.camera_width >= 16 && settings.camera_width <= 8192, "width in range");
+    fuzz_require(settings.render_near_m >= 0.001 && settings.render_near_m <= 100.0, "near in range");
+    fuzz_require(settings.camera_hfov_deg >= 1.0 && settings.camera_hfov_deg <= 170.0, "fov in range");
+  }
+  return 0;
+}
