@@ -35,7 +35,7 @@ expect 0 "--version" -- --version
 contains "$out" "arkiosk 0." "--version prints the version"
 
 expect 2 "a bad key in --config is a usage error" -- --config "$data/bad-key.toml"
-contains "$err" "bad-key.toml:3:1: unknown key 'camera.widht'" "the message names the file, line and key"
+contains "$err" "bad-key.toml:3:1: unknown key 'camera.widht' = 640" "the message names the file, line, key and value"
 contains "$err" "did you mean 'camera.width'" "the message suggests the right key"
 
 expect 2 "near beyond far is refused" -- --config "$data/bad-value.toml" config check
@@ -55,6 +55,19 @@ expect 0 "a good configuration passes config check" -- --config "$data/good.toml
 expect 0 "config show prints the effective values" -- --config "$data/good.toml" config show
 contains "$out" "width = 800" "config show reflects the file"
 contains "$out" "level = \"warn\"" "config show reflects the log level"
+
+shown=$(mktemp)
+"$arkiosk" --config "$data/escapes.toml" config show >"$shown"
+expect 0 "config show writes strings that load back" -- --config "$shown" config show
+contains "$out" 'C:\\state \"quoted\"' "the escaped string survives the round trip"
+rm -f "$shown"
+
+expect 0 "--log-level shows in config show" -- --log-level debug config show
+contains "$out" 'level = "debug"' "the flag is the effective level"
+
+expect 0 "demo passes with the widest allowed clip range" -- --config "$data/extreme-range.toml" demo
+expect 0 "demo passes with a range that does not hold 1 m" -- --config "$data/short-range.toml" demo
+contains "$out" '"step_mm_at_1m": null' "no step is reported for a depth outside the range"
 
 expect 0 "demo runs the self-check" -- --config "$data/good.toml" demo
 contains "$out" "\"ok\": true" "the demo's JSON reports success"

@@ -29,7 +29,9 @@ check "a missing find_package dependency names its Debian package" 1 "Install th
   -- -DCMAKE_DISABLE_FIND_PACKAGE_Ceres=ON
 
 # A pkg-config search path with everything but libcamera.
-for dir in /usr/lib/x86_64-linux-gnu/pkgconfig /usr/lib/pkgconfig /usr/share/pkgconfig; do
+# pkg-config's own default search path, whatever the architecture.
+IFS=: read -r -a search_path <<<"$(pkg-config --variable pc_path pkg-config)"
+for dir in "${search_path[@]}"; do
   [ -d "$dir" ] || continue
   for pc in "$dir"/*.pc; do
     case $(basename "$pc") in libcamera*.pc) ;; *) ln -sf "$pc" "$scratch/pkgconfig/" ;; esac

@@ -160,6 +160,16 @@ TEST(CameraModel, UndistortFailsOutsideTheInvertibleRegion) {
   EXPECT_TRUE(camera.undistort(Vec2(0.2, -0.1)));
 }
 
+TEST(CameraModel, PointsBeyondTheDistortionFoldDoNotProject) {
+  Intrinsics k = test_intrinsics();
+  k.distortion.k1 = -0.5;  // x/z = 1.5 has radial factor 1 - 0.5 * 2.25 < 0: it would land
+                           // mirrored on the other side of the image
+  const CameraModel camera = make(k);
+  EXPECT_FALSE(camera.project(Vec3(1.5, 0.0, 1.0)));
+  EXPECT_FALSE(camera.project(Vec3(0.7, 0.7, 1.0)));  // past the fold at r = 0.816
+  EXPECT_TRUE(camera.project(Vec3(0.3, -0.2, 1.0)));
+}
+
 TEST(CameraModel, ContainsUsesPixelEdges) {
   const CameraModel camera = make(test_intrinsics(), {4, 3});
   EXPECT_TRUE(camera.contains(Vec2(-0.5, -0.5)));

@@ -63,7 +63,7 @@ TEST_F(ConfigTest, DottedKeysAndInlineTablesAreTheSameKeys) {
 TEST_F(ConfigTest, UnknownKeyNamesFileLineKeyAndSuggestion) {
   const std::string e = load("[camera]\nwidht = 640\n");
   EXPECT_NE(e.find("bad.toml:2:1"), std::string::npos) << e;
-  EXPECT_NE(e.find("unknown key 'camera.widht'"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key 'camera.widht' = 640"), std::string::npos) << e;
   EXPECT_NE(e.find("did you mean 'camera.width'"), std::string::npos) << e;
 }
 
@@ -135,6 +135,23 @@ TEST_F(ConfigTest, MissingFileIsNotFound) {
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().code, Errc::not_found);
   EXPECT_NE(r.error().message.find("/nonexistent/arkiosk.toml"), std::string::npos);
+}
+
+TEST_F(ConfigTest, ADirectoryIsNotAConfigurationFile) {
+  auto r = schema.load_file(std::filesystem::temp_directory_path());
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::invalid_argument);
+  EXPECT_NE(r.error().message.find("is not a regular file"), std::string::npos)
+      << r.error().message;
+}
+
+TEST_F(ConfigTest, DescribeEscapesStringsSoTheyLoadBack) {
+  s.name = "C:\\x\"y\ttab";
+  ASSERT_EQ(s.name.size(), 10u);
+  const std::string text = schema.describe();
+  s.name = "other";
+  ASSERT_TRUE(schema.load_string(text, "described.toml")) << text;
+  EXPECT_EQ(s.name, "C:\\x\"y\ttab");
 }
 
 TEST_F(ConfigTest, DescribeWritesAFileThatLoadsBackToTheSameValues) {

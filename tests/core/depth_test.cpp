@@ -27,20 +27,33 @@ TEST(Depth, RoundTripsAcrossTheRange) {
 
 TEST(Depth, FixedPointBuffersQuantiseAsTheDerivativePredicts) {
   // dz/dd = z^2 (f - n) / (f n): one step of a b-bit buffer is that over 2^b - 1.
-  for (int bits : {16, 24, 32}) {
+  for (int b : {16, 24, 32}) {
+    const DepthBits bits = *depth_bits(b);
     for (double z : {0.5, 1.0, 3.0, 10.0}) {
       const std::uint32_t v = z_to_depth_buffer(z, bits, kClip);
       const double step = depth_buffer_to_z(v + 1, bits, kClip) - depth_buffer_to_z(v, bits, kClip);
       const double predicted = z * z * (kClip.far_m - kClip.near_m) /
-                               (kClip.far_m * kClip.near_m) / (std::ldexp(1.0, bits) - 1.0);
-      EXPECT_NEAR(step / predicted, 1.0, 0.02) << bits << " bits at " << z << " m";
+                               (kClip.far_m * kClip.near_m) / (std::ldexp(1.0, b) - 1.0);
+      EXPECT_NEAR(step / predicted, 1.0, 0.02) << b << " bits at " << z << " m";
       // And the stored value reads back within one step.
-      EXPECT_NEAR(depth_buffer_to_z(v, bits, kClip), z, step) << bits << " bits at " << z;
+      EXPECT_NEAR(depth_buffer_to_z(v, bits, kClip), z, step) << b << " bits at " << z;
     }
   }
-  EXPECT_EQ(z_to_depth_buffer(kClip.far_m, 24, kClip), (1u << 24) - 1);
-  EXPECT_EQ(z_to_depth_buffer(kClip.near_m, 16, kClip), 0u);
-  EXPECT_EQ(z_to_depth_buffer(1000.0, 16, kClip), 65535u);  // beyond far clamps
+  EXPECT_EQ(z_to_depth_buffer(kClip.far_m, DepthBits::b24, kClip), (1u << 24) - 1);
+  EXPECT_EQ(z_to_depth_buffer(kClip.far_m, DepthBits::b32, kClip), 0xFFFFFFFFu);
+  EXPECT_EQ(z_to_depth_buffer(kClip.near_m, DepthBits::b16, kClip), 0u);
+  EXPECT_EQ(z_to_depth_buffer(1000.0, DepthBits::b16, kClip), 65535u);  // beyond far clamps
+  EXPECT_EQ(z_to_depth_buffer(-1.0, DepthBits::b16, kClip), 0u);        // behind the eye too
+  EXPECT_EQ(z_to_depth_buffer(std::nan(""), DepthBits::b16, kClip), 0u);
+}
+
+TEST(Depth, OnlySixteenTwentyFourAndThirtyTwoBitBuffersExist) {
+  EXPECT_TRUE(depth_bits(24));
+  for (int bad : {0, 8, 25, 33, -16}) {
+    auto r = depth_bits(bad);
+    ASSERT_FALSE(r) << bad;
+    EXPECT_NE(r.error().message.find(std::to_string(bad) + " bits"), std::string::npos);
+  }
 }
 
 TEST(Depth, ClearedAndInvalidPixelsBecomeNoData) {

@@ -6,7 +6,6 @@
 
 #include <gtest/gtest.h>
 
-#include "arkiosk/core/depth.hpp"
 
 namespace arkiosk {
 namespace {
@@ -40,19 +39,25 @@ TEST(GlProjection, EveryPointLandsOnTheEquationOnePixel) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   double worst = 0.0;
   for (const Case& c : cases()) {
-    const CameraModel camera = *CameraModel::create(c.k, c.size);
     const Mat4 projection = *gl_projection(c.k, c.size, c.clip);
     for (int i = 0; i < 2000; ++i) {
       // Points anywhere in a volume wider than the frustum, at any depth in range.
       const double z = c.clip.near_m + u(rng) * (c.clip.far_m - c.clip.near_m);
       const Vec3 p((u(rng) - 0.5) * 3.0 * z, (u(rng) - 0.5) * 3.0 * z, z);
-      const Vec2 eq1 = *camera.project(p);
-      const auto window = clip_to_window(projection, p, c.size);
-      ASSERT_TRUE(window);
-      const Vec2 gl_pixel = window_to_pixel(window->head<2>(), c.size);
+      // Eq. 1 written out here, not through the library.
+      const Vec2 eq1(c.k.cx + c.k.fx * p.x() / p.z(), c.k.cy + c.k.fy * p.y() / p.z());
+      // The GL pipeline as its specification defines it: the divide, then the viewport
+      // transform of glViewport(0, 0, W, H); window y counts up from the bottom edge and
+      // GL pixel centres sit on half-integers.
+      const Vec4 clip = projection * Vec4(p.x(), p.y(), p.z(), 1.0);
+      const double x_w = (clip.x() / clip.w() + 1.0) * 0.5 * c.size.width;
+      const double y_w = (clip.y() / clip.w() + 1.0) * 0.5 * c.size.height;
+      const Vec2 gl_pixel(x_w - 0.5, c.size.height - y_w - 0.5);
       worst = std::max(worst, (gl_pixel - eq1).norm());
-      // The window depth is the one depth.hpp converts back to camera Z.
-      ASSERT_NEAR(window->z(), z_to_window_depth(z, c.clip), 1e-12);
+      // glDepthRangef(0, 1): window depth d = (z_ndc + 1) / 2 is the closed form
+      // f (z - n) / (z (f - n)) that depth.hpp inverts.
+      const double n = c.clip.near_m, f = c.clip.far_m;
+      ASSERT_NEAR((clip.z() / clip.w() + 1.0) * 0.5, f * (z - n) / (z * (f - n)), 1e-12);
     }
   }
   EXPECT_LT(worst, 1e-6) << "largest difference between Eq. 1 and the GL pipeline, px";

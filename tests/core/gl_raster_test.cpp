@@ -40,30 +40,38 @@ class GlesOffscreen : public ::testing::Test {
     ASSERT_NE(context_, EGL_NO_CONTEXT);
     ASSERT_TRUE(eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_));
 
-    glGenRenderbuffers(2, renderbuffers_);
-    glBindRenderbuffer(GL_RENDERBUFFER, renderbuffers_[0]);
+    glGenRenderbuffers(1, &colour_);
+    glBindRenderbuffer(GL_RENDERBUFFER, colour_);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA32F, kSize.width, kSize.height);
-    glBindRenderbuffer(GL_RENDERBUFFER, renderbuffers_[1]);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, kSize.width, kSize.height);
+    // The depth buffer is a texture, so a second pass can read the stored 24-bit values
+    // (GLES cannot glReadPixels depth).
+    glGenTextures(1, &depth_);
+    glBindTexture(GL_TEXTURE_2D, depth_);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, kSize.width, kSize.height, 0,
+                 GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glGenFramebuffers(1, &framebuffer_);
     glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
-                              renderbuffers_[0]);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
-                              renderbuffers_[1]);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_);
+    attach_depth(true);
     ASSERT_EQ(glCheckFramebufferStatus(GL_FRAMEBUFFER), static_cast<GLenum>(GL_FRAMEBUFFER_COMPLETE))
         << "RGBA32F is not renderable (EXT_color_buffer_float missing?)";
     glViewport(0, 0, kSize.width, kSize.height);
     glDepthRangef(0.0f, 1.0f);
-    program_ = link_program();
+    program_ = link_program(kDrawVertex, kDrawFragment);
+    copy_depth_program_ = link_program(kFullScreenVertex, kCopyDepthFragment);
     ASSERT_NE(program_, 0u);
+    ASSERT_NE(copy_depth_program_, 0u);
   }
 
   void TearDown() override {
     if (display_ == EGL_NO_DISPLAY) return;
     glDeleteProgram(program_);
+    glDeleteProgram(copy_depth_program_);
     glDeleteFramebuffers(1, &framebuffer_);
-    glDeleteRenderbuffers(2, renderbuffers_);
+    glDeleteRenderbuffers(1, &colour_);
+    glDeleteTextures(1, &depth_);
     eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(display_, context_);
     eglTerminate(display_);
@@ -96,6 +104,20 @@ class GlesOffscreen : public ::testing::Test {
     ASSERT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
   }
 
+  // Replaces the colour buffer's red channel with the depth buffer's stored values
+  // (window depth, quantised to 24 bits), sampled texel by texel.
+  void copy_depth_to_red() {
+    attach_depth(false);  // sampling an attached depth texture would be a feedback loop
+    glDisable(GL_DEPTH_TEST);
+    glUseProgram(copy_depth_program_);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, depth_);
+    glUniform1i(glGetUniformLocation(copy_depth_program_, "depth"), 0);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    attach_depth(true);
+    ASSERT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+  }
+
   // The framebuffer as RGBA floats, rows bottom-up as GL stores them.
   std::vector<float> read_back() {
     std::vector<float> rgba(4u * kSize.width * kSize.height);
@@ -119,8 +141,12 @@ class GlesOffscreen : public ::testing::Test {
     return shader;
   }
 
-  static GLuint link_program() {
-    const GLuint vs = compile(GL_VERTEX_SHADER, R"(#version 300 es
+  void attach_depth(bool attached) {
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D,
+                           attached ? depth_ : 0, 0);
+  }
+
+  static constexpr const char* kDrawVertex = R"(#version 300 es
       layout(location = 0) in vec3 p_camera;
       layout(location = 1) in float tag;
       uniform mat4 projection;
@@ -129,12 +155,28 @@ class GlesOffscreen : public ::testing::Test {
         gl_Position = projection * vec4(p_camera, 1.0);
         gl_PointSize = 1.0;
         v_tag = tag;
-      })");
-    const GLuint fs = compile(GL_FRAGMENT_SHADER, R"(#version 300 es
+      })";
+  static constexpr const char* kDrawFragment = R"(#version 300 es
       precision highp float;
       flat in float v_tag;
       out vec4 colour;
-      void main() { colour = vec4(v_tag, gl_FragCoord.z, 0.0, 1.0); })");
+      void main() { colour = vec4(v_tag, gl_FragCoord.z, 0.0, 1.0); })";
+  static constexpr const char* kFullScreenVertex = R"(#version 300 es
+      void main() {
+        vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+        gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
+      })";
+  static constexpr const char* kCopyDepthFragment = R"(#version 300 es
+      precision highp float;
+      uniform highp sampler2D depth;
+      out vec4 colour;
+      void main() {
+        colour = vec4(texelFetch(depth, ivec2(gl_FragCoord.xy), 0).r, 0.0, 0.0, 1.0);
+      })";
+
+  static GLuint link_program(const char* vertex, const char* fragment) {
+    const GLuint vs = compile(GL_VERTEX_SHADER, vertex);
+    const GLuint fs = compile(GL_FRAGMENT_SHADER, fragment);
     const GLuint program = glCreateProgram();
     glAttachShader(program, vs);
     glAttachShader(program, fs);
@@ -148,9 +190,11 @@ class GlesOffscreen : public ::testing::Test {
 
   EGLDisplay display_ = EGL_NO_DISPLAY;
   EGLContext context_ = EGL_NO_CONTEXT;
-  GLuint renderbuffers_[2] = {0, 0};
+  GLuint colour_ = 0;
+  GLuint depth_ = 0;
   GLuint framebuffer_ = 0;
   GLuint program_ = 0;
+  GLuint copy_depth_program_ = 0;
 };
 
 Intrinsics off_centre_camera() {
@@ -221,26 +265,39 @@ TEST_F(GlesOffscreen, HardwareWindowDepthConvertsBackToTrueZ) {
   for (const Vec3* v : {&c00, &c10, &c11, &c00, &c11, &c01})
     xyz.insert(xyz.end(), {float(v->x()), float(v->y()), float(v->z())});
   draw(GL_TRIANGLES, xyz, std::vector<float>(6, 1.0f), projection);
-  const std::vector<float> rgba = read_back();
+  const std::vector<float> fragment = read_back();  // green: gl_FragCoord.z as a float
+  copy_depth_to_red();
+  const std::vector<float> stored = read_back();    // red: the 24-bit depth buffer
 
-  std::vector<float> window_depth(static_cast<std::size_t>(kSize.width) * kSize.height);
-  for (std::size_t i = 0; i < window_depth.size(); ++i) window_depth[i] = rgba[4 * i + 1];
-  std::vector<float> depth_map(window_depth.size());
+  const std::size_t pixels = static_cast<std::size_t>(kSize.width) * kSize.height;
+  std::vector<float> window_depth(pixels);
+  for (std::size_t i = 0; i < pixels; ++i) window_depth[i] = fragment[4 * i + 1];
+  std::vector<float> depth_map(pixels);
   ASSERT_TRUE(window_depths_to_depth_map(window_depth, clip, depth_map));
 
-  double worst_relative = 0.0;
+  const double unorm24 = std::ldexp(1.0, 24) - 1.0;
+  double worst_fragment = 0.0, worst_buffer_steps = 0.0;
   for (int y = 0; y < kSize.height; ++y) {
     for (int x = 0; x < kSize.width; ++x) {
-      const int row = kSize.height - 1 - y;
-      const double truth = on_plane(x, row).z();
-      const double measured = depth_map[static_cast<std::size_t>(y) * kSize.width + x];
-      ASSERT_GT(measured, 0.0) << "pixel (" << x << ", " << row << ") was not drawn";
-      worst_relative = std::max(worst_relative, std::abs(measured - truth) / truth);
+      const std::size_t i = static_cast<std::size_t>(y) * kSize.width + x;
+      const double truth = on_plane(x, kSize.height - 1 - y).z();
+      ASSERT_GT(depth_map[i], 0.0) << "pixel (" << x << ", " << y << ") was not drawn";
+      worst_fragment = std::max(worst_fragment, std::abs(depth_map[i] - truth) / truth);
+      // The stored fixed-point value, converted with depth.hpp, against the truth, in
+      // units of one 24-bit step at that depth (dz/dd over 2^24 - 1).
+      const auto value = static_cast<std::uint32_t>(std::lround(stored[4 * i] * unorm24));
+      const double z = depth_buffer_to_z(value, DepthBits::b24, clip);
+      const double step = truth * truth * (clip.far_m - clip.near_m) /
+                          (clip.far_m * clip.near_m) / unorm24;
+      worst_buffer_steps = std::max(worst_buffer_steps, std::abs(z - truth) / step);
     }
   }
-  // float32 window depth limits this to about 1e-4 at these distances.
-  EXPECT_LT(worst_relative, 1e-3);
-  std::printf("hardware depth vs analytic plane: worst relative error %.2e\n", worst_relative);
+  // Measured: 5e-6 relative from float32 window depth, and within 2 steps of the buffer.
+  EXPECT_LT(worst_fragment, 2e-5);
+  EXPECT_LT(worst_buffer_steps, 4.0);
+  std::printf("hardware depth vs analytic plane: fragment depth worst relative error %.2e; "
+              "24-bit buffer worst error %.2f steps\n",
+              worst_fragment, worst_buffer_steps);
 }
 
 }  // namespace

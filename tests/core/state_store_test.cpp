@@ -111,6 +111,29 @@ TEST_F(StateStoreTest, EveryKindOfBadFileHasItsOwnError) {
             std::string::npos);
 }
 
+TEST_F(StateStoreTest, ADirectoryInPlaceOfADocumentIsNotAParseError) {
+  auto store = *StateStore::open(dir);
+  fs::create_directory(dir / "camera.json");
+  auto r = store.load("camera", "camera_calibration");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::invalid_argument);
+  EXPECT_NE(r.error().message.find("camera.json: is not a regular file"), std::string::npos)
+      << r.error().message;
+}
+
+TEST_F(StateStoreTest, ADocumentThatCannotBeSerialisedIsRefusedAndTheOldOneKept) {
+  auto store = *StateStore::open(dir);
+  ASSERT_TRUE(store.save("camera", doc("old")));
+  StateDocument bad = doc("new");
+  bad.data["label"] = std::string("\xff\xfe not UTF-8");
+  auto r = store.save("camera", bad);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::invalid_argument);
+  EXPECT_NE(r.error().message.find("cannot be stored"), std::string::npos);
+  EXPECT_EQ(store.load("camera", "camera_calibration")->data.at("marker"), "old");
+  EXPECT_TRUE(temp_files().empty());
+}
+
 TEST_F(StateStoreTest, OpenFailsClearlyWhenAFileIsInTheWay) {
   std::ofstream(dir / "blocker") << "x";
   auto r = StateStore::open(dir / "blocker");

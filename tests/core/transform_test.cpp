@@ -53,7 +53,10 @@ TEST(Transform, AngleBetweenFoldsTheDoubleCover) {
   EXPECT_NEAR(angle_between(a, b), 0.25, 1e-12);
   const Quat minus_b(-b.w(), -b.x(), -b.y(), -b.z());  // the same rotation as b
   EXPECT_NEAR(angle_between(a, minus_b), 0.25, 1e-12);
-  EXPECT_NEAR(angle_between(a, a), 0.0, 1e-7);
+  EXPECT_NEAR(angle_between(a, a), 0.0, 1e-15);
+  // Tiny angles keep their precision (acos of the dot product would return 0 here).
+  const Quat c(Eigen::AngleAxisd(0.3 + 1e-9, Vec3::UnitX()));
+  EXPECT_NEAR(angle_between(a, c), 1e-9, 1e-15);
 }
 
 TEST(Transform, NearestRotationRepairsADriftedMatrix) {

@@ -31,7 +31,10 @@ int load_configuration(const Options& options, Settings& settings, std::string& 
   ConfigSchema schema;
   bind_settings(schema, settings);
   source = options.config_path;
-  if (source.empty() && std::filesystem::exists(kDefaultConfigPath)) source = kDefaultConfigPath;
+  std::error_code ec;
+  if (source.empty() && std::filesystem::exists(kDefaultConfigPath, ec)) {
+    source = kDefaultConfigPath;
+  }
   if (!source.empty()) {
     if (auto loaded = schema.load_file(source); !loaded) {
       std::cerr << "arkiosk: configuration rejected:\n" << loaded.error().message << "\n";
@@ -42,8 +45,8 @@ int load_configuration(const Options& options, Settings& settings, std::string& 
     std::cerr << "arkiosk: configuration rejected:\n" << valid.error().message << "\n";
     return kUsage;
   }
-  const std::string level = options.log_level.empty() ? settings.log_level : options.log_level;
-  if (auto ok = set_log_level(level); !ok) {
+  if (!options.log_level.empty()) settings.log_level = options.log_level;
+  if (auto ok = set_log_level(settings.log_level); !ok) {
     std::cerr << "arkiosk: " << ok.error().message << "\n";
     return kUsage;
   }
@@ -73,11 +76,11 @@ int command_demo(const Settings& settings) {
             checks["projection"]["max_error_px"].get<double>(),
             checks["projection"]["points"].get<int>(),
             checks["projection"]["row_down"].get<bool>());
-  log->info("depth buffer <-> camera Z: max relative error {:.2e}; one {}-bit step is "
-            "{:.3f} mm at 1 m",
+  log->info("depth buffer <-> camera Z: max relative error {:.2e}; one {}-bit step is {} mm "
+            "at 1 m and {} mm mid-range",
             checks["depth"]["max_relative_error"].get<double>(),
-            checks["depth"]["depth_bits"].get<int>(),
-            checks["depth"]["step_mm_at_1m"].get<double>());
+            checks["depth"]["depth_bits"].get<int>(), checks["depth"]["step_mm_at_1m"].dump(),
+            checks["depth"]["step_mm_at_mid"].dump());
   log->info("state store round trip: {}", checks["state_store"]["ok"].get<bool>() ? "ok" : "FAILED");
   const bool ok = report->at("ok").get<bool>();
   (ok ? log->info("self-check passed") : log->error("self-check FAILED"));

@@ -47,7 +47,7 @@ nlohmann::json check_projection(const CameraModel& camera, const Mat4& projectio
           {"ok", worst < 1e-6 && row_down}};
 }
 
-nlohmann::json check_depth(ClipRange clip, int bits) {
+nlohmann::json check_depth(ClipRange clip, DepthBits bits) {
   double worst = 0.0;
   const int n = 1000;
   for (int i = 0; i < n; ++i) {
@@ -55,17 +55,20 @@ nlohmann::json check_depth(ClipRange clip, int bits) {
     const double back = window_depth_to_z(z_to_window_depth(z, clip), clip);
     worst = std::max(worst, std::abs(back - z) / z);
   }
-  // The size of one depth-buffer step at a distance: how finely the hardware resolves Z.
-  const auto step_mm = [&](double z) {
-    const std::uint32_t v = z_to_depth_buffer(z, bits, clip);
+  // How finely the hardware resolves Z at a distance: the size of one buffer step there.
+  const auto step_mm = [&](double z) -> nlohmann::json {
+    if (z < clip.near_m || z > clip.far_m) return nullptr;  // not a depth this range holds
+    std::uint32_t v = z_to_depth_buffer(z, bits, clip);
+    if (v == z_to_depth_buffer(clip.far_m, bits, clip)) --v;  // the last step ends at far
     return 1000.0 * (depth_buffer_to_z(v + 1, bits, clip) - depth_buffer_to_z(v, bits, clip));
   };
-  const double mid = 0.5 * (clip.near_m + clip.far_m);
+  // Double precision loses about log10(far/near) digits in the round trip; 1e-6 is far
+  // above that for every range the configuration allows.
   return {{"max_relative_error", worst},
-          {"depth_bits", bits},
+          {"depth_bits", static_cast<int>(bits)},
           {"step_mm_at_1m", step_mm(1.0)},
-          {"step_mm_at_mid", step_mm(mid)},
-          {"ok", worst < 1e-9}};
+          {"step_mm_at_mid", step_mm(0.5 * (clip.near_m + clip.far_m))},
+          {"ok", worst < 1e-6}};
 }
 
 nlohmann::json check_state_store(const std::filesystem::path& dir) {
@@ -90,8 +93,10 @@ Result<nlohmann::json> run_self_check(const Settings& settings,
   auto projection = gl_projection(camera->intrinsics(), size, clip);
   if (!projection) return tl::unexpected(projection.error());
 
+  auto bits = depth_bits(settings.render_depth_bits);
+  if (!bits) return tl::unexpected(bits.error());
   nlohmann::json checks = {{"projection", check_projection(*camera, *projection, clip)},
-                           {"depth", check_depth(clip, settings.render_depth_bits)},
+                           {"depth", check_depth(clip, *bits)},
                            {"state_store", check_state_store(scratch_dir)}};
   bool ok = true;
   for (const auto& [name, check] : checks.items()) ok = ok && check.at("ok").get<bool>();

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "arkiosk/core/depth.hpp"
 #include "arkiosk/core/log.hpp"
 
 namespace arkiosk::app {
@@ -31,10 +32,9 @@ Status validate_settings(const Settings& s, std::string_view source) {
                 std::string(source) + ": render.near_m = " + std::to_string(s.render_near_m) +
                     " must be less than render.far_m = " + std::to_string(s.render_far_m));
   }
-  if (s.render_depth_bits != 16 && s.render_depth_bits != 24 && s.render_depth_bits != 32) {
-    return fail(Errc::invalid_argument, std::string(source) + ": render.depth_bits = " +
-                                            std::to_string(s.render_depth_bits) +
-                                            " is not allowed; allowed: 16, 24 or 32");
+  if (auto bits = depth_bits(s.render_depth_bits); !bits) {
+    return fail(Errc::invalid_argument,
+                std::string(source) + ": render.depth_bits: " + bits.error().message);
   }
   return {};
 }

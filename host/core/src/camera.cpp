@@ -89,7 +89,14 @@ Result<Vec2> CameraModel::undistort(const Vec2& target) const {
 
 std::optional<Vec2> CameraModel::project(const Vec3& p) const {
   if (!(p.z() > 0.0)) return std::nullopt;
-  const Vec2 n = distort(Vec2(p.x() / p.z(), p.y() / p.z()));
+  const Vec2 normalized(p.x() / p.z(), p.y() / p.z());
+  if (!k_.distortion.is_zero()) {
+    // Beyond the fold of the distortion model a point would land mirrored, inside the
+    // image, where no real lens puts it.
+    const DistortionSlope slope = distortion_slope(k_.distortion, normalized);
+    if (!(slope.radial > 0.0) || !(slope.jacobian.determinant() > 0.0)) return std::nullopt;
+  }
+  const Vec2 n = distort(normalized);
   return Vec2(k_.cx + k_.fx * n.x(), k_.cy + k_.fy * n.y());
 }
 

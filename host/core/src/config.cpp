@@ -4,12 +4,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <sstream>
 #include <tuple>
 
 #include <toml++/toml.h>
+
+#include "arkiosk/core/file.hpp"
 
 namespace arkiosk {
 
@@ -47,7 +48,13 @@ std::string format_real(double v) {
   return s;
 }
 
-std::string quote(const std::string& s) { return "\"" + s + "\""; }
+// A TOML string literal, escaped by toml++ itself so that it always parses back.
+std::string quote(const std::string& s) {
+  const toml::value<std::string> value(s);
+  std::ostringstream out;  // always "basic" strings, with escapes, on one line
+  out << toml::toml_formatter{value, toml::format_flags::allow_unicode_strings};
+  return out.str();
+}
 
 std::string join(const std::vector<std::string>& items, const char* sep) {
   std::string out;
@@ -188,8 +195,9 @@ class Loader {
       for (const auto& e : entries_) known.push_back(e.key);
       hint = "; known keys: " + join(known, ", ");
     }
-    const std::string what = node.is_table() ? "unknown table [" + key + "]"
-                                             : "unknown key '" + key + "'";
+    const std::string what = node.is_table()
+                                 ? "unknown table [" + key + "]"
+                                 : "unknown key '" + key + "' = " + node_text(node);
     error(name.source(), what + hint);
   }
 
@@ -303,15 +311,11 @@ Status ConfigSchema::load_string(std::string_view text, std::string_view source)
 }
 
 Status ConfigSchema::load_file(const std::filesystem::path& path) const {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return fail(std::filesystem::exists(path) ? Errc::io : Errc::not_found,
-                path.string() + ": cannot open configuration file");
+  auto text = read_file(path);
+  if (!text) {
+    return fail(text.error().code, text.error().message + " (configuration file)");
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return fail(Errc::io, path.string() + ": read failed");
-  return load_string(text.str(), path.string());
+  return load_string(*text, path.string());
 }
 
 std::string ConfigSchema::describe() const {

@@ -6,7 +6,7 @@
 
 namespace arkiosk {
 namespace {
-double unorm_max(int bits) { return std::ldexp(1.0, bits) - 1.0; }
+double unorm_max(DepthBits bits) { return std::ldexp(1.0, static_cast<int>(bits)) - 1.0; }
 }  // namespace
 
 double window_depth_to_z(double d, ClipRange clip) {
@@ -19,13 +19,19 @@ double z_to_window_depth(double z, ClipRange clip) {
   return f * (z - n) / (z * (f - n));
 }
 
-std::uint32_t z_to_depth_buffer(double z, int bits, ClipRange clip) {
-  double d = z_to_window_depth(z, clip);
-  d = std::fmin(1.0, std::fmax(0.0, d));
+Result<DepthBits> depth_bits(int bits) {
+  if (bits == 16 || bits == 24 || bits == 32) return static_cast<DepthBits>(bits);
+  return fail(Errc::invalid_argument,
+              "depth buffer of " + std::to_string(bits) + " bits; allowed: 16, 24 or 32");
+}
+
+std::uint32_t z_to_depth_buffer(double z, DepthBits bits, ClipRange clip) {
+  double d = z > 0.0 ? z_to_window_depth(z, clip) : 0.0;
+  d = std::fmin(1.0, std::fmax(0.0, d));  // NaN becomes 0 too
   return static_cast<std::uint32_t>(std::lround(d * unorm_max(bits)));
 }
 
-double depth_buffer_to_z(std::uint32_t value, int bits, ClipRange clip) {
+double depth_buffer_to_z(std::uint32_t value, DepthBits bits, ClipRange clip) {
   return window_depth_to_z(static_cast<double>(value) / unorm_max(bits), clip);
 }
 

@@ -4,13 +4,12 @@
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
-#include <fstream>
 #include <limits>
 #include <signal.h>
-#include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "arkiosk/core/file.hpp"
 #include "arkiosk/core/time.hpp"
 
 namespace arkiosk {
@@ -84,7 +83,8 @@ fs::path StateStore::path_of(std::string_view name) const {
 }
 
 bool StateStore::exists(std::string_view name) const {
-  return validate_name(name) && fs::exists(path_of(name));
+  std::error_code ec;
+  return validate_name(name) && fs::is_regular_file(path_of(name), ec);
 }
 
 Status StateStore::save(std::string_view name, const StateDocument& doc) const {
@@ -96,7 +96,13 @@ Status StateStore::save(std::string_view name, const StateDocument& doc) const {
                                    {"schema", doc.schema},
                                    {"saved_unix_ns", wall_clock_ns()},
                                    {"data", doc.data}};
-  const std::string bytes = envelope.dump(2) + "\n";
+  std::string bytes;
+  try {
+    bytes = envelope.dump(2) + "\n";
+  } catch (const nlohmann::json::exception& e) {  // e.g. a string that is not UTF-8
+    return fail(Errc::invalid_argument,
+                "state document '" + std::string(name) + "' cannot be stored: " + e.what());
+  }
 
   static std::atomic<unsigned> counter{0};
   const fs::path final_path = path_of(name);
@@ -160,15 +166,13 @@ Result<StateDocument> StateStore::load(std::string_view name,
                                        std::string_view expected_kind) const {
   if (auto ok = validate_name(name); !ok) return tl::unexpected(ok.error());
   const fs::path path = path_of(name);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (!fs::exists(path)) return fail(Errc::not_found, path.string() + ": no saved state");
-    return fail(Errc::io, path.string() + ": cannot open");
+  auto text = read_file(path);
+  if (!text) {
+    if (text.error().code == Errc::not_found)
+      return fail(Errc::not_found, path.string() + ": no saved state");
+    return tl::unexpected(text.error());
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return fail(Errc::io, path.string() + ": read failed");
-  return parse_state_document(text.str(), path.string(), expected_kind);
+  return parse_state_document(*text, path.string(), expected_kind);
 }
 
 }  // namespace arkiosk

@@ -44,9 +44,10 @@ Vec3 rotvec_from_rotation(const Mat3& rotation) {
 }
 
 double angle_between(const Quat& a, const Quat& b) {
-  // |dot| folds q and -q (the same rotation) together.
-  const double d = std::min(1.0, std::abs(a.normalized().dot(b.normalized())));
-  return 2.0 * std::acos(d);
+  // From the relative rotation's vector and scalar parts: atan2 stays exact for small
+  // angles, where acos(dot) loses half the digits. |w| folds q and -q together.
+  const Quat r = a.normalized().conjugate() * b.normalized();
+  return 2.0 * std::atan2(r.vec().norm(), std::abs(r.w()));
 }
 
 Mat3 nearest_rotation(const Mat3& m) {

@@ -48,7 +48,8 @@ class CameraModel {
   const Intrinsics& intrinsics() const { return k_; }
   ImageSize size() const { return size_; }
 
-  // Camera-frame point to pixel (u, v). Empty when the point is not in front (z <= 0).
+  // Camera-frame point to pixel (u, v). Empty when the point is not in front (z <= 0)
+  // or lies beyond the fold of the distortion model, where it has no real image.
   std::optional<Vec2> project(const Vec3& p_camera) const;
 
   // Pixel (u, v) and camera-space Z (the paper's depth) to the camera-frame point.

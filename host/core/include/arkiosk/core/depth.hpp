@@ -17,9 +17,14 @@ namespace arkiosk {
 double window_depth_to_z(double window_depth, ClipRange clip);
 double z_to_window_depth(double z, ClipRange clip);
 
-// Fixed-point depth buffers (GL_DEPTH_COMPONENT16 / 24 / 32 as unsigned normalized).
-std::uint32_t z_to_depth_buffer(double z, int bits, ClipRange clip);
-double depth_buffer_to_z(std::uint32_t value, int bits, ClipRange clip);
+// Fixed-point depth buffers: GL_DEPTH_COMPONENT16 / 24 / 32 as unsigned normalized.
+enum class DepthBits : int { b16 = 16, b24 = 24, b32 = 32 };
+Result<DepthBits> depth_bits(int bits);  // fails unless 16, 24 or 32
+
+// Z outside [near, far] clamps to the ends of the buffer, as the hardware's depth
+// clamp does.
+std::uint32_t z_to_depth_buffer(double z, DepthBits bits, ClipRange clip);
+double depth_buffer_to_z(std::uint32_t value, DepthBits bits, ClipRange clip);
 
 // A whole read-back depth buffer (float window depths) to a depth map in metres.
 // Pixels still at the clear value 1.0 (nothing drawn) become 0: no data.

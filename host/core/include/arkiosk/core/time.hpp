@@ -1,5 +1,6 @@
 #pragma once
 // Monotonic time in nanoseconds: every sample is stamped once, when it is read.
+#include <cmath>
 #include <cstdint>
 
 namespace arkiosk {
@@ -13,6 +14,6 @@ TimeNs monotonic_ns();
 TimeNs wall_clock_ns();
 
 constexpr double ns_to_s(TimeNs t) { return static_cast<double>(t) * 1e-9; }
-constexpr TimeNs s_to_ns(double s) { return static_cast<TimeNs>(s * 1e9); }
+inline TimeNs s_to_ns(double s) { return std::llround(s * 1e9); }  // rounds to nearest
 
 }  // namespace arkiosk
