@@ -1,10 +1,8 @@
 #include "arkiosk/app/cli.hpp"
 
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <string>
-#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <unistd.h>
@@ -27,10 +25,10 @@ struct Options {
 
 // Loads the configuration: --config if given (it must exist), else the box's default
 // file if present, else the built-in defaults.
-int load_configuration(const Options& options, Settings& settings, std::string& source) {
+int load_configuration(const Options& options, Settings& settings) {
   ConfigSchema schema;
   bind_settings(schema, settings);
-  source = options.config_path;
+  std::string source = options.config_path;
   std::error_code ec;
   if (source.empty() && std::filesystem::exists(kDefaultConfigPath, ec)) {
     source = kDefaultConfigPath;
@@ -167,8 +165,7 @@ int run_cli(int argc, char** argv) {
   }
 
   Settings settings;
-  std::string source;
-  if (const int rc = load_configuration(options, settings, source); rc != kOk) return rc;
+  if (const int rc = load_configuration(options, settings); rc != kOk) return rc;
   if (!action) {
     std::cerr << app.help();
     return kUsage;
