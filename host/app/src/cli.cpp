@@ -51,6 +51,11 @@ int load_configuration(const Options& options, Settings& settings) {
   return kOk;
 }
 
+// A step size from the self-check's JSON: null where the range does not hold that depth.
+std::string millimetres(const nlohmann::json& value) {
+  return value.is_number() ? fmt::format("{:.3g} mm", value.get<double>()) : "n/a";
+}
+
 int command_demo(const Settings& settings) {
   auto log = logger("app");
   log->info("the emulated kiosk (camera, tracker, renderer) is not built yet; "
@@ -74,11 +79,11 @@ int command_demo(const Settings& settings) {
             checks["projection"]["max_error_px"].get<double>(),
             checks["projection"]["points"].get<int>(),
             checks["projection"]["row_down"].get<bool>());
-  log->info("depth buffer <-> camera Z: max relative error {:.2e}; one {}-bit step is {} mm "
-            "at 1 m and {} mm mid-range",
+  log->info("depth buffer <-> camera Z: max relative error {:.2e}; one {}-bit step is {} "
+            "at 1 m and {} mid-range",
             checks["depth"]["max_relative_error"].get<double>(),
-            checks["depth"]["depth_bits"].get<int>(), checks["depth"]["step_mm_at_1m"].dump(),
-            checks["depth"]["step_mm_at_mid"].dump());
+            checks["depth"]["depth_bits"].get<int>(), millimetres(checks["depth"]["step_mm_at_1m"]),
+            millimetres(checks["depth"]["step_mm_at_mid"]));
   log->info("state store round trip: {}", checks["state_store"]["ok"].get<bool>() ? "ok" : "FAILED");
   const bool ok = report->at("ok").get<bool>();
   (ok ? log->info("self-check passed") : log->error("self-check FAILED"));
