@@ -27,6 +27,7 @@ if(ARKIOSK_BUILD_TESTS)
 endif()
 
 # Modules, in dependency order (see docs/architecture.md).
+add_subdirectory(firmware)
 add_subdirectory(host/core)
 add_subdirectory(host/app)
 

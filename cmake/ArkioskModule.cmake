@@ -7,17 +7,20 @@
 #                  [PRIVATE_LIBS <third-party targets used inside>])
 #
 # Creates the target arkiosk_<name> (alias arkiosk::<name>) whose public headers live
-# in <dir>/include/arkiosk/<name>/. KIND says where the module sits in the house.
+# in <dir>/include/arkiosk/<name>/; without SOURCES it is header-only (INTERFACE).
+# KIND says where the module sits in the house.
 
 # Which kinds a kind may depend on, down the table of the design guide.
+set(_arkiosk_may_use_protocol "")
+set(_arkiosk_may_use_firmware "protocol")
 set(_arkiosk_may_use_core     "")
-set(_arkiosk_may_use_driver   "core")
+set(_arkiosk_may_use_driver   "core;protocol")
 set(_arkiosk_may_use_calib    "core")
 set(_arkiosk_may_use_world    "core")
 set(_arkiosk_may_use_render   "core;world")
 set(_arkiosk_may_use_physics  "core;world")
 set(_arkiosk_may_use_app      "core;driver;calib;world;render;physics")
-set(_arkiosk_may_use_hil      "core;driver;calib;world;render;physics;app")
+set(_arkiosk_may_use_hil      "protocol;firmware;core;driver;calib;world;render;physics;app")
 
 set_property(GLOBAL PROPERTY ARKIOSK_MODULES "")
 set_property(GLOBAL PROPERTY ARKIOSK_MODULE_EDGES "")
@@ -44,13 +47,19 @@ function(arkiosk_module name)
     endif()
   endforeach()
 
-  add_library(arkiosk_${name} ${M_SOURCES})
-  add_library(arkiosk::${name} ALIAS arkiosk_${name})
-  target_include_directories(arkiosk_${name} PUBLIC "${include_dir}")
   list(TRANSFORM M_MODULES PREPEND "arkiosk::" OUTPUT_VARIABLE module_targets)
-  target_link_libraries(arkiosk_${name}
-    PUBLIC ${module_targets} ${M_PUBLIC_LIBS}
-    PRIVATE ${M_PRIVATE_LIBS} arkiosk_project_options)
+  if(M_SOURCES)
+    add_library(arkiosk_${name} ${M_SOURCES})
+    target_include_directories(arkiosk_${name} PUBLIC "${include_dir}")
+    target_link_libraries(arkiosk_${name}
+      PUBLIC ${module_targets} ${M_PUBLIC_LIBS}
+      PRIVATE ${M_PRIVATE_LIBS} arkiosk_project_options)
+  else()
+    add_library(arkiosk_${name} INTERFACE)
+    target_include_directories(arkiosk_${name} INTERFACE "${include_dir}")
+    target_link_libraries(arkiosk_${name} INTERFACE ${module_targets} ${M_PUBLIC_LIBS})
+  endif()
+  add_library(arkiosk::${name} ALIAS arkiosk_${name})
 
   set_property(GLOBAL PROPERTY ARKIOSK_KIND_${name} "${M_KIND}")
   set_property(GLOBAL APPEND PROPERTY ARKIOSK_MODULES "${name}")

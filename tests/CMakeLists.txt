@@ -44,3 +44,12 @@ add_test(NAME cmake_missing_dependency
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/cmake/missing_dependency_test.sh"
           "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/missing-dependency")
 set_tests_properties(cmake_missing_dependency PROPERTIES TIMEOUT 300)
+
+# The tracker firmware: the core on the host, and the Cortex-M0+ image.
+arkiosk_unit_test(firmware_tracker_core_test SOURCES firmware/tracker_core_test.cpp
+  LIBS arkiosk::firmware)
+if(ARKIOSK_WITH_MCU_FIRMWARE)
+  add_test(NAME firmware_m0plus_image
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/firmware/m0plus_image_test.sh"
+            "${ARKIOSK_MCU_FIRMWARE_ELF}")
+endif()

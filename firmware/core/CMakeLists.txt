@@ -1,0 +1,3 @@
+arkiosk_module(firmware KIND firmware
+  SOURCES src/tracker.c
+  MODULES protocol)

@@ -1,0 +1,1 @@
+arkiosk_module(protocol KIND protocol)
