@@ -53,3 +53,10 @@ if(ARKIOSK_WITH_MCU_FIRMWARE)
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/firmware/m0plus_image_test.sh"
             "${ARKIOSK_MCU_FIRMWARE_ELF}")
 endif()
+
+# The tracker driver's pure parts: the report parser (against the firmware's packer),
+# clock mapping and the pose history.
+arkiosk_unit_test(drivers_tracker_report_test SOURCES drivers/tracker_report_test.cpp
+  LIBS arkiosk::tracker arkiosk::firmware)
+arkiosk_unit_test(drivers_tracker_timing_test SOURCES drivers/tracker_timing_test.cpp
+  LIBS arkiosk::tracker)
