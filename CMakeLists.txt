@@ -31,6 +31,7 @@ add_subdirectory(firmware)
 add_subdirectory(host/core)
 add_subdirectory(drivers)
 add_subdirectory(host/app)
+add_subdirectory(hil)
 
 if(ARKIOSK_BUILD_TESTS)
   add_subdirectory(tests)

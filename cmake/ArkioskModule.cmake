@@ -12,7 +12,7 @@
 
 # Which kinds a kind may depend on, down the table of the design guide.
 set(_arkiosk_may_use_protocol "")
-set(_arkiosk_may_use_firmware "protocol")
+set(_arkiosk_may_use_firmware "protocol;firmware")
 set(_arkiosk_may_use_core     "")
 set(_arkiosk_may_use_driver   "core;protocol")
 set(_arkiosk_may_use_calib    "core")

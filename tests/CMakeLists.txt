@@ -60,3 +60,15 @@ arkiosk_unit_test(drivers_tracker_report_test SOURCES drivers/tracker_report_tes
   LIBS arkiosk::tracker arkiosk::firmware)
 arkiosk_unit_test(drivers_tracker_timing_test SOURCES drivers/tracker_timing_test.cpp
   LIBS arkiosk::tracker)
+
+# Hardware in the loop: the real hidapi + libudev against the emulated tracker. The
+# whole binary runs under umockdev's preload, so it is one ctest entry.
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+  add_executable(hil_tracker_test hil/tracker_hil_test.cpp)
+  target_link_libraries(hil_tracker_test PRIVATE arkiosk::hil arkiosk::tracker
+                        GTest::gtest_main arkiosk_project_options)
+  add_test(NAME hil_tracker COMMAND umockdev-wrapper $<TARGET_FILE:hil_tracker_test>)
+  # The sanitizer runtimes must come first among preloads; umockdev's joins them.
+  set_tests_properties(hil_tracker PROPERTIES TIMEOUT 180
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0;TSAN_OPTIONS=verify_interceptor_link_order=0")
+endif()

@@ -1,6 +1,16 @@
+# The tracker driver. Its pure parts (parsers, clock mapping, pose history) always
+# build; the hidapi device code needs ARKIOSK_WITH_HIDAPI.
+set(device_sources "")
+set(device_libs "")
+if(ARKIOSK_WITH_HIDAPI)
+  set(device_sources src/hid_tracker.cpp src/stream.cpp)
+  set(device_libs PkgConfig::HIDAPI)
+endif()
 arkiosk_module(tracker KIND driver
   SOURCES
     src/clock_sync.cpp
     src/pose_history.cpp
     src/report.cpp
-  MODULES core protocol)
+    ${device_sources}
+  MODULES core protocol
+  PRIVATE_LIBS ${device_libs})

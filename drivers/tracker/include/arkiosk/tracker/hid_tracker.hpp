@@ -1,0 +1,52 @@
+#pragma once
+// The USB HID tracker through hidapi (hidraw backend): enumeration by VID/PID and
+// serial, open with the GET_INFO handshake, feature requests, and raw report reads.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "arkiosk/core/error.hpp"
+#include "arkiosk/tracker/report.hpp"
+
+typedef struct hid_device_ hid_device;  // hidapi's handle, kept out of this header
+
+namespace arkiosk::tracker {
+
+struct TrackerDescriptor {
+  std::string path;     // /dev/hidrawN
+  std::string serial;
+  std::string product;
+};
+
+// Every attached tracker (VID 0x1209, PID 0x000A).
+Result<std::vector<TrackerDescriptor>> list_trackers();
+
+class HidTracker {
+ public:
+  // Opens the tracker with this serial, or the only one when serial is empty (several
+  // attached and no serial is an error that lists them). Then reads INFO and refuses
+  // a protocol version other than ours.
+  static Result<std::unique_ptr<HidTracker>> open(std::string_view serial = {});
+  ~HidTracker();
+  HidTracker(const HidTracker&) = delete;
+  HidTracker& operator=(const HidTracker&) = delete;
+
+  const DeviceInfo& info() const { return info_; }
+  const std::string& path() const { return path_; }
+
+  Status set_rate(unsigned rate_hz);
+
+  // One input report, or empty after timeout_ms; an error when the device is gone.
+  Result<std::optional<std::vector<std::uint8_t>>> read(int timeout_ms);
+
+ private:
+  HidTracker(hid_device* device, std::string path) : device_(device), path_(std::move(path)) {}
+  hid_device* device_;
+  std::string path_;
+  DeviceInfo info_;
+};
+
+}  // namespace arkiosk::tracker

@@ -1,0 +1,71 @@
+#pragma once
+// The tracker's reader thread: opens the device (with the handshake), reads every
+// report, stamps it on CLOCK_MONOTONIC at read time, maps device time to host time,
+// and fills one pose history per receiver. Gaps, malformed reports and disconnects are
+// counted, never fatal: an unplugged tracker is retried with backoff, and its
+// histories are cleared so no stale pose is ever served as fresh.
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "arkiosk/tracker/clock_sync.hpp"
+#include "arkiosk/tracker/pose_history.hpp"
+#include "arkiosk/tracker/report.hpp"
+
+namespace arkiosk::tracker {
+
+struct StreamOptions {
+  std::string serial;                             // empty: the only tracker attached
+  unsigned rate_hz = 1000;
+  std::chrono::milliseconds first_retry{20};      // backoff after a failed open, doubling
+  std::chrono::milliseconds longest_retry{200};   // so a replug is found within this
+};
+
+struct StreamStats {
+  bool connected = false;
+  std::string status;                 // what happened last, for people
+  std::uint64_t reports = 0;          // accepted reports
+  std::uint64_t lost = 0;             // sequence gaps: reports that never arrived
+  std::array<std::uint64_t, std::size_t(ReportFault::count_)> faults{};  // rejected, by kind
+  std::uint64_t read_timeouts = 0;    // reads that found nothing within 50 ms
+  std::uint64_t connects = 0;
+  std::uint64_t disconnects = 0;
+  std::string disconnect_reason;      // why the last connection ended
+  std::optional<DeviceInfo> device;
+};
+
+class TrackerStream {
+ public:
+  // Called on the reader thread for each accepted report with its host time; keep it
+  // short (a recorder appends to a buffer).
+  using Listener = std::function<void(const PoseReport& report, TimeNs t_ns, TimeNs read_ns)>;
+
+  explicit TrackerStream(StreamOptions options, Listener listener = {});
+  ~TrackerStream();  // stops the thread
+  TrackerStream(const TrackerStream&) = delete;
+  TrackerStream& operator=(const TrackerStream&) = delete;
+
+  const PoseHistory& history(Receiver r) const { return histories_[std::size_t(r)]; }
+  bool pointer_button() const { return pointer_button_; }
+  StreamStats stats() const;
+
+ private:
+  void run();
+  void set_status(bool connected, std::string status);
+
+  StreamOptions options_;
+  Listener listener_;
+  std::array<PoseHistory, kReceiverCount> histories_;
+  std::atomic<bool> pointer_button_{false};
+  std::atomic<bool> stopping_{false};
+  mutable std::mutex stats_mutex_;
+  StreamStats stats_;
+  std::thread thread_;
+};
+
+}  // namespace arkiosk::tracker

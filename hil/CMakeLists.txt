@@ -1,0 +1,4 @@
+# Emulated devices for hardware-in-the-loop tests and the demo.
+if(ARKIOSK_WITH_UMOCKDEV)
+  add_subdirectory(tracker)
+endif()

@@ -1,0 +1,246 @@
+// Hardware in the loop without the hardware: the real hidapi and libudev against the
+// emulated tracker (the real firmware core behind umockdev). Run under umockdev-wrapper.
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "arkiosk/hil/tracker_emulator.hpp"
+#include "arkiosk/tracker/hid_tracker.hpp"
+#include "arkiosk/tracker/stream.hpp"
+
+namespace arkiosk {
+namespace {
+
+using namespace std::chrono_literals;
+using tracker::Receiver;
+
+// A scripted motion, in metres and radians: the camera circles, the object stands
+// still, the pointer pivots about a fixed tip point 15 cm from its receiver.
+struct Truth {
+  Transform camera, object, pointer;
+};
+
+const Vec3 kPivot(0.10, 0.05, 0.80);
+const Vec3 kTipOffset(0.0, 0.0, 0.15);  // in the pointer receiver's frame
+
+Truth truth_at(double t) {
+  Truth out;
+  const double a = 0.5 * t;
+  out.camera = make_transform(Quat(Eigen::AngleAxisd(a, Vec3::UnitY())),
+                              Vec3(0.5 * std::cos(a), 0.3, 0.5 * std::sin(a)));
+  out.object = make_transform(Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ())), Vec3(0.2, 0.0, 1.0));
+  const Quat r = Quat(Eigen::AngleAxisd(0.5 * std::sin(2.0 * t), Vec3::UnitX())) *
+                 Quat(Eigen::AngleAxisd(0.5 * std::cos(1.3 * t), Vec3::UnitY()));
+  out.pointer = make_transform(r, kPivot - r * kTipOffset);  // the tip stays on the pivot
+  return out;
+}
+
+akt_receiver_sample to_wire(const Transform& T) {
+  akt_receiver_sample s{};
+  for (int axis = 0; axis < 3; ++axis)
+    s.position[axis] = static_cast<std::int32_t>(std::lround(T.translation()[axis] / 1e-5));
+  Quat q(T.linear());
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double c[4] = {q.w(), q.x(), q.y(), q.z()};
+  for (int i = 0; i < 4; ++i) s.quat[i] = static_cast<std::int16_t>(std::lround(c[i] * 16384));
+  s.valid = true;
+  return s;
+}
+
+void scripted_motion(double t, akt_receiver_sample* samples, std::uint8_t* buttons) {
+  const Truth truth = truth_at(t);
+  samples[0] = to_wire(truth.camera);
+  samples[1] = to_wire(truth.object);
+  samples[2] = to_wire(truth.pointer);
+  *buttons = std::fmod(t, 1.0) < 0.5 ? AKT_BUTTON_POINTER : 0;
+}
+
+std::unique_ptr<hil::TrackerEmulator> start_emulator(hil::EmulatorOptions options = {}) {
+  auto emulator = hil::TrackerEmulator::start(scripted_motion, std::move(options));
+  EXPECT_TRUE(emulator) << emulator.error().message;
+  return emulator ? std::move(*emulator) : nullptr;
+}
+
+tracker::StreamOptions at_1khz() {
+  tracker::StreamOptions options;
+  options.rate_hz = 1000;
+  return options;
+}
+
+template <class Predicate>
+bool wait_for(Predicate done, std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
+}
+
+TEST(TrackerHil, EnumeratesAndHandshakesThroughTheRealHidapi) {
+  hil::EmulatorOptions options;
+  options.serial = "AKT-HIL-0000007";
+  auto emulator = start_emulator(options);
+  ASSERT_TRUE(emulator);
+  const auto found = tracker::list_trackers();
+  ASSERT_TRUE(found) << found.error().message;
+  ASSERT_EQ(found->size(), 1u);
+  EXPECT_EQ(found->front().serial, "AKT-HIL-0000007");
+  EXPECT_EQ(found->front().product, "arkiosk 6D tracker");
+  EXPECT_EQ(found->front().path, "/dev/hidraw0");
+
+  auto device = tracker::HidTracker::open("AKT-HIL-0000007");
+  ASSERT_TRUE(device) << device.error().message;
+  EXPECT_EQ((*device)->info().serial, "AKT-HIL-0000007");
+  EXPECT_EQ((*device)->info().protocol_version, AKT_PROTOCOL_VERSION);
+  ASSERT_TRUE((*device)->set_rate(250));
+  const auto refused = (*device)->set_rate(5000);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("outside what AKT-HIL-0000007 supports"),
+            std::string::npos);
+  const auto absent = tracker::HidTracker::open("NO-SUCH-SERIAL");
+  ASSERT_FALSE(absent);
+  EXPECT_NE(absent.error().message.find("attached: AKT-HIL-0000007 at /dev/hidraw0"),
+            std::string::npos)
+      << absent.error().message;
+}
+
+TEST(TrackerHil, AWrongProtocolVersionIsRefusedNamingBothVersions) {
+  hil::EmulatorOptions options;
+  options.protocol_version = 7;
+  auto emulator = start_emulator(options);
+  ASSERT_TRUE(emulator);
+  const auto device = tracker::HidTracker::open();
+  ASSERT_FALSE(device);
+  EXPECT_EQ(device.error().code, Errc::version);
+  EXPECT_NE(device.error().message.find("speaks protocol version 7; this arkiosk speaks version 1"),
+            std::string::npos)
+      << device.error().message;
+}
+
+TEST(TrackerHil, StreamsAt1kHzForFiveSecondsWithNoLossAndExactPoses) {
+  // Room for 1 s of reports in the emulated kernel queue: the emulation's own socket
+  // path stalls for up to ~150 ms at times on these VMs (see EmulatorOptions).
+  hil::EmulatorOptions options;
+  options.queue_reports = 1000;
+  auto emulator = start_emulator(options);
+  ASSERT_TRUE(emulator);
+  std::mutex mutex;
+  std::vector<tracker::PoseReport> received;
+  received.reserve(8000);
+  tracker::TrackerStream stream(at_1khz(),
+                                [&](const tracker::PoseReport& r, TimeNs, TimeNs) {
+                                  const std::lock_guard lock(mutex);
+                                  received.push_back(r);
+                                });
+  ASSERT_TRUE(wait_for([&] { return stream.stats().reports > 0; }, 2000ms))
+      << stream.stats().status;
+  const auto first = stream.stats().reports;
+  std::this_thread::sleep_for(5s);
+  const auto stats = stream.stats();
+  const auto emulated = emulator->counters();
+  const std::uint64_t in_five_seconds = stats.reports - first;
+  std::printf("5 s at 1 kHz: %llu reports, %llu lost, %llu overflowed in the emulated kernel "
+              "queue, %llu slots missed by the emulated firmware; latency p50 %.3f ms p99 "
+              "%.3f ms\n",
+              (unsigned long long)in_five_seconds, (unsigned long long)stats.lost,
+              (unsigned long long)emulated.overflowed, (unsigned long long)emulated.missed_slots,
+              stream.history(Receiver::pointer).stats().latency_p50_ms,
+              stream.history(Receiver::pointer).stats().latency_p99_ms);
+  EXPECT_GE(in_five_seconds, 4950u);
+  EXPECT_LE(in_five_seconds, 5050u);
+  EXPECT_EQ(stats.lost, 0u);
+  EXPECT_EQ(emulated.overflowed, 0u);
+  for (auto f : stats.faults) EXPECT_EQ(f, 0u);
+
+  // Every pose matches the script at its device time within the wire's resolution:
+  // half a 10 um count per axis, and the rounding of a Q14 quaternion.
+  const std::lock_guard lock(mutex);
+  double worst_position = 0, worst_angle = 0;
+  for (const auto& r : received) {
+    const Truth truth = truth_at(r.device_time_us * 1e-6);
+    const Transform* expected[3] = {&truth.camera, &truth.object, &truth.pointer};
+    for (int i = 0; i < 3; ++i) {
+      const Transform& got = r.receivers[i].T_tracker_receiver;
+      ASSERT_TRUE(r.receivers[i].valid);
+      worst_position = std::max(
+          worst_position, (got.translation() - expected[i]->translation()).cwiseAbs().maxCoeff());
+      worst_angle = std::max(worst_angle,
+                             angle_between(Quat(got.linear()), Quat(expected[i]->linear())));
+    }
+    EXPECT_EQ(r.pointer_button, std::fmod(r.device_time_us * 1e-6, 1.0) < 0.5);
+  }
+  std::printf("worst pose error over %zu reports: %.2f um, %.2e rad\n", received.size(),
+              worst_position * 1e6, worst_angle);
+  EXPECT_LE(worst_position, 5.0e-6 + 1e-12);
+  EXPECT_LT(worst_angle, 1.5e-4);
+}
+
+TEST(TrackerHil, UnplugIsNoticedAndStreamingResumesAfterReplugWithNoStalePose) {
+  auto emulator = start_emulator();
+  ASSERT_TRUE(emulator);
+  tracker::TrackerStream stream(at_1khz());
+  ASSERT_TRUE(wait_for([&] { return stream.stats().reports > 200; }, 3000ms));
+
+  emulator->unplug();
+  const auto unplugged_at = std::chrono::steady_clock::now();
+  ASSERT_TRUE(wait_for([&] { return !stream.stats().connected; }, 500ms))
+      << "the unplug was not noticed";
+  const auto noticed_ms = std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - unplugged_at)
+                              .count();
+  EXPECT_EQ(stream.stats().disconnects, 1u);
+  EXPECT_NE(stream.stats().disconnect_reason.find("stopped answering: No such device"),
+            std::string::npos)
+      << stream.stats().disconnect_reason;
+  // Nothing from before the unplug is served as fresh.
+  for (auto r : {Receiver::camera, Receiver::object, Receiver::pointer})
+    EXPECT_FALSE(stream.history(r).latest(monotonic_ns(), 1'000'000'000));
+
+  std::this_thread::sleep_for(700ms);  // long enough for the retry backoff to grow
+  const auto before = stream.stats().reports;
+  const TimeNs replugged_ns = monotonic_ns();
+  emulator->replug();
+  const auto replugged_at = std::chrono::steady_clock::now();
+  ASSERT_TRUE(wait_for([&] { return stream.stats().reports > before; }, 2000ms))
+      << stream.stats().status;
+  const auto resumed_ms = std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - replugged_at)
+                              .count();
+  std::printf("unplug noticed after %.1f ms; streaming resumed %.1f ms after replug\n",
+              noticed_ms, resumed_ms);
+  EXPECT_LT(resumed_ms, 500.0);
+  EXPECT_EQ(stream.stats().connects, 2u);
+  const auto newest = stream.history(Receiver::pointer).latest(monotonic_ns(), 1'000'000'000);
+  ASSERT_TRUE(newest);
+  EXPECT_GE(newest->received_ns, replugged_ns);  // it is a pose from after the replug
+}
+
+TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn) {
+  auto emulator = start_emulator();
+  ASSERT_TRUE(emulator);
+  tracker::TrackerStream stream(at_1khz());
+  ASSERT_TRUE(wait_for([&] { return stream.stats().reports > 100; }, 3000ms));
+  emulator->corrupt_next(10);
+  emulator->truncate_next(5);
+  emulator->drop_next(7);
+  std::this_thread::sleep_for(300ms);
+  const auto before = stream.stats().reports;
+  std::this_thread::sleep_for(100ms);
+  const auto stats = stream.stats();
+  EXPECT_EQ(stats.faults[std::size_t(tracker::ReportFault::crc)], 10u);
+  EXPECT_EQ(stats.faults[std::size_t(tracker::ReportFault::length)], 5u);
+  // Dropped reports show as a gap in the sequence; corrupted and truncated ones were
+  // rejected, so they leave gaps too: 7 + 10 + 5.
+  EXPECT_EQ(stats.lost, 22u);
+  EXPECT_GT(stats.reports, before + 50) << "streaming stopped after the faults";
+  EXPECT_TRUE(stats.connected);
+}
+
+}  // namespace
+}  // namespace arkiosk
