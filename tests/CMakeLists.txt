@@ -70,5 +70,5 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME hil_tracker COMMAND umockdev-wrapper $<TARGET_FILE:hil_tracker_test>)
   # The sanitizer runtimes must come first among preloads; umockdev's joins them.
   set_tests_properties(hil_tracker PROPERTIES TIMEOUT 180
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0;TSAN_OPTIONS=verify_interceptor_link_order=0")
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()

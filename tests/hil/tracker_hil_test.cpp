@@ -222,7 +222,9 @@ TEST(TrackerHil, UnplugIsNoticedAndStreamingResumesAfterReplugWithNoStalePose) {
 }
 
 TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn) {
-  auto emulator = start_emulator();
+  hil::EmulatorOptions options;
+  options.queue_reports = 1000;  // keep emulator stalls out of the count (EmulatorOptions)
+  auto emulator = start_emulator(options);
   ASSERT_TRUE(emulator);
   tracker::TrackerStream stream(at_1khz());
   ASSERT_TRUE(wait_for([&] { return stream.stats().reports > 100; }, 3000ms));
@@ -237,7 +239,7 @@ TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn
   EXPECT_EQ(stats.faults[std::size_t(tracker::ReportFault::length)], 5u);
   // Dropped reports show as a gap in the sequence; corrupted and truncated ones were
   // rejected, so they leave gaps too: 7 + 10 + 5.
-  EXPECT_EQ(stats.lost, 22u);
+  EXPECT_EQ(stats.lost, 22u + emulator->counters().overflowed);
   EXPECT_GT(stats.reports, before + 50) << "streaming stopped after the faults";
   EXPECT_TRUE(stats.connected);
 }
