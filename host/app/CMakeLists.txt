@@ -3,7 +3,8 @@ arkiosk_module(app KIND app
     src/cli.cpp
     src/self_check.cpp
     src/settings.cpp
-  MODULES core
+    src/tracker_commands.cpp
+  MODULES core tracker
   PRIVATE_LIBS CLI11::CLI11)
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
 

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/tracker/hid_tracker.hpp"
 #include "arkiosk/tracker/stream.hpp"
@@ -19,49 +20,12 @@ namespace {
 using namespace std::chrono_literals;
 using tracker::Receiver;
 
-// A scripted motion, in metres and radians: the camera circles, the object stands
-// still, the pointer pivots about a fixed tip point 15 cm from its receiver.
-struct Truth {
-  Transform camera, object, pointer;
-};
-
-const Vec3 kPivot(0.10, 0.05, 0.80);
-const Vec3 kTipOffset(0.0, 0.0, 0.15);  // in the pointer receiver's frame
-
-Truth truth_at(double t) {
-  Truth out;
-  const double a = 0.5 * t;
-  out.camera = make_transform(Quat(Eigen::AngleAxisd(a, Vec3::UnitY())),
-                              Vec3(0.5 * std::cos(a), 0.3, 0.5 * std::sin(a)));
-  out.object = make_transform(Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ())), Vec3(0.2, 0.0, 1.0));
-  const Quat r = Quat(Eigen::AngleAxisd(0.5 * std::sin(2.0 * t), Vec3::UnitX())) *
-                 Quat(Eigen::AngleAxisd(0.5 * std::cos(1.3 * t), Vec3::UnitY()));
-  out.pointer = make_transform(r, kPivot - r * kTipOffset);  // the tip stays on the pivot
-  return out;
-}
-
-akt_receiver_sample to_wire(const Transform& T) {
-  akt_receiver_sample s{};
-  for (int axis = 0; axis < 3; ++axis)
-    s.position[axis] = static_cast<std::int32_t>(std::lround(T.translation()[axis] / 1e-5));
-  Quat q(T.linear());
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const double c[4] = {q.w(), q.x(), q.y(), q.z()};
-  for (int i = 0; i < 4; ++i) s.quat[i] = static_cast<std::int16_t>(std::lround(c[i] * 16384));
-  s.valid = true;
-  return s;
-}
-
-void scripted_motion(double t, akt_receiver_sample* samples, std::uint8_t* buttons) {
-  const Truth truth = truth_at(t);
-  samples[0] = to_wire(truth.camera);
-  samples[1] = to_wire(truth.object);
-  samples[2] = to_wire(truth.pointer);
-  *buttons = std::fmod(t, 1.0) < 0.5 ? AKT_BUTTON_POINTER : 0;
-}
+// The scripted motion: hil::pivot_demo (the camera circles, the object stands
+// still, the pointer pivots about a fixed tip point), at device time t.
+hil::ReceiverPoses truth_at(double t) { return hil::pivot_demo(t); }
 
 std::unique_ptr<hil::TrackerEmulator> start_emulator(hil::EmulatorOptions options = {}) {
-  auto emulator = hil::TrackerEmulator::start(scripted_motion, std::move(options));
+  auto emulator = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo), std::move(options));
   EXPECT_TRUE(emulator) << emulator.error().message;
   return emulator ? std::move(*emulator) : nullptr;
 }
@@ -163,7 +127,7 @@ TEST(TrackerHil, StreamsAt1kHzForFiveSecondsWithNoLossAndExactPoses) {
   const std::lock_guard lock(mutex);
   double worst_position = 0, worst_angle = 0;
   for (const auto& r : received) {
-    const Truth truth = truth_at(r.device_time_us * 1e-6);
+    const hil::ReceiverPoses truth = truth_at(r.device_time_us * 1e-6);
     const Transform* expected[3] = {&truth.camera, &truth.object, &truth.pointer};
     for (int i = 0; i < 3; ++i) {
       const Transform& got = r.receivers[i].T_tracker_receiver;

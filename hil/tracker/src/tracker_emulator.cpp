@@ -328,7 +328,7 @@ Result<std::unique_ptr<TrackerEmulator>> TrackerEmulator::start(Motion motion,
   impl->motion = std::move(motion);
   impl->options = std::move(options);
   impl->testbed = umockdev_testbed_new();
-  if (!umockdev_in_mock_environment()) {
+  if (impl->options.in_process && !umockdev_in_mock_environment()) {
     g_object_unref(impl->testbed);
     return fail(Errc::device,
                 "the emulated tracker needs umockdev's preload: run this program as "

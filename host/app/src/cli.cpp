@@ -9,6 +9,7 @@
 
 #include "arkiosk/app/self_check.hpp"
 #include "arkiosk/app/settings.hpp"
+#include "arkiosk/app/tracker_commands.hpp"
 #include "arkiosk/core/log.hpp"
 
 namespace arkiosk::app {
@@ -58,8 +59,8 @@ std::string millimetres(const nlohmann::json& value) {
 
 int command_demo(const Settings& settings) {
   auto log = logger("app");
-  log->info("the emulated kiosk (camera, tracker, renderer) is not built yet; "
-            "running the core self-check instead");
+  log->info("the emulated kiosk's camera and renderer are not built yet; running the core "
+            "self-check and streaming the tracker");
   char scratch_template[] = "/tmp/arkiosk-demo-XXXXXX";
   const char* scratch = ::mkdtemp(scratch_template);
   if (scratch == nullptr) {
@@ -85,6 +86,15 @@ int command_demo(const Settings& settings) {
             checks["depth"]["depth_bits"].get<int>(), millimetres(checks["depth"]["step_mm_at_1m"]),
             millimetres(checks["depth"]["step_mm_at_mid"]));
   log->info("state store round trip: {}", checks["state_store"]["ok"].get<bool>() ? "ok" : "FAILED");
+  const auto& tracker = checks["tracker"];
+  if (tracker.contains("skipped")) {
+    log->info("tracker: {}", tracker["skipped"].get<std::string>());
+  } else {
+    log->info("tracker {}: {} reports in {} s ({:.1f} Hz), {} lost, {} rejected",
+              tracker.value("serial", "?"), tracker["reports"].get<std::uint64_t>(),
+              tracker["seconds"].get<double>(), tracker["rate_hz"].get<double>(),
+              tracker["lost"].get<std::uint64_t>(), tracker["rejected"].get<std::uint64_t>());
+  }
   const bool ok = report->at("ok").get<bool>();
   (ok ? log->info("self-check passed") : log->error("self-check FAILED"));
   return ok ? kOk : kFailed;
@@ -132,14 +142,23 @@ int run_cli(int argc, char** argv) {
                });
   }
 
-  auto* tracker = app.add_subcommand("tracker", "the 6D tracker: list, record");
+  auto* tracker = app.add_subcommand("tracker", "the 6D tracker: list, info, stream, record");
   tracker->require_subcommand(1);
-  for (const char* verb : {"list", "record"}) {
-    set_action(tracker->add_subcommand(verb, std::string("tracker: ") + verb),
-               [verb](const Settings&) {
-                 return not_yet(std::string("tracker ") + verb, "the tracker driver (issue #3)");
-               });
-  }
+  std::string tracker_serial;
+  set_action(tracker->add_subcommand("list", "list attached trackers (JSON)"),
+             [](const Settings&) { return tracker_list(); });
+  auto* info = tracker->add_subcommand("info", "open a tracker, do the handshake, print INFO");
+  info->add_option("--serial", tracker_serial, "which tracker, when several are attached");
+  set_action(info, [&tracker_serial](const Settings&) { return tracker_info(tracker_serial); });
+  StreamRequest stream_request;
+  auto* stream = tracker->add_subcommand("stream", "stream poses and print statistics");
+  stream->add_option("--serial", stream_request.serial, "which tracker");
+  stream->add_option("--seconds", stream_request.seconds, "how long")->check(CLI::Range(0.1, 86400.0));
+  stream->add_option("--rate", stream_request.rate_hz, "report rate, Hz")->check(CLI::Range(1, 1000));
+  stream->add_flag("--json", stream_request.json_samples, "one JSON line per report, then the statistics");
+  set_action(stream, [&stream_request](const Settings&) { return tracker_stream(stream_request); });
+  set_action(tracker->add_subcommand("record", "record a stream to a file"),
+             [](const Settings&) { return not_yet("tracker record", "recording (issue #3, next)"); });
 
   auto* render = app.add_subcommand("render", "render a still of a scene to a file");
   render->require_subcommand(1);

@@ -3,11 +3,14 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <thread>
 
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/depth.hpp"
 #include "arkiosk/core/gl_projection.hpp"
 #include "arkiosk/core/state_store.hpp"
+#include "arkiosk/tracker/hid_tracker.hpp"
+#include "arkiosk/tracker/stream.hpp"
 
 namespace arkiosk::app {
 namespace {
@@ -82,6 +85,34 @@ nlohmann::json check_state_store(const std::filesystem::path& dir) {
   return {{"path", store->path_of("self-check").string()}, {"ok", loaded->data == doc.data}};
 }
 
+// Streams the attached tracker (the emulated one under scripts/demo) for two seconds.
+nlohmann::json check_tracker() {
+  auto found = tracker::list_trackers();
+  if (!found) return {{"ok", false}, {"error", found.error().message}};
+  if (found->empty()) {
+    return {{"ok", true},
+            {"skipped", "no tracker attached (scripts/demo runs arkiosk under arkiosk-emulate)"}};
+  }
+  tracker::StreamOptions options;
+  tracker::TrackerStream stream(options);
+  const double seconds = 2.0;
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  const auto s = stream.stats();
+  std::uint64_t rejected = 0;
+  for (auto f : s.faults) rejected += f;
+  const auto pointer = stream.history(tracker::Receiver::pointer).stats();
+  return {{"serial", s.device ? s.device->serial : std::string()},
+          {"seconds", seconds},
+          {"reports", s.reports},
+          {"rate_hz", pointer.rate_hz},
+          {"lost", s.lost},
+          {"rejected", rejected},
+          {"latency_ms_p50", pointer.latency_p50_ms},
+          {"latency_ms_p99", pointer.latency_p99_ms},
+          {"status", s.status},
+          {"ok", s.reports > 0 && rejected == 0}};
+}
+
 }  // namespace
 
 Result<nlohmann::json> run_self_check(const Settings& settings,
@@ -97,7 +128,8 @@ Result<nlohmann::json> run_self_check(const Settings& settings,
   if (!bits) return tl::unexpected(bits.error());
   nlohmann::json checks = {{"projection", check_projection(*camera, *projection, clip)},
                            {"depth", check_depth(clip, *bits)},
-                           {"state_store", check_state_store(scratch_dir)}};
+                           {"state_store", check_state_store(scratch_dir)},
+                           {"tracker", check_tracker()}};
   bool ok = true;
   for (const auto& [name, check] : checks.items()) ok = ok && check.at("ok").get<bool>();
   const auto& k = camera->intrinsics();

@@ -3,8 +3,11 @@
 // presented through umockdev as a USB HID device, so that the REAL hidapi and libudev
 // enumerate it, open /dev/hidraw0, exchange feature reports and read input reports.
 //
-// The process must run under umockdev's preload (`umockdev-wrapper PROGRAM`, or
-// LD_PRELOAD=libumockdev-preload.so.0). See ../shared/notes/hil-umockdev.md for the
+// Two ways to use it. In-process (tests): the process runs under umockdev's preload
+// (`umockdev-wrapper PROGRAM`) and talks to its own emulator. Serving another process
+// (`arkiosk-emulate -- arkiosk ...`): this process has no preload and the client runs
+// with LD_PRELOAD=libumockdev-preload.so.0 and UMOCKDEV_DIR=root_dir(). See
+// ../shared/notes/hil-umockdev.md for the
 // facts this rests on: the node is a FIFO (poll() is not intercepted), a read with
 // nothing queued is held and completed later, and the queue empties on open.
 #include <cstdint>
@@ -32,6 +35,8 @@ struct EmulatorOptions {
   // these tests run on, even with the CPUs idle, so a test of the driver's throughput
   // raises this to keep emulator stalls apart from driver losses.
   std::size_t queue_reports = 64;
+  // In-process use needs this process under umockdev's preload; start() checks it.
+  bool in_process = true;
 };
 
 struct EmulatorCounters {

@@ -1,7 +1,8 @@
 #pragma once
-// The core self-check that `arkiosk demo` runs until the emulated kiosk exists:
-// it proves on this machine that the camera model, the GL projection, the depth
-// conversions and the state store agree with each other.
+// What `arkiosk demo` runs until the emulated kiosk exists: it proves on this machine
+// that the camera model, the GL projection, the depth conversions and the state store
+// agree with each other, and streams the tracker when one is attached (under
+// scripts/demo, the emulated one).
 #include <filesystem>
 
 #include <nlohmann/json.hpp>

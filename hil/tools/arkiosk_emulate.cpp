@@ -1,0 +1,93 @@
+// arkiosk-emulate: serves an emulated tracker to another program, the way the real
+// arkiosk meets it in HIL scenarios and the demo:
+//
+//   arkiosk-emulate [options] -- arkiosk tracker stream --seconds 5
+//
+// The emulator runs here without umockdev's preload; the command runs with it
+// (LD_PRELOAD, UMOCKDEV_DIR), so its real hidapi finds the emulated device.
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "arkiosk/hil/motions.hpp"
+#include "arkiosk/hil/tracker_emulator.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Serve an emulated arkiosk tracker (USB HID through umockdev) to COMMAND",
+               "arkiosk-emulate"};
+  arkiosk::hil::EmulatorOptions options;
+  options.in_process = false;
+  double unplug_at = -1, replug_at = -1;
+  std::vector<std::string> command;
+  app.add_option("--serial", options.serial, "the tracker's serial number");
+  app.add_option("--rate", options.rate_hz, "initial report rate, Hz")->check(CLI::Range(1, 1000));
+  app.add_option("--protocol-version", options.protocol_version,
+                 "protocol version the tracker claims (to test the handshake)");
+  app.add_option("--drift-ppm", options.drift_ppm, "device clock error, ppm");
+  app.add_option("--queue", options.queue_reports,
+                 "reports the emulated kernel queue holds (the kernel's: 64)")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--unplug-at", unplug_at, "unplug the tracker this many seconds in");
+  app.add_option("--replug-at", replug_at, "plug it back in this many seconds in");
+  app.add_option("command", command, "the program to run against the tracker")->required();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  auto emulator = arkiosk::hil::TrackerEmulator::start(
+      arkiosk::hil::motion_from(arkiosk::hil::pivot_demo), options);
+  if (!emulator) {
+    std::cerr << "arkiosk-emulate: " << emulator.error().message << "\n";
+    return 1;
+  }
+  const std::string root = (*emulator)->root_dir();
+  std::cerr << "arkiosk-emulate: tracker " << options.serial << " at /dev/hidraw0 (testbed "
+            << root << ")\n";
+
+  const pid_t child = ::fork();
+  if (child < 0) {
+    std::perror("arkiosk-emulate: fork");
+    return 1;
+  }
+  if (child == 0) {
+    const char* old = std::getenv("LD_PRELOAD");
+    const std::string preload =
+        std::string("libumockdev-preload.so.0") + (old != nullptr ? std::string(":") + old : "");
+    ::setenv("LD_PRELOAD", preload.c_str(), 1);
+    ::setenv("UMOCKDEV_DIR", root.c_str(), 1);
+    std::vector<char*> args;
+    for (auto& a : command) args.push_back(a.data());
+    args.push_back(nullptr);
+    ::execvp(args[0], args.data());
+    std::perror(("arkiosk-emulate: cannot run " + command[0]).c_str());
+    ::_exit(127);
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  bool unplugged = false, replugged = false;
+  int status = 0;
+  while (::waitpid(child, &status, WNOHANG) == 0) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (unplug_at >= 0 && !unplugged && t >= unplug_at) {
+      (*emulator)->unplug();
+      unplugged = true;
+      std::cerr << "arkiosk-emulate: unplugged at " << t << " s\n";
+    }
+    if (replug_at >= 0 && unplugged && !replugged && t >= replug_at) {
+      (*emulator)->replug();
+      replugged = true;
+      std::cerr << "arkiosk-emulate: replugged at " << t << " s\n";
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}

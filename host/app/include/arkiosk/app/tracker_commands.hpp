@@ -1,0 +1,19 @@
+#pragma once
+// `arkiosk tracker list | info | stream`: the tracker driver from the command line.
+// JSON on stdout, messages on stderr; exit 0 ok, 1 failed.
+#include <string>
+
+namespace arkiosk::app {
+
+int tracker_list();
+int tracker_info(const std::string& serial);
+
+struct StreamRequest {
+  std::string serial;
+  double seconds = 5.0;
+  unsigned rate_hz = 1000;
+  bool json_samples = false;  // one JSON line per report before the summary
+};
+int tracker_stream(const StreamRequest& request);
+
+}  // namespace arkiosk::app

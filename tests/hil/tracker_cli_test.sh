@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The real arkiosk process against the emulated tracker served by arkiosk-emulate:
+# list, info (and a refused protocol version), stream, and unplug/replug mid-stream.
+# usage: tracker_cli_test.sh ARKIOSK ARKIOSK_EMULATE
+set -u
+arkiosk=$1
+emulate=$2
+failures=0
+out=$(mktemp) err=$(mktemp)
+trap 'rm -f "$out" "$err"' EXIT
+
+run() {  # run WANT_EXIT DESCRIPTION -- COMMAND...
+  local want=$1 what=$2
+  shift 3
+  "$@" >"$out" 2>"$err"
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "FAIL: $what: exit $got, expected $want"; tail -5 "$err"; failures=$((failures + 1))
+  else
+    echo "ok: $what"
+  fi
+}
+contains() {  # contains FILE TEXT DESCRIPTION
+  if grep -qF -- "$2" "$1"; then echo "ok: $3"; else
+    echo "FAIL: $3: '$2' not found"; tail -5 "$1"; failures=$((failures + 1)); fi
+}
+
+run 0 "list with no tracker attached" -- "$arkiosk" tracker list
+contains "$out" "[]" "an empty JSON list"
+contains "$err" "no tracker (USB 1209:000a) is attached" "and says so"
+run 1 "info with no tracker attached fails" -- "$arkiosk" tracker info
+contains "$err" "no tracker" "naming what is missing"
+
+run 0 "list finds the emulated tracker" -- "$emulate" --serial AKT-CLI-0000001 -- "$arkiosk" tracker list
+contains "$out" '"serial": "AKT-CLI-0000001"' "with its serial"
+run 0 "info does the handshake" -- "$emulate" -- "$arkiosk" tracker info
+contains "$out" '"protocol_version": 1' "and prints the protocol version"
+run 1 "a tracker with another protocol version is refused" -- "$emulate" --protocol-version 3 -- "$arkiosk" tracker info
+contains "$err" "speaks protocol version 3; this arkiosk speaks version 1" "naming both versions"
+
+run 0 "stream --json for 1 s" -- "$emulate" -- "$arkiosk" tracker stream --seconds 1 --json
+samples=$(grep -c '"type":"sample"' "$out")
+if [ "$samples" -ge 900 ]; then echo "ok: $samples samples in 1 s"; else
+  echo "FAIL: only $samples samples in 1 s"; failures=$((failures + 1)); fi
+contains "$out" '"type":"stats"' "ends with the statistics"
+
+run 0 "stream survives an unplug and a replug" -- "$emulate" --unplug-at 0.6 --replug-at 1.2 -- "$arkiosk" tracker stream --seconds 2.5
+contains "$out" '"disconnects": 1' "the unplug is counted"
+contains "$out" '"connects": 2' "and the reconnect"
+contains "$err" "stopped answering" "the unplug is reported"
+
+echo "$failures failed"
+[ "$failures" -eq 0 ]
