@@ -3,3 +3,12 @@
 add_executable(core_bench core_bench.cpp bench_main.cpp)
 target_link_libraries(core_bench PRIVATE arkiosk::core benchmark::benchmark opencv_core
                       opencv_calib3d arkiosk_project_options)
+
+add_executable(tracker_bench tracker_bench.cpp bench_main.cpp)
+target_link_libraries(tracker_bench PRIVATE arkiosk::tracker benchmark::benchmark
+                      arkiosk_project_options)
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+  add_executable(tracker_pipeline_bench tracker_pipeline_bench.cpp)
+  target_link_libraries(tracker_pipeline_bench PRIVATE arkiosk::hil arkiosk::tracker
+                        arkiosk_project_options)
+endif()

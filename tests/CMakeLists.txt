@@ -79,3 +79,12 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   set_tests_properties(hil_tracker_cli PROPERTIES TIMEOUT 120
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
+
+# The report descriptor through an independent HID parser (hid-tools, in .venv-tools).
+add_executable(print_report_descriptor hil/print_report_descriptor.c)
+target_link_libraries(print_report_descriptor PRIVATE arkiosk::protocol arkiosk_project_options)
+set(ARKIOSK_TOOLS_PYTHON "${PROJECT_SOURCE_DIR}/.venv-tools/bin/python")
+add_test(NAME protocol_report_descriptor
+  COMMAND bash -c "[ -x \"$0\" ] || { echo \"$0 is missing: run scripts/setup\"; exit 1; }; exec \"$0\" \"$1\" \"$2\""
+          "${ARKIOSK_TOOLS_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/hil/check_report_descriptor.py"
+          $<TARGET_FILE:print_report_descriptor>)

@@ -440,4 +440,9 @@ EmulatorCounters TrackerEmulator::counters() const {
 
 std::string TrackerEmulator::root_dir() const { return impl_->root; }
 
+std::int64_t TrackerEmulator::clock_origin_ns() const {
+  const std::lock_guard lock(impl_->mutex);
+  return impl_->clock.origin_ns;
+}
+
 }  // namespace arkiosk::hil

@@ -69,6 +69,9 @@ class TrackerEmulator {
   void corrupt_next(unsigned n);
 
   EmulatorCounters counters() const;
+  // CLOCK_MONOTONIC ns at which the device's clock read 0 (drift 0): with it a
+  // benchmark turns a report's device time into the true host time of its sample.
+  std::int64_t clock_origin_ns() const;
   std::string root_dir() const;
 
   struct Impl;
