@@ -48,6 +48,20 @@ TEST(ClockSync, FollowsADeviceClockThatRunsSlowAndUnwraps) {
   EXPECT_LT(worst, 200'000.0);
 }
 
+TEST(ClockSync, AHostStallCannotDragTheOffsetUp) {
+  ClockSync sync;
+  TimeNs host = 2'000'000'000;
+  std::uint32_t device = 0;
+  for (int i = 0; i < 1000; ++i, device += 1000) sync.to_host(device, host + TimeNs(device) * 1000);
+  const TimeNs settled = sync.offset_ns();
+  // 80 reports read 80 ms late (a stall), then back to normal.
+  for (int i = 0; i < 80; ++i, device += 1000)
+    sync.to_host(device, host + TimeNs(device) * 1000 + 80'000'000 - i * 1'000'000);
+  // At most 1000 ppm of 80 ms of device time: 80 us.
+  EXPECT_LE(sync.offset_ns() - settled, 80'000);
+  EXPECT_GE(sync.offset_ns() - settled, 0);
+}
+
 Transform pose_at_time(double t) {  // rotation about z at 1 rad/s, moving along x
   return make_transform(Quat(Eigen::AngleAxisd(t, Vec3::UnitZ())), Vec3(0.1 * t, 0, 0));
 }

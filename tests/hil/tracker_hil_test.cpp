@@ -1,5 +1,6 @@
 // Hardware in the loop without the hardware: the real hidapi and libudev against the
 // emulated tracker (the real firmware core behind umockdev). Run under umockdev-wrapper.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -206,6 +207,35 @@ TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn
   EXPECT_EQ(stats.lost, 22u + emulator->counters().overflowed);
   EXPECT_GT(stats.reports, before + 50) << "streaming stopped after the faults";
   EXPECT_TRUE(stats.connected);
+}
+
+TEST(TrackerHil, DeviceTimesMapOntoHostTimeDespiteClockDrift) {
+  // The emulated device's crystal runs 500 ppm fast: 0.5 ms per second of error if the
+  // host trusted the device clock's rate.
+  hil::EmulatorOptions options;
+  options.drift_ppm = 500;
+  options.queue_reports = 1000;
+  auto emulator = start_emulator(options);
+  ASSERT_TRUE(emulator);
+  const std::int64_t origin = emulator->clock_origin_ns();
+  std::mutex mutex;
+  std::vector<double> error_ms;
+  tracker::TrackerStream stream(at_1khz(), [&](const tracker::PoseReport& r, TimeNs t, TimeNs) {
+    // The sample's true host time: device time undone by the drift.
+    const double truth = double(origin) + r.device_time_us * 1000.0 / (1.0 + 500e-6);
+    const std::lock_guard lock(mutex);
+    error_ms.push_back((double(t) - truth) * 1e-6);
+  });
+  std::this_thread::sleep_for(4s);
+  const std::lock_guard lock(mutex);
+  ASSERT_GT(error_ms.size(), 3000u);
+  // Skip the first second (the estimate settles), then the mapped time stays within
+  // a fraction of a millisecond of the truth, although the clock drifted 2 ms.
+  std::vector<double> settled(error_ms.begin() + 1000, error_ms.end());
+  std::sort(settled.begin(), settled.end(), [](double a, double b) { return std::abs(a) < std::abs(b); });
+  const double p99 = std::abs(settled[std::size_t(0.99 * double(settled.size() - 1))]);
+  std::printf("500 ppm drift over 4 s: mapped-time error p99 %.3f ms\n", p99);
+  EXPECT_LT(p99, 0.5);
 }
 
 }  // namespace

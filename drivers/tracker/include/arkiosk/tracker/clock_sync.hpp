@@ -4,7 +4,9 @@
 // The host stamps each report when it reads it; that stamp is the device time plus a
 // fixed offset plus a transport delay that is never negative. So the smallest observed
 // (host - device) is the best estimate of the offset: it drops at once to a new
-// minimum, and rises slowly so it follows a device clock that runs slow.
+// minimum, and may rise only as fast as a crystal can drift, so that a burst of late
+// reads (a host stall) cannot drag it up, while a device clock that runs slow is
+// still followed.
 #include <cstdint>
 
 #include "arkiosk/core/time.hpp"
@@ -13,9 +15,9 @@ namespace arkiosk::tracker {
 
 class ClockSync {
  public:
-  // rise_per_sample: how far the estimate may creep up per report, as a fraction of the
-  // excess; 1e-3 follows 100 ppm of drift at 1 kHz with well under 0.1 ms of lag.
-  explicit ClockSync(double rise_per_sample = 1e-3) : rise_(rise_per_sample) {}
+  // max_drift_ppm: the fastest the offset may rise, in ns per ms of device time. A
+  // crystal is within about 100 ppm; 1000 leaves margin.
+  explicit ClockSync(double max_drift_ppm = 1000.0) : max_rise_(max_drift_ppm * 1e-6) {}
 
   // Feeds one report; returns its device time on the host clock.
   TimeNs to_host(std::uint32_t device_us, TimeNs host_read_ns);
@@ -26,7 +28,7 @@ class ClockSync {
   TimeNs offset_ns() const { return static_cast<TimeNs>(offset_ns_); }
 
  private:
-  double rise_;
+  double max_rise_;  // offset rise allowed per ns of device time
   bool started_ = false;
   std::uint32_t last_device_us_ = 0;
   std::int64_t device_us_ = 0;  // unwrapped
