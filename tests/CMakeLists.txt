@@ -88,3 +88,5 @@ add_test(NAME protocol_report_descriptor
   COMMAND bash -c "[ -x \"$0\" ] || { echo \"$0 is missing: run scripts/setup\"; exit 1; }; exec \"$0\" \"$1\" \"$2\""
           "${ARKIOSK_TOOLS_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/hil/check_report_descriptor.py"
           $<TARGET_FILE:print_report_descriptor>)
+arkiosk_unit_test(drivers_tracker_recording_test SOURCES drivers/tracker_recording_test.cpp
+  LIBS arkiosk::tracker)

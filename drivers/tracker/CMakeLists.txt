@@ -10,6 +10,7 @@ arkiosk_module(tracker KIND driver
   SOURCES
     src/clock_sync.cpp
     src/pose_history.cpp
+    src/recording.cpp
     src/report.cpp
     ${device_sources}
   MODULES core protocol

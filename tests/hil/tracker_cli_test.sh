@@ -49,5 +49,19 @@ contains "$out" '"disconnects": 1' "the unplug is counted"
 contains "$out" '"connects": 2' "and the reconnect"
 contains "$err" "stopped answering" "the unplug is reported"
 
+rec=$(mktemp --suffix=.aktrec)
+run 0 "record 1 s" -- "$emulate" -- "$arkiosk" tracker record "$rec" --seconds 1
+recorded=$(grep -o '"records": [0-9]*' "$out" | grep -o '[0-9]*$')
+if [ "${recorded:-0}" -ge 900 ]; then echo "ok: $recorded reports recorded"; else
+  echo "FAIL: only ${recorded:-0} reports recorded"; failures=$((failures + 1)); fi
+run 0 "the recording replays without a tracker" -- "$arkiosk" tracker stream --replay "$rec" --seconds 1.5 --json
+replayed=$(grep -c '"type":"sample"' "$out")
+if [ "$replayed" -eq "${recorded:-x}" ]; then echo "ok: all $replayed recorded reports replayed"; else
+  echo "FAIL: $replayed of ${recorded:-?} reports replayed"; failures=$((failures + 1)); fi
+printf 'AKTREC\n{"format": "arkiosk-tracker-recording", "version": 9, "device": {}}\n' >"$rec"
+run 1 "a recording from a newer format is refused" -- "$arkiosk" tracker stream --replay "$rec" --seconds 1
+contains "$err" "recording format version 9 is not supported" "naming the version"
+rm -f "$rec"
+
 echo "$failures failed"
 [ "$failures" -eq 0 ]

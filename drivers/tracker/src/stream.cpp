@@ -7,8 +7,17 @@
 
 namespace arkiosk::tracker {
 
-TrackerStream::TrackerStream(StreamOptions options, Listener listener)
-    : options_(std::move(options)), listener_(std::move(listener)) {
+TrackerStream::TrackerStream(StreamOptions options, Listener listener, RawListener raw_listener)
+    : options_(std::move(options)),
+      listener_(std::move(listener)),
+      raw_listener_(std::move(raw_listener)) {
+  if (!options_.open_source) {
+    options_.open_source = [serial = options_.serial]() -> Result<std::unique_ptr<ReportSource>> {
+      auto device = HidTracker::open(serial);
+      if (!device) return tl::unexpected(device.error());
+      return std::unique_ptr<ReportSource>(std::move(*device));
+    };
+  }
   thread_ = std::thread([this] { run(); });
 }
 
@@ -30,7 +39,7 @@ void TrackerStream::set_status(bool connected, std::string status) {
 
 void TrackerStream::run() {
   auto log = logger("tracker");
-  std::unique_ptr<HidTracker> device;
+  std::unique_ptr<ReportSource> device;
   ClockSync clock;
   auto retry = options_.first_retry;
   bool have_sequence = false;  // (not std::optional: GCC 12 warns falsely about it)
@@ -39,7 +48,7 @@ void TrackerStream::run() {
 
   while (!stopping_) {
     if (!device) {
-      auto opened = HidTracker::open(options_.serial);
+      auto opened = options_.open_source();
       if (opened) {
         if (auto rate = (*opened)->set_rate(options_.rate_hz); !rate) {
           opened = tl::unexpected(rate.error());
@@ -93,6 +102,7 @@ void TrackerStream::run() {
       continue;
     }
     const TimeNs read_ns = monotonic_ns();
+    if (raw_listener_) raw_listener_(**read, read_ns);
     const auto report = parse_pose_report(**read);
     if (!report) {
       const std::lock_guard lock(stats_mutex_);

@@ -156,9 +156,16 @@ int run_cli(int argc, char** argv) {
   stream->add_option("--seconds", stream_request.seconds, "how long")->check(CLI::Range(0.1, 86400.0));
   stream->add_option("--rate", stream_request.rate_hz, "report rate, Hz")->check(CLI::Range(1, 1000));
   stream->add_flag("--json", stream_request.json_samples, "one JSON line per report, then the statistics");
+  stream->add_option("--replay", stream_request.replay, "play a recording instead of the device")
+      ->check(CLI::ExistingFile);
   set_action(stream, [&stream_request](const Settings&) { return tracker_stream(stream_request); });
-  set_action(tracker->add_subcommand("record", "record a stream to a file"),
-             [](const Settings&) { return not_yet("tracker record", "recording (issue #3, next)"); });
+  StreamRequest record_request;
+  auto* record = tracker->add_subcommand("record", "record the tracker's reports to a file");
+  record->add_option("file", record_request.record, "the recording to write")->required();
+  record->add_option("--serial", record_request.serial, "which tracker");
+  record->add_option("--seconds", record_request.seconds, "how long")->check(CLI::Range(0.1, 86400.0));
+  record->add_option("--rate", record_request.rate_hz, "report rate, Hz")->check(CLI::Range(1, 1000));
+  set_action(record, [&record_request](const Settings&) { return tracker_stream(record_request); });
 
   auto* render = app.add_subcommand("render", "render a still of a scene to a file");
   render->require_subcommand(1);

@@ -2,13 +2,16 @@
 
 #include <chrono>
 #include <iostream>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/tracker/hid_tracker.hpp"
+#include "arkiosk/tracker/recording.hpp"
 #include "arkiosk/tracker/stream.hpp"
 
 namespace arkiosk::app {
@@ -86,7 +89,53 @@ int tracker_stream(const StreamRequest& request) {
       std::cout << line.dump() << "\n";
     };
   }
-  tracker::TrackerStream stream(options, listener);
+  if (!request.replay.empty()) {
+    auto recording = tracker::load_recording(request.replay);
+    if (!recording) {
+      log->error("{}", recording.error().message);
+      return 1;
+    }
+    if (recording->truncated) log->warn("{}: the last record is cut off; playing the rest", request.replay);
+    log->info("replaying {} reports from {}", recording->reports.size(), request.replay);
+    auto played = std::make_shared<bool>(false);
+    options.open_source = [recording = *recording, path = request.replay,
+                           played]() -> Result<std::unique_ptr<tracker::ReportSource>> {
+      if (*played) return fail(Errc::not_found, "the recording " + path + " has been played");
+      *played = true;
+      return tracker::make_replay_source(recording, path);
+    };
+  }
+  // Recording: every raw report as read, written on the reader thread.
+  std::optional<tracker::RecordingWriter> writer;
+  std::mutex writer_mutex;
+  std::string write_error;
+  tracker::TrackerStream::RawListener raw_listener;
+  if (!request.record.empty()) {
+    raw_listener = [&](std::span<const std::uint8_t> bytes, TimeNs read_ns) {
+      const std::lock_guard lock(writer_mutex);
+      if (!writer || !write_error.empty()) return;
+      if (auto ok = writer->append(read_ns, bytes); !ok) write_error = ok.error().message;
+    };
+  }
+  tracker::TrackerStream stream(options, listener, raw_listener);
+  if (!request.record.empty()) {
+    // The header names the device, so wait for the handshake before the first record.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (!stream.stats().device && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    const auto device = stream.stats().device;
+    if (!device) {
+      log->error("no tracker to record: {}", stream.stats().status);
+      return 1;
+    }
+    auto created = tracker::RecordingWriter::create(request.record, *device);
+    if (!created) {
+      log->error("{}", created.error().message);
+      return 1;
+    }
+    const std::lock_guard lock(writer_mutex);
+    writer.emplace(std::move(*created));
+  }
   const auto start = std::chrono::steady_clock::now();
   const auto end = start + std::chrono::duration<double>(request.seconds);
   auto next_progress = start + std::chrono::seconds(1);
@@ -118,6 +167,16 @@ int tracker_stream(const StreamRequest& request) {
                             {"latency_ms", {{"p50", pointer.latency_p50_ms},
                                             {"p99", pointer.latency_p99_ms}}}};
   if (s.device) summary["device"] = info_json(*s.device);
+  if (writer) {
+    const std::lock_guard lock(writer_mutex);
+    summary["recorded"] = {{"file", request.record}, {"records", writer->records()}};
+    if (auto closed = writer->close(); !closed && write_error.empty())
+      write_error = closed.error().message;
+    if (!write_error.empty()) {
+      log->error("recording failed: {}", write_error);
+      return 1;
+    }
+  }
   {
     const std::lock_guard lock(out_mutex);
     std::cout << (request.json_samples ? summary.dump() : summary.dump(2)) << "\n";

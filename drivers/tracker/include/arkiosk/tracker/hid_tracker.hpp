@@ -10,6 +10,7 @@
 
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/tracker/report.hpp"
+#include "arkiosk/tracker/report_source.hpp"
 
 typedef struct hid_device_ hid_device;  // hidapi's handle, kept out of this header
 
@@ -24,23 +25,23 @@ struct TrackerDescriptor {
 // Every attached tracker (VID 0x1209, PID 0x000A).
 Result<std::vector<TrackerDescriptor>> list_trackers();
 
-class HidTracker {
+class HidTracker final : public ReportSource {
  public:
   // Opens the tracker with this serial, or the only one when serial is empty (several
   // attached and no serial is an error that lists them). Then reads INFO and refuses
   // a protocol version other than ours.
   static Result<std::unique_ptr<HidTracker>> open(std::string_view serial = {});
-  ~HidTracker();
+  ~HidTracker() override;
   HidTracker(const HidTracker&) = delete;
   HidTracker& operator=(const HidTracker&) = delete;
 
-  const DeviceInfo& info() const { return info_; }
-  const std::string& path() const { return path_; }
+  const DeviceInfo& info() const override { return info_; }
+  const std::string& path() const override { return path_; }
 
-  Status set_rate(unsigned rate_hz);
+  Status set_rate(unsigned rate_hz) override;
 
   // One input report, or empty after timeout_ms; an error when the device is gone.
-  Result<std::optional<std::vector<std::uint8_t>>> read(int timeout_ms);
+  Result<std::optional<std::vector<std::uint8_t>>> read(int timeout_ms) override;
 
  private:
   HidTracker(hid_device* device, std::string path) : device_(device), path_(std::move(path)) {}

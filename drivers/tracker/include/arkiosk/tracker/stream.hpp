@@ -10,17 +10,20 @@
 #include <functional>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 
 #include "arkiosk/tracker/clock_sync.hpp"
 #include "arkiosk/tracker/pose_history.hpp"
 #include "arkiosk/tracker/report.hpp"
+#include "arkiosk/tracker/report_source.hpp"
 
 namespace arkiosk::tracker {
 
 struct StreamOptions {
   std::string serial;                             // empty: the only tracker attached
+  SourceOpener open_source;                       // empty: the USB tracker (HidTracker)
   unsigned rate_hz = 1000;
   std::chrono::milliseconds first_retry{20};      // backoff after a failed open, doubling
   std::chrono::milliseconds longest_retry{200};   // so a replug is found within this
@@ -44,8 +47,11 @@ class TrackerStream {
   // Called on the reader thread for each accepted report with its host time; keep it
   // short (a recorder appends to a buffer).
   using Listener = std::function<void(const PoseReport& report, TimeNs t_ns, TimeNs read_ns)>;
+  // Called for every report as read, before parsing, malformed ones too (a recorder).
+  using RawListener = std::function<void(std::span<const std::uint8_t> bytes, TimeNs read_ns)>;
 
-  explicit TrackerStream(StreamOptions options, Listener listener = {});
+  explicit TrackerStream(StreamOptions options, Listener listener = {},
+                         RawListener raw_listener = {});
   ~TrackerStream();  // stops the thread
   TrackerStream(const TrackerStream&) = delete;
   TrackerStream& operator=(const TrackerStream&) = delete;
@@ -60,6 +66,7 @@ class TrackerStream {
 
   StreamOptions options_;
   Listener listener_;
+  RawListener raw_listener_;
   std::array<PoseHistory, kReceiverCount> histories_;
   std::atomic<bool> pointer_button_{false};
   std::atomic<bool> stopping_{false};

@@ -13,7 +13,10 @@ struct StreamRequest {
   double seconds = 5.0;
   unsigned rate_hz = 1000;
   bool json_samples = false;  // one JSON line per report before the summary
+  std::string replay;         // a recording to play instead of the device
+  std::string record;         // a file to record the stream into
 };
+// Streams (and, with request.record, records) for request.seconds; prints statistics.
 int tracker_stream(const StreamRequest& request);
 
 }  // namespace arkiosk::app
