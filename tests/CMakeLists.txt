@@ -75,7 +75,7 @@ endif()
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME hil_tracker_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/tracker_cli_test.sh"
-            $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>)
+            $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate> "${PROJECT_SOURCE_DIR}/hil/trajectories")
   set_tests_properties(hil_tracker_cli PROPERTIES TIMEOUT 120
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
@@ -90,3 +90,8 @@ add_test(NAME protocol_report_descriptor
           $<TARGET_FILE:print_report_descriptor>)
 arkiosk_unit_test(drivers_tracker_recording_test SOURCES drivers/tracker_recording_test.cpp
   LIBS arkiosk::tracker)
+if(ARKIOSK_WITH_UMOCKDEV)
+  arkiosk_unit_test(hil_trajectory_test SOURCES hil/trajectory_test.cpp LIBS arkiosk::hil)
+  target_compile_definitions(hil_trajectory_test PRIVATE
+    ARKIOSK_TRAJECTORY_DIR="${PROJECT_SOURCE_DIR}/hil/trajectories")
+endif()

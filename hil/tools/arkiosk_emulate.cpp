@@ -18,6 +18,7 @@
 
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
+#include "arkiosk/hil/trajectory.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Serve an emulated arkiosk tracker (USB HID through umockdev) to COMMAND",
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   arkiosk::hil::EmulatorOptions options;
   options.in_process = false;
   double unplug_at = -1, replug_at = -1;
+  std::string trajectory_file;
   std::vector<std::string> command;
   app.add_option("--serial", options.serial, "the tracker's serial number");
   app.add_option("--rate", options.rate_hz, "initial report rate, Hz")->check(CLI::Range(1, 1000));
@@ -34,6 +36,9 @@ int main(int argc, char** argv) {
   app.add_option("--queue", options.queue_reports,
                  "reports the emulated kernel queue holds (the kernel's: 64)")
       ->check(CLI::Range(1, 100000));
+  app.add_option("--trajectory", trajectory_file,
+                 "scripted motion (hil/trajectories/*.json); default: the pivot demo")
+      ->check(CLI::ExistingFile);
   app.add_option("--unplug-at", unplug_at, "unplug the tracker this many seconds in");
   app.add_option("--replug-at", replug_at, "plug it back in this many seconds in");
   app.add_option("command", command, "the program to run against the tracker")->required();
@@ -43,8 +48,16 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
 
-  auto emulator = arkiosk::hil::TrackerEmulator::start(
-      arkiosk::hil::motion_from(arkiosk::hil::pivot_demo), options);
+  arkiosk::hil::Motion motion = arkiosk::hil::motion_from(arkiosk::hil::pivot_demo);
+  if (!trajectory_file.empty()) {
+    auto trajectory = arkiosk::hil::load_trajectory(trajectory_file);
+    if (!trajectory) {
+      std::cerr << "arkiosk-emulate: " << trajectory.error().message << "\n";
+      return 2;
+    }
+    motion = arkiosk::hil::motion_from([t = *trajectory](double s) { return t.at(s); });
+  }
+  auto emulator = arkiosk::hil::TrackerEmulator::start(std::move(motion), options);
   if (!emulator) {
     std::cerr << "arkiosk-emulate: " << emulator.error().message << "\n";
     return 1;

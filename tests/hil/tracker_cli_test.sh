@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The real arkiosk process against the emulated tracker served by arkiosk-emulate:
 # list, info (and a refused protocol version), stream, and unplug/replug mid-stream.
-# usage: tracker_cli_test.sh ARKIOSK ARKIOSK_EMULATE
+# usage: tracker_cli_test.sh ARKIOSK ARKIOSK_EMULATE TRAJECTORY_DIR
 set -u
 arkiosk=$1
 emulate=$2
+trajectories=$3
 failures=0
 out=$(mktemp) err=$(mktemp)
 trap 'rm -f "$out" "$err"' EXIT
@@ -48,6 +49,14 @@ run 0 "stream survives an unplug and a replug" -- "$emulate" --unplug-at 0.6 --r
 contains "$out" '"disconnects": 1' "the unplug is counted"
 contains "$out" '"connects": 2' "and the reconnect"
 contains "$err" "stopped answering" "the unplug is reported"
+
+run 0 "a trajectory file drives the emulated tracker" -- "$emulate" --trajectory "$trajectories/pivot-calibration.json" -- "$arkiosk" tracker stream --seconds 1
+contains "$out" '"lost": 0' "and streams"
+bad=$(mktemp --suffix=.json)
+echo '{"format": "arkiosk-trajectory", "version": 1, "camera": {"type": "spin"}}' >"$bad"
+run 2 "a bad trajectory file is refused" -- "$emulate" --trajectory "$bad" -- "$arkiosk" tracker list
+contains "$err" "camera.type: 'spin' is not one of static, keyframes, pivot" "naming the key"
+rm -f "$bad"
 
 rec=$(mktemp --suffix=.aktrec)
 run 0 "record 1 s" -- "$emulate" -- "$arkiosk" tracker record "$rec" --seconds 1

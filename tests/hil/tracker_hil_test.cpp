@@ -228,14 +228,22 @@ TEST(TrackerHil, DeviceTimesMapOntoHostTimeDespiteClockDrift) {
   });
   std::this_thread::sleep_for(4s);
   const std::lock_guard lock(mutex);
-  ASSERT_GT(error_ms.size(), 3000u);
-  // Skip the first second (the estimate settles), then the mapped time stays within
-  // a fraction of a millisecond of the truth, although the clock drifted 2 ms.
-  std::vector<double> settled(error_ms.begin() + 1000, error_ms.end());
-  std::sort(settled.begin(), settled.end(), [](double a, double b) { return std::abs(a) < std::abs(b); });
-  const double p99 = std::abs(settled[std::size_t(0.99 * double(settled.size() - 1))]);
-  std::printf("500 ppm drift over 4 s: mapped-time error p99 %.3f ms\n", p99);
-  EXPECT_LT(p99, 0.5);
+  ASSERT_GT(error_ms.size(), 3500u);
+  // The mapped time sits above the truth by about the smallest transport delay, which
+  // depends on the build (a sanitizer build reads slower). What must not happen is
+  // that the error grows with the drift: uncorrected, 500 ppm adds 1 ms between the
+  // second and the fourth second. Compare the median error of those two seconds.
+  const auto median_of = [&](std::size_t from, std::size_t to) {
+    std::vector<double> v(error_ms.begin() + long(from), error_ms.begin() + long(to));
+    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  const double second = median_of(1000, 2000), fourth = median_of(error_ms.size() - 1000, error_ms.size());
+  std::printf("500 ppm drift: median mapped-time error %.3f ms in the 2nd second, %.3f ms in the "
+              "4th\n", second, fourth);
+  EXPECT_LT(std::abs(fourth - second), 0.25);
+  EXPECT_GE(second, -0.05);  // never earlier than the truth (delays are never negative)
+  EXPECT_LT(fourth, 3.0);
 }
 
 }  // namespace
