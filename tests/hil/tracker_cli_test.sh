@@ -50,8 +50,8 @@ contains "$out" '"disconnects": 1' "the unplug is counted"
 contains "$out" '"connects": 2' "and the reconnect"
 contains "$err" "stopped answering" "the unplug is reported"
 
-run 0 "a trajectory file drives the emulated tracker" -- "$emulate" --trajectory "$trajectories/pivot-calibration.json" -- "$arkiosk" tracker stream --seconds 1
-contains "$out" '"lost": 0' "and streams"
+run 0 "a trajectory file drives the emulated tracker" -- "$emulate" --queue 1000 --trajectory "$trajectories/pivot-calibration.json" -- "$arkiosk" tracker stream --seconds 1
+contains "$out" '"lost": 0' "and streams with no loss (emulated queue of 1000: docs/hil.md)"
 bad=$(mktemp --suffix=.json)
 echo '{"format": "arkiosk-trajectory", "version": 1, "camera": {"type": "spin"}}' >"$bad"
 run 2 "a bad trajectory file is refused" -- "$emulate" --trajectory "$bad" -- "$arkiosk" tracker list
