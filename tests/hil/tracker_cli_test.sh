@@ -39,7 +39,7 @@ contains "$out" '"protocol_version": 1' "and prints the protocol version"
 run 1 "a tracker with another protocol version is refused" -- "$emulate" --protocol-version 3 -- "$arkiosk" tracker info
 contains "$err" "speaks protocol version 3; this arkiosk speaks version 1" "naming both versions"
 
-run 0 "stream --json for 1 s" -- "$emulate" -- "$arkiosk" tracker stream --seconds 1 --json
+run 0 "stream --json for 1 s" -- "$emulate" --queue 1000 -- "$arkiosk" tracker stream --seconds 1 --json
 samples=$(grep -c '"type":"sample"' "$out")
 if [ "$samples" -ge 900 ]; then echo "ok: $samples samples in 1 s"; else
   echo "FAIL: only $samples samples in 1 s"; failures=$((failures + 1)); fi
@@ -59,7 +59,7 @@ contains "$err" "camera.type: 'spin' is not one of static, keyframes, pivot" "na
 rm -f "$bad"
 
 rec=$(mktemp --suffix=.aktrec)
-run 0 "record 1 s" -- "$emulate" -- "$arkiosk" tracker record "$rec" --seconds 1
+run 0 "record 1 s" -- "$emulate" --queue 1000 -- "$arkiosk" tracker record "$rec" --seconds 1
 recorded=$(grep -o '"records": [0-9]*' "$out" | grep -o '[0-9]*$')
 if [ "${recorded:-0}" -ge 900 ]; then echo "ok: $recorded reports recorded"; else
   echo "FAIL: only ${recorded:-0} reports recorded"; failures=$((failures + 1)); fi
