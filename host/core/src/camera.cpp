@@ -16,19 +16,24 @@ Intrinsics Intrinsics::from_paper(double r0, double c0, double fu, double fv) {
   return k;
 }
 
-Result<CameraModel> CameraModel::create(const Intrinsics& k, ImageSize size) {
+Status check_intrinsics(const Intrinsics& k, ImageSize size, std::string_view what) {
+  const std::string name(what);
   if (size.width <= 0 || size.height <= 0) {
-    return fail(Errc::invalid_argument, "camera image size " + std::to_string(size.width) +
-                                            "x" + std::to_string(size.height) +
-                                            " must be positive");
+    return fail(Errc::invalid_argument, name + " image size " + std::to_string(size.width) + "x" +
+                                            std::to_string(size.height) + " must be positive");
   }
   const bool finite = std::isfinite(k.fx) && std::isfinite(k.fy) && std::isfinite(k.cx) &&
                       std::isfinite(k.cy);
-  if (!finite || k.fx <= 0 || k.fy <= 0) {
+  if (!finite || !(k.fx > 0) || !(k.fy > 0)) {
     return fail(Errc::invalid_argument,
-                "camera focal lengths fx=" + std::to_string(k.fx) + " fy=" + std::to_string(k.fy) +
+                name + " focal lengths fx=" + std::to_string(k.fx) + " fy=" + std::to_string(k.fy) +
                     " must be positive and finite (and cx, cy finite)");
   }
+  return {};
+}
+
+Result<CameraModel> CameraModel::create(const Intrinsics& k, ImageSize size) {
+  if (auto ok = check_intrinsics(k, size, "camera"); !ok) return tl::unexpected(ok.error());
   return CameraModel(k, size);
 }
 

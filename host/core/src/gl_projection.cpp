@@ -6,18 +6,7 @@
 namespace arkiosk {
 
 Result<Mat4> gl_projection(const Intrinsics& k, ImageSize size, ClipRange clip) {
-  if (size.width <= 0 || size.height <= 0) {
-    return fail(Errc::invalid_argument, "projection image size " + std::to_string(size.width) +
-                                            "x" + std::to_string(size.height) +
-                                            " must be positive");
-  }
-  const bool finite = std::isfinite(k.fx) && std::isfinite(k.fy) && std::isfinite(k.cx) &&
-                      std::isfinite(k.cy);
-  if (!finite || !(k.fx > 0.0) || !(k.fy > 0.0)) {
-    return fail(Errc::invalid_argument,
-                "projection intrinsics fx=" + std::to_string(k.fx) + " fy=" + std::to_string(k.fy) +
-                    " must be positive and finite (and cx, cy finite)");
-  }
+  if (auto ok = check_intrinsics(k, size, "projection"); !ok) return tl::unexpected(ok.error());
   if (!(clip.near_m > 0.0) || !(clip.far_m > clip.near_m) || !std::isfinite(clip.far_m)) {
     return fail(Errc::invalid_argument, "clip range near=" + std::to_string(clip.near_m) +
                                             " m, far=" + std::to_string(clip.far_m) +

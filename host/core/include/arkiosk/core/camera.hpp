@@ -11,6 +11,7 @@
 // and its x', y' are our y, x. Intrinsics::from_paper() and the paper_*() accessors
 // convert; docs/camera-model.md derives it.
 #include <optional>
+#include <string_view>
 
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/transform.hpp"
@@ -39,6 +40,10 @@ struct ImageSize {
   int width = 0;
   int height = 0;
 };
+
+// Fails unless the size is positive and the focal lengths positive and finite (and the
+// principal point finite). `what` names the caller in the message ("camera", ...).
+Status check_intrinsics(const Intrinsics& intrinsics, ImageSize size, std::string_view what);
 
 class CameraModel {
  public:
