@@ -29,6 +29,7 @@ endif()
 # Modules, in dependency order (see docs/architecture.md).
 add_subdirectory(firmware)
 add_subdirectory(host/core)
+add_subdirectory(host/calib)
 add_subdirectory(drivers)
 add_subdirectory(host/app)
 add_subdirectory(hil)

@@ -95,3 +95,7 @@ if(ARKIOSK_WITH_UMOCKDEV)
   target_compile_definitions(hil_trajectory_test PRIVATE
     ARKIOSK_TRAJECTORY_DIR="${PROJECT_SOURCE_DIR}/hil/trajectories")
 endif()
+
+# Calibration, against the real data in tests/data (copied from ../shared/data).
+arkiosk_unit_test(calib_pivot_test SOURCES calib/pivot_test.cpp LIBS arkiosk::calib)
+target_compile_definitions(calib_pivot_test PRIVATE ARKIOSK_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

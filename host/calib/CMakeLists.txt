@@ -1,0 +1,3 @@
+arkiosk_module(calib KIND calib
+  SOURCES src/pivot.cpp
+  MODULES core)
