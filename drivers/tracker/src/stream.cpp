@@ -70,8 +70,7 @@ void TrackerStream::run() {
       retry = options_.first_retry;
       last_open_error.clear();
       clock.reset();
-      have_sequence = false;
-      for (auto& h : histories_) h.clear();  // nothing from before may pass as fresh
+      have_sequence = false;  // the histories were cleared when the last connection ended
       {
         const std::lock_guard lock(stats_mutex_);
         stats_.connects++;
@@ -86,7 +85,7 @@ void TrackerStream::run() {
     if (!read) {
       log->warn("{}; reconnecting", read.error().message);
       device.reset();
-      for (auto& h : histories_) h.clear();
+      for (auto& h : histories_) h.clear();  // nothing from before may pass as fresh
       pointer_button_ = false;
       {
         const std::lock_guard lock(stats_mutex_);

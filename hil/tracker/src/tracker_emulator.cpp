@@ -144,6 +144,14 @@ struct TrackerEmulator::Impl {
     g_object_unref(client);
   }
 
+  // Fails a read that is waiting for a report: the device is gone.
+  void fail_pending_read() {  // mutex held
+    if (pending_read == nullptr) return;
+    umockdev_ioctl_client_complete(pending_read, -1, ENODEV);
+    g_object_unref(pending_read);
+    pending_read = nullptr;
+  }
+
   void drain_fifo_byte() {
     char byte;
     if (::read(fifo, &byte, 1) != 1) { /* nothing to drain */ }
@@ -382,10 +390,7 @@ TrackerEmulator::~TrackerEmulator() {
   impl_->glib_thread.join();
   {
     const std::lock_guard lock(impl_->mutex);
-    if (impl_->pending_read != nullptr) {
-      umockdev_ioctl_client_complete(impl_->pending_read, -1, ENODEV);
-      g_object_unref(impl_->pending_read);
-    }
+    impl_->fail_pending_read();
     if (impl_->fifo >= 0) ::close(impl_->fifo);
   }
   umockdev_testbed_detach_ioctl(impl_->testbed, "/dev/hidraw0", nullptr);
@@ -399,11 +404,7 @@ void TrackerEmulator::unplug() {
   if (!impl_->plugged) return;
   impl_->plugged = false;
   impl_->queue.clear();
-  if (impl_->pending_read != nullptr) {
-    umockdev_ioctl_client_complete(impl_->pending_read, -1, ENODEV);
-    g_object_unref(impl_->pending_read);
-    impl_->pending_read = nullptr;
-  }
+  impl_->fail_pending_read();
   impl_->remove_device();
 }
 

@@ -98,8 +98,7 @@ nlohmann::json check_tracker() {
   const double seconds = 2.0;
   std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
   const auto s = stream.stats();
-  std::uint64_t rejected = 0;
-  for (auto f : s.faults) rejected += f;
+  const std::uint64_t rejected = s.rejected();
   const auto pointer = stream.history(tracker::Receiver::pointer).stats();
   return {{"serial", s.device ? s.device->serial : std::string()},
           {"seconds", seconds},

@@ -144,8 +144,7 @@ int tracker_stream(const StreamRequest& request) {
     if (std::chrono::steady_clock::now() >= next_progress) {
       const auto s = stream.stats();
       log->info("{}: {} reports, {} lost, {} rejected", s.connected ? "streaming" : "waiting",
-                s.reports, s.lost,
-                s.faults[0] + s.faults[1] + s.faults[2] + s.faults[3] + s.faults[4]);
+                s.reports, s.lost, s.rejected());
       next_progress += std::chrono::seconds(1);
     }
   }

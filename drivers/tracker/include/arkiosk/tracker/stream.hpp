@@ -40,6 +40,12 @@ struct StreamStats {
   std::uint64_t disconnects = 0;
   std::string disconnect_reason;      // why the last connection ended
   std::optional<DeviceInfo> device;
+
+  std::uint64_t rejected() const {  // malformed reports of every kind
+    std::uint64_t n = 0;
+    for (auto f : faults) n += f;
+    return n;
+  }
 };
 
 class TrackerStream {
