@@ -99,3 +99,5 @@ endif()
 # Calibration, against the real data in tests/data (copied from ../shared/data).
 arkiosk_unit_test(calib_pivot_test SOURCES calib/pivot_test.cpp LIBS arkiosk::calib)
 target_compile_definitions(calib_pivot_test PRIVATE ARKIOSK_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+arkiosk_unit_test(calib_camera_test SOURCES calib/camera_calibration_test.cpp
+  LIBS arkiosk::calib opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs opencv_aruco)

@@ -1,3 +1,9 @@
 arkiosk_module(calib KIND calib
-  SOURCES src/pivot.cpp
-  MODULES core)
+  SOURCES
+    src/camera_calibration.cpp
+    src/pivot.cpp
+    src/point_sets.cpp
+    src/reprojection.cpp
+    src/target_detection.cpp
+  MODULES core
+  PRIVATE_LIBS Ceres::ceres opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs opencv_aruco)

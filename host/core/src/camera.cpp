@@ -39,11 +39,10 @@ Result<CameraModel> CameraModel::create(const Intrinsics& k, ImageSize size) {
 
 Vec2 CameraModel::distort(const Vec2& n) const {
   const Distortion& d = k_.distortion;
-  const double x = n.x(), y = n.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
-  return {x * radial + 2.0 * d.p1 * x * y + d.p2 * (r2 + 2.0 * x * x),
-          y * radial + d.p1 * (r2 + 2.0 * y * y) + 2.0 * d.p2 * x * y};
+  const double c[5] = {d.k1, d.k2, d.p1, d.p2, d.k3};
+  Vec2 out;
+  apply_distortion(c, n.x(), n.y(), out.x(), out.y());
+  return out;
 }
 
 namespace {

@@ -24,6 +24,16 @@ struct Distortion {
   bool is_zero() const { return k1 == 0 && k2 == 0 && p1 == 0 && p2 == 0 && k3 == 0; }
 };
 
+// The distortion model on normalised coordinates (x/z, y/z), for any scalar type: double
+// here, Ceres' Jet in calibration's cost functions. c holds k1, k2, p1, p2, k3.
+template <class T>
+void apply_distortion(const T* c, const T& x, const T& y, T& xd, T& yd) {
+  const T r2 = x * x + y * y;
+  const T radial = T(1.0) + r2 * (c[0] + r2 * (c[1] + r2 * c[4]));
+  xd = x * radial + T(2.0) * c[2] * x * y + c[3] * (r2 + T(2.0) * x * x);
+  yd = y * radial + c[2] * (r2 + T(2.0) * y * y) + T(2.0) * c[3] * x * y;
+}
+
 struct Intrinsics {
   double fx = 0, fy = 0;  // focal lengths in pixels (aspect-ratio adjusted)
   double cx = 0, cy = 0;  // principal point: column, row
