@@ -101,3 +101,5 @@ arkiosk_unit_test(calib_pivot_test SOURCES calib/pivot_test.cpp LIBS arkiosk::ca
 target_compile_definitions(calib_pivot_test PRIVATE ARKIOSK_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 arkiosk_unit_test(calib_camera_test SOURCES calib/camera_calibration_test.cpp
   LIBS arkiosk::calib opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs opencv_aruco)
+arkiosk_unit_test(calib_registration_test SOURCES calib/registration_test.cpp LIBS arkiosk::calib)
+arkiosk_unit_test(calib_input_files_test SOURCES calib/input_files_test.cpp LIBS arkiosk::calib)

@@ -1,10 +1,12 @@
 #include "arkiosk/calib/pivot.hpp"
 
+
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 
 #include <Eigen/Dense>
+
+#include "arkiosk/calib/tracker_chain.hpp"
 
 namespace arkiosk::calib {
 namespace {
@@ -40,22 +42,12 @@ double residual(const Transform& pose, const Solution& s) {
   return (pose.linear() * s.tip + pose.translation() - s.pivot).norm();
 }
 
-// The largest angle of any pose from the mean rotation (the principal eigenvector of
-// sum q q^T, which handles the q / -q ambiguity).
+// The largest angle of any used pose from their mean rotation.
 double spread_deg(std::span<const Transform> poses, const std::vector<bool>& use) {
-  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    if (!use[i]) continue;
-    const Quat q(poses[i].linear());
-    m += q.coeffs() * q.coeffs().transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(m);
-  const Eigen::Vector4d c = eig.eigenvectors().col(3);
-  const Quat mean(c.w(), c.x(), c.y(), c.z());  // coeffs() order is x, y, z, w
-  double worst = 0;
+  std::vector<Quat> rotations;
   for (std::size_t i = 0; i < poses.size(); ++i)
-    if (use[i]) worst = std::max(worst, angle_between(mean, Quat(poses[i].linear())));
-  return worst * 180.0 / std::numbers::pi;
+    if (use[i]) rotations.emplace_back(poses[i].linear());
+  return mean_rotation(rotations).spread_deg;
 }
 
 std::string mm(double m) {
