@@ -12,3 +12,9 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   target_link_libraries(tracker_pipeline_bench PRIVATE arkiosk::hil arkiosk::tracker
                         arkiosk_project_options)
 endif()
+
+# Each calibration solve next to OpenCV's on the same data (see the file's comment).
+add_executable(calib_bench calib_bench.cpp bench_main.cpp)
+target_link_libraries(calib_bench PRIVATE arkiosk::calib benchmark::benchmark opencv_core
+                      opencv_calib3d arkiosk_project_options)
+target_compile_definitions(calib_bench PRIVATE ARKIOSK_PIVOT_DATA="${PROJECT_SOURCE_DIR}/tests/data/pivot")

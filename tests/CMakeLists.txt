@@ -26,6 +26,10 @@ add_test(NAME app_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
 set_tests_properties(app_cli PROPERTIES TIMEOUT 120)
+add_test(NAME app_calibration_cli
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/calibration_cli_test.sh" $<TARGET_FILE:arkiosk>
+          "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
+set_tests_properties(app_calibration_cli PROPERTIES TIMEOUT 300)
 
 # docs/architecture.md must show the module graph CMake really built.
 add_test(NAME docs_module_graph

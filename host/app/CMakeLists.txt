@@ -1,10 +1,11 @@
 arkiosk_module(app KIND app
   SOURCES
+    src/calibration_commands.cpp
     src/cli.cpp
     src/self_check.cpp
     src/settings.cpp
     src/tracker_commands.cpp
-  MODULES core tracker
+  MODULES core calib tracker
   PRIVATE_LIBS CLI11::CLI11)
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
 

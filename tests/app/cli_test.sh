@@ -4,30 +4,16 @@
 set -u
 arkiosk=$1
 data=$2
-failures=0
-out=$(mktemp) err=$(mktemp)
-trap 'rm -f "$out" "$err"' EXIT
-
-# expect CODE DESCRIPTION -- ARGS...: runs arkiosk, checks the exit code.
+source "$(dirname "$0")/../lib/cli_assert.sh"
+# expect CODE DESCRIPTION -- ARGS...: runs arkiosk with ARGS.
 expect() {
   local want=$1 what=$2
   shift 3
-  "$arkiosk" "$@" >"$out" 2>"$err"
-  local got=$?
-  if [ "$got" -ne "$want" ]; then
-    echo "FAIL: $what: exit $got, expected $want"; cat "$err"; failures=$((failures + 1))
-  else
-    echo "ok: $what (exit $got)"
-  fi
-}
-# contains FILE TEXT DESCRIPTION
-contains() {
-  if grep -qF -- "$2" "$1"; then echo "ok: $3"; else
-    echo "FAIL: $3: '$2' not in output:"; cat "$1"; failures=$((failures + 1)); fi
+  run "$want" "$what" -- "$arkiosk" "$@"
 }
 
 expect 0 "--help" -- --help
-for sub in demo run calibrate tracker render config; do
+for sub in demo run calibrate register tracker render config; do
   contains "$out" "  $sub " "--help lists '$sub'"
 done
 
@@ -72,8 +58,7 @@ contains "$out" '"step_mm_at_1m": null' "no step is reported for a depth outside
 expect 0 "demo runs the self-check" -- --config "$data/good.toml" demo
 contains "$out" "\"ok\": true" "the demo's JSON reports success"
 
-expect 1 "a verb not built yet fails honestly" -- calibrate camera
+expect 1 "a verb not built yet fails honestly" -- render still
 contains "$err" "not available in this build yet" "and says so"
 
-echo "$failures failed"
-[ "$failures" -eq 0 ]
+finish

@@ -6,25 +6,7 @@ set -u
 arkiosk=$1
 emulate=$2
 trajectories=$3
-failures=0
-out=$(mktemp) err=$(mktemp)
-trap 'rm -f "$out" "$err"' EXIT
-
-run() {  # run WANT_EXIT DESCRIPTION -- COMMAND...
-  local want=$1 what=$2
-  shift 3
-  "$@" >"$out" 2>"$err"
-  local got=$?
-  if [ "$got" -ne "$want" ]; then
-    echo "FAIL: $what: exit $got, expected $want"; tail -5 "$err"; failures=$((failures + 1))
-  else
-    echo "ok: $what"
-  fi
-}
-contains() {  # contains FILE TEXT DESCRIPTION
-  if grep -qF -- "$2" "$1"; then echo "ok: $3"; else
-    echo "FAIL: $3: '$2' not found"; tail -5 "$1"; failures=$((failures + 1)); fi
-}
+source "$(dirname "$0")/../lib/cli_assert.sh"
 
 run 0 "list with no tracker attached" -- "$arkiosk" tracker list
 contains "$out" "[]" "an empty JSON list"
@@ -72,5 +54,4 @@ run 1 "a recording from a newer format is refused" -- "$arkiosk" tracker stream 
 contains "$err" "recording format version 9 is not supported" "naming the version"
 rm -f "$rec"
 
-echo "$failures failed"
-[ "$failures" -eq 0 ]
+finish

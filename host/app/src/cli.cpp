@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include "arkiosk/app/calibration_commands.hpp"
 #include "arkiosk/app/self_check.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/tracker_commands.hpp"
@@ -132,15 +133,11 @@ int run_cli(int argc, char** argv) {
   set_action(app.add_subcommand("run", "run the kiosk on the configured devices"),
              [](const Settings&) { return not_yet("run", "the real-time loop (issue #7)"); });
 
-  auto* calibrate = app.add_subcommand("calibrate", "calibrate the camera and pointer, register "
-                                                    "real objects");
+  auto* calibrate = app.add_subcommand("calibrate", "calibrate the camera and the pointer");
   calibrate->require_subcommand(1);
-  for (const char* verb : {"camera", "pivot", "register"}) {
-    set_action(calibrate->add_subcommand(verb, std::string("calibrate: ") + verb),
-               [verb](const Settings&) {
-                 return not_yet(std::string("calibrate ") + verb, "calibration (issue #4)");
-               });
-  }
+  auto* register_ = app.add_subcommand("register", "register the tracker and real objects to the world");
+  register_->require_subcommand(1);
+  add_calibration_commands(*calibrate, *register_, set_action);
 
   auto* tracker = app.add_subcommand("tracker", "the 6D tracker: list, info, stream, record");
   tracker->require_subcommand(1);

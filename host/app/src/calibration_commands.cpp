@@ -1,0 +1,477 @@
+#include "arkiosk/app/calibration_commands.hpp"
+
+#include <glob.h>
+
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "arkiosk/calib/camera_calibration.hpp"
+#include "arkiosk/calib/image_registration.hpp"
+#include "arkiosk/calib/input_files.hpp"
+#include "arkiosk/calib/pivot.hpp"
+#include "arkiosk/calib/point_registration.hpp"
+#include "arkiosk/calib/stored.hpp"
+#include "arkiosk/calib/tracker_chain.hpp"
+#include "arkiosk/core/log.hpp"
+
+namespace arkiosk::app {
+namespace {
+
+constexpr int kOk = 0;
+constexpr int kFailed = 1;
+
+// What every verb shares: the output and where results are saved.
+struct Output {
+  bool json = false;
+  bool save = false;
+  std::string state_dir;  // overrides the configuration's state_dir
+};
+
+struct CameraRequest {
+  Output out;
+  std::string images, points, board = "9x6", target = "chessboard", dictionary = "DICT_4X4_50";
+  std::string units = "m", size, receiver_pose;
+  double square_m = 0.025, marker_m = 0;
+  bool fix_aspect = false;
+  int distortion = -1;  // -1: the path's default (5 planar, 0 single view)
+};
+
+struct PointerRequest {
+  Output out;
+  std::string poses, units = "mm";
+  bool robust = false;
+};
+
+struct RegisterPointsRequest {
+  Output out;
+  std::string model, world, targets, units = "m";
+  double robust_loss_mm = 0;
+};
+
+struct RegisterImageRequest {
+  Output out;
+  std::string model, pixels, intrinsics, units = "m";
+};
+
+struct RegisterTrackerRequest {
+  Output out;
+  std::string poses, world, units = "mm", world_units = "m";
+};
+
+auto log() { return logger("calib"); }
+
+int failed(const Error& e) {
+  log()->error("{}", e.message);
+  return kFailed;
+}
+
+void print(const Output& out, const nlohmann::json& j) {
+  if (out.json) std::cout << j.dump(2) << "\n";
+}
+
+Result<StateStore> open_store(const Output& out, const Settings& settings) {
+  return StateStore::open(out.state_dir.empty() ? settings.state_dir : out.state_dir);
+}
+
+// Saves `doc` as `name` when asked and the result passed; says what it did.
+int finish(const Output& out, const Settings& settings, bool passed, std::string_view name,
+           const StateDocument& doc, nlohmann::json& j) {
+  j["saved"] = false;
+  if (out.save && passed) {
+    auto store = open_store(out, settings);
+    if (!store) return failed(store.error());
+    if (auto ok = store->save(name, doc); !ok) return failed(ok.error());
+    j["saved"] = true;
+    log()->info("saved to {}", store->path_of(name).string());
+  } else if (out.save) {
+    log()->error("not saved: the stored {} calibration is left as it was", name);
+  }
+  print(out, j);
+  return passed ? kOk : kFailed;
+}
+
+void add_output_options(CLI::App* cmd, Output& out) {
+  cmd->add_flag("--json", out.json, "print the result as JSON on stdout");
+  cmd->add_flag("--save", out.save, "store the result in the state store if it passes its quality gate");
+  cmd->add_option("--state-dir", out.state_dir, "the state store's directory (default: the configuration's state_dir)");
+}
+
+Result<std::vector<std::string>> expand_glob(const std::string& pattern) {
+  glob_t g{};
+  const int rc = ::glob(pattern.c_str(), 0, nullptr, &g);
+  std::vector<std::string> files;
+  if (rc == 0) files.assign(g.gl_pathv, g.gl_pathv + g.gl_pathc);
+  ::globfree(&g);
+  if (files.empty()) return fail(Errc::not_found, "no images match '" + pattern + "'");
+  return files;  // glob(3) sorts them
+}
+
+Result<ImageSize> parse_size(const std::string& text, const Settings& settings) {
+  if (text.empty()) return ImageSize{settings.camera_width, settings.camera_height};
+  auto wh = calib::parse_board_size(text);
+  if (!wh) return fail(Errc::invalid_argument, "image size '" + text + "' must be WIDTHxHEIGHT, like 640x480");
+  return ImageSize{wh->first, wh->second};
+}
+
+nlohmann::json camera_json(const calib::CameraCalibration& c, std::string_view method) {
+  nlohmann::json views = nlohmann::json::array();
+  for (const auto& v : c.views)
+    views.push_back({{"name", v.name}, {"points", v.points}, {"rms_px", v.rms_px},
+                     {"max_px", v.max_px}, {"outlier", v.outlier}});
+  const auto sd = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const auto& s = c.stddev;
+  return {{"method", method},
+          {"intrinsics", calib::intrinsics_json(c.intrinsics, c.size)},
+          {"stddev", {{"fx", sd(s.fx)}, {"fy", sd(s.fy)}, {"cx", sd(s.cx)}, {"cy", sd(s.cy)},
+                      {"distortion", {sd(s.distortion.k1), sd(s.distortion.k2), sd(s.distortion.p1),
+                                      sd(s.distortion.p2), sd(s.distortion.k3)}}}},
+          {"rms_px", c.rms_px},
+          {"max_px", c.max_px},
+          {"max_at", {{"view", c.views[c.max_view].name}, {"point", c.max_point + 1}}},
+          {"views", views},
+          {"coverage", c.coverage},
+          {"warnings", c.warnings},
+          {"verdict", calib::to_string(c.verdict)},
+          {"message", c.message}};
+}
+
+void log_camera(const calib::CameraCalibration& c) {
+  const auto& k = c.intrinsics;
+  log()->info("fx {:.2f} fy {:.2f} cx {:.2f} cy {:.2f} px (+- {:.2f} {:.2f} {:.2f} {:.2f}); "
+              "paper: r0 {:.2f} c0 {:.2f} fu {:.2f} fv {:.2f}",
+              k.fx, k.fy, k.cx, k.cy, c.stddev.fx, c.stddev.fy, c.stddev.cx, c.stddev.cy,
+              k.paper_r0(), k.paper_c0(), k.paper_fu(), k.paper_fv());
+  for (const auto& v : c.views)
+    log()->info("  {}: {} points, RMS {:.3f} px, max {:.3f} px{}", v.name, v.points, v.rms_px,
+                v.max_px, v.outlier ? "  <- outlier" : "");
+  for (const auto& w : c.warnings) log()->warn("{}", w);
+  (c.verdict == calib::CalibrationVerdict::ok ? log()->info("{}", c.message)
+                                              : log()->error("{}", c.message));
+}
+
+int camera_from_images(const CameraRequest& r, const Settings& settings) {
+  calib::TargetSpec spec;
+  if (r.target == "charuco") {
+    spec.kind = calib::TargetSpec::Kind::charuco;
+  } else if (r.target != "chessboard") {
+    return failed({Errc::invalid_argument, "--target must be chessboard or charuco, not '" + r.target + "'"});
+  }
+  auto board = calib::parse_board_size(r.board);
+  if (!board) return failed(board.error());
+  std::tie(spec.columns, spec.rows) = *board;
+  spec.square_m = r.square_m;
+  spec.marker_m = r.marker_m;
+  spec.dictionary = r.dictionary;
+  auto files = expand_glob(r.images);
+  if (!files) return failed(files.error());
+  std::vector<calib::CalibrationView> views;
+  std::optional<ImageSize> size;
+  for (std::size_t i = 0; i < files->size(); ++i) {
+    const std::string& file = (*files)[i];
+    auto d = calib::detect_target(file, spec);
+    if (!d) return failed(d.error());
+    log()->info("[{}/{}] {}: {}", i + 1, files->size(), d->view.name,
+                d->found ? fmt::format("{} corners", d->view.points.size()) : "no target found, skipped");
+    if (!d->found) continue;
+    if (size && (d->size.width != size->width || d->size.height != size->height)) {
+      return failed({Errc::invalid_argument,
+                     fmt::format("{} is {}x{} but the images before it are {}x{}; one camera mode "
+                                 "per calibration",
+                                 file, d->size.width, d->size.height, size->width, size->height)});
+    }
+    size = d->size;
+    views.push_back(std::move(d->view));
+  }
+  if (!size) return failed({Errc::not_found, "the target was found in none of the images matching '" + r.images + "'"});
+  calib::CameraCalibrationOptions options;
+  options.fix_aspect = r.fix_aspect;
+  if (r.distortion >= 0) options.distortion_terms = r.distortion;
+  auto c = calib::calibrate_planar(views, *size, options);
+  if (!c) return failed(c.error());
+  log_camera(*c);
+  nlohmann::json j = camera_json(*c, "planar");
+  return finish(r.out, settings, c->verdict == calib::CalibrationVerdict::ok, calib::kCameraState,
+                calib::camera_document(*c), j);
+}
+
+int camera_from_points(const CameraRequest& r, const Settings& settings) {
+  auto scale = calib::metres_per_unit(r.units);
+  if (!scale) return failed(scale.error());
+  auto size = parse_size(r.size, settings);
+  if (!size) return failed(size.error());
+  auto points = calib::load_point_pixels(r.points, *scale);
+  if (!points) return failed(points.error());
+  calib::CameraCalibrationOptions options;
+  options.fix_aspect = r.fix_aspect;
+  options.distortion_terms = r.distortion >= 0 ? r.distortion : 0;
+  auto c = calib::calibrate_single_view(*points, *size, options);
+  if (!c) return failed(c.error());
+  log_camera(*c);
+  nlohmann::json j = camera_json(*c, "single_view");
+  const Transform T_world_camera = c->views[0].T_camera_view.inverse();
+  j["camera_pose_in_world"] = calib::transform_json(T_world_camera);
+  StateDocument doc = calib::camera_document(*c);
+  doc.data["camera_pose_in_world"] = j["camera_pose_in_world"];
+  const bool passed = c->verdict == calib::CalibrationVerdict::ok;
+
+  // A tracked camera: its receiver's pose at this view gives the camera's mount.
+  if (!r.receiver_pose.empty()) {
+    auto pose = calib::load_poses(r.receiver_pose, *scale);
+    if (!pose) return failed(pose.error());
+    if (pose->size() != 1) {
+      return failed({Errc::invalid_argument, r.receiver_pose + ": expected one pose (the camera receiver's at this view), found " +
+                                                 std::to_string(pose->size())});
+    }
+    auto store = open_store(r.out, settings);
+    if (!store) return failed(store.error());
+    auto T_world_tracker = calib::load_transform(*store, calib::kTrackerToWorldState);
+    if (!T_world_tracker) {
+      return failed({Errc::not_found, "the camera mount needs tracker_to_world: run 'arkiosk register "
+                                      "tracker ... --save' first (" + T_world_tracker.error().message + ")"});
+    }
+    const Transform T_camera_world = c->views[0].T_camera_view;
+    auto mount = calib::calibrate_camera_mount(std::span(&T_camera_world, 1), *pose, *T_world_tracker);
+    if (!mount) return failed(mount.error());
+    j["camera_mount"] = calib::transform_json(mount->T_receiver_camera);
+    if (r.out.save && passed) {
+      if (auto ok = store->save(calib::kCameraMountState,
+                                calib::transform_document("camera_mount", mount->T_receiver_camera,
+                                                          {{"views", mount->views}, {"rms_px", c->rms_px}}));
+          !ok) {
+        return failed(ok.error());
+      }
+      log()->info("saved the camera mount to {}", store->path_of(calib::kCameraMountState).string());
+    }
+  }
+  return finish(r.out, settings, passed, calib::kCameraState, doc, j);
+}
+
+int calibrate_camera(const CameraRequest& r, const Settings& settings) {
+  if (r.images.empty() == r.points.empty()) {
+    return failed({Errc::invalid_argument,
+                   "give either --images GLOB (a planar target in several views) or --points FILE "
+                   "(one view of known 3-D points)"});
+  }
+  return r.images.empty() ? camera_from_points(r, settings) : camera_from_images(r, settings);
+}
+
+int calibrate_pointer(const PointerRequest& r, const Settings& settings) {
+  auto scale = calib::metres_per_unit(r.units);
+  if (!scale) return failed(scale.error());
+  auto poses = calib::load_poses(r.poses, *scale);
+  if (!poses) return failed(poses.error());
+  calib::PivotOptions options;
+  options.robust = r.robust;
+  auto p = calib::calibrate_pivot(*poses, options);
+  if (!p) return failed(p.error());
+  const auto mm = [](const Vec3& v) { return fmt::format("({:.3f}, {:.3f}, {:.3f}) mm", 1e3 * v.x(), 1e3 * v.y(), 1e3 * v.z()); };
+  log()->info("tip in the receiver's frame {}, pivot in the tracker's {}", mm(p->tip_in_receiver),
+              mm(p->pivot_in_tracker));
+  log()->info("RMS {:.3f} mm, mean {:.3f} mm, max {:.3f} mm; {}/{} poses kept; orientation spread {:.1f} deg",
+              1e3 * p->rms_m, 1e3 * p->mean_m, 1e3 * p->max_m, p->inliers, p->total, p->spread_deg);
+  const bool passed = p->verdict == calib::PivotVerdict::ok;
+  (passed ? log()->info("{}", p->message) : log()->error("{}", p->message));
+  nlohmann::json j = {{"tip_in_receiver_m", {p->tip_in_receiver.x(), p->tip_in_receiver.y(), p->tip_in_receiver.z()}},
+                      {"pivot_in_tracker_m", {p->pivot_in_tracker.x(), p->pivot_in_tracker.y(), p->pivot_in_tracker.z()}},
+                      {"rms_m", p->rms_m}, {"mean_m", p->mean_m}, {"max_m", p->max_m},
+                      {"inliers", p->inliers}, {"total", p->total}, {"spread_deg", p->spread_deg},
+                      {"robust", r.robust}, {"verdict", calib::to_string(p->verdict)}, {"message", p->message}};
+  return finish(r.out, settings, passed, calib::kPointerState, calib::pointer_document(*p), j);
+}
+
+nlohmann::json registration_json(const calib::PointRegistration& reg) {
+  nlohmann::json targets = nlohmann::json::array();
+  for (const auto& t : reg.targets)
+    targets.push_back({{"model_m", {t.target_model.x(), t.target_model.y(), t.target_model.z()}},
+                       {"world_m", {t.target_world.x(), t.target_world.y(), t.target_world.z()}},
+                       {"tre_m", t.tre_m}});
+  return {{"transform", calib::transform_json(reg.T_world_model)},
+          {"fre_m", reg.fre_m},
+          {"fle_m", reg.fle_m},
+          {"residuals_m", reg.residual_m},
+          {"targets", targets},
+          {"verdict", calib::to_string(reg.verdict)},
+          {"message", reg.message}};
+}
+
+void log_registration(const calib::PointRegistration& reg) {
+  for (std::size_t i = 0; i < reg.residual_m.size(); ++i)
+    log()->info("  landmark {}: {:.3f} mm", i + 1, 1e3 * reg.residual_m[i]);
+  for (const auto& t : reg.targets)
+    log()->info("  target ({:.4f}, {:.4f}, {:.4f}) m: expected TRE {:.3f} mm", t.target_model.x(),
+                t.target_model.y(), t.target_model.z(), 1e3 * t.tre_m);
+  (reg.verdict == calib::RegistrationVerdict::ok ? log()->info("{}", reg.message)
+                                                 : log()->error("{}", reg.message));
+}
+
+int register_points(const RegisterPointsRequest& r, const Settings& settings) {
+  auto scale = calib::metres_per_unit(r.units);
+  if (!scale) return failed(scale.error());
+  auto model = calib::load_points(r.model, *scale);
+  if (!model) return failed(model.error());
+  auto world = calib::load_points(r.world, *scale);
+  if (!world) return failed(world.error());
+  std::vector<Vec3> targets;
+  if (!r.targets.empty()) {
+    auto t = calib::load_points(r.targets, *scale);
+    if (!t) return failed(t.error());
+    targets = *t;
+  }
+  calib::PointRegistrationOptions options;
+  options.robust_loss_m = r.robust_loss_mm * 1e-3;
+  auto reg = calib::register_points(*model, *world, targets, options);
+  if (!reg) return failed(reg.error());
+  log_registration(*reg);
+  nlohmann::json j = registration_json(*reg);
+  const bool passed = reg->verdict == calib::RegistrationVerdict::ok;
+  return finish(r.out, settings, passed, calib::kObjectState,
+                calib::transform_document("object_registration", reg->T_world_model,
+                                          {{"method", "points"}, {"fre_m", reg->fre_m}}),
+                j);
+}
+
+int register_image(const RegisterImageRequest& r, const Settings& settings) {
+  auto scale = calib::metres_per_unit(r.units);
+  if (!scale) return failed(scale.error());
+  auto intrinsics = calib::load_intrinsics(r.intrinsics);
+  if (!intrinsics) return failed(intrinsics.error());
+  auto camera = CameraModel::create(intrinsics->intrinsics, intrinsics->size);
+  if (!camera) return failed(camera.error());
+  auto model = calib::load_points(r.model, *scale);
+  if (!model) return failed(model.error());
+  auto pixels = calib::load_pixels(r.pixels);
+  if (!pixels) return failed(pixels.error());
+  if (model->size() != pixels->size()) {
+    return failed({Errc::invalid_argument,
+                   fmt::format("mismatched landmarks: {} has {} points but {} has {} pixels", r.model,
+                               model->size(), r.pixels, pixels->size())});
+  }
+  std::vector<calib::PointPixel> landmarks;
+  for (std::size_t i = 0; i < model->size(); ++i) landmarks.push_back({(*model)[i], (*pixels)[i]});
+  auto reg = calib::register_image(landmarks, *camera);
+  if (!reg) return failed(reg.error());
+  nlohmann::json candidates = nlohmann::json::array();
+  for (std::size_t i = 0; i < reg->candidates.size(); ++i) {
+    const auto& c = reg->candidates[i];
+    candidates.push_back({{"transform", calib::transform_json(c.T_camera_model)},
+                          {"rms_px", c.rms_px}, {"max_px", c.max_px}});
+    log()->info("pose {}: RMS {:.3f} px, max {:.3f} px, model at ({:.4f}, {:.4f}, {:.4f}) m in the camera",
+                i + 1, c.rms_px, c.max_px, c.T_camera_model.translation().x(),
+                c.T_camera_model.translation().y(), c.T_camera_model.translation().z());
+  }
+  const bool passed = reg->verdict == calib::RegistrationVerdict::ok;
+  (passed ? log()->info("{}", reg->message) : log()->error("{}", reg->message));
+  nlohmann::json j = {{"planar", reg->planar}, {"ambiguous", reg->ambiguous},
+                      {"candidates", candidates}, {"verdict", calib::to_string(reg->verdict)},
+                      {"message", reg->message}};
+  // The object in the world needs the camera's world pose (the single-view calibration's).
+  StateDocument doc;
+  if (r.out.save && passed) {
+    auto store = open_store(r.out, settings);
+    if (!store) return failed(store.error());
+    auto cam = store->load(calib::kCameraState, "camera_calibration");
+    if (!cam || !cam->data.contains("camera_pose_in_world")) {
+      return failed({Errc::not_found, "saving the object needs the camera's pose in the world: "
+                                      "calibrate the camera with --points ... --save first"});
+    }
+    auto T_world_camera = calib::transform_from_json(cam->data["camera_pose_in_world"], "camera_pose_in_world");
+    if (!T_world_camera) return failed(T_world_camera.error());
+    const Transform T_world_model = *T_world_camera * reg->candidates.front().T_camera_model;
+    j["object_in_world"] = calib::transform_json(T_world_model);
+    doc = calib::transform_document("object_registration", T_world_model,
+                                    {{"method", "image"}, {"rms_px", reg->candidates.front().rms_px}});
+  }
+  return finish(r.out, settings, passed, calib::kObjectState, doc, j);
+}
+
+int register_tracker(const RegisterTrackerRequest& r, const Settings& settings) {
+  auto pose_scale = calib::metres_per_unit(r.units);
+  if (!pose_scale) return failed(pose_scale.error());
+  auto world_scale = calib::metres_per_unit(r.world_units);
+  if (!world_scale) return failed(world_scale.error());
+  auto store = open_store(r.out, settings);
+  if (!store) return failed(store.error());
+  auto tip = calib::load_pointer_tip(*store);
+  if (!tip) {
+    return failed({Errc::not_found, "registering the tracker needs the pointer's tip: run 'arkiosk "
+                                    "calibrate pointer ... --save' first (" + tip.error().message + ")"});
+  }
+  auto poses = calib::load_poses(r.poses, *pose_scale);
+  if (!poses) return failed(poses.error());
+  auto world = calib::load_points(r.world, *world_scale);
+  if (!world) return failed(world.error());
+  auto reg = calib::register_tracker_to_world(*poses, *tip, *world);
+  if (!reg) return failed(reg.error());
+  log_registration(*reg);
+  nlohmann::json j = registration_json(*reg);
+  return finish(r.out, settings, reg->verdict == calib::RegistrationVerdict::ok,
+                calib::kTrackerToWorldState,
+                calib::transform_document("tracker_to_world", reg->T_world_model, {{"fre_m", reg->fre_m}}), j);
+}
+
+}  // namespace
+
+void add_calibration_commands(CLI::App& calibrate, CLI::App& register_,
+                              const std::function<void(CLI::App*, Action)>& set_action) {
+  auto camera = std::make_shared<CameraRequest>();
+  auto* cam = calibrate.add_subcommand("camera", "calibrate the camera (Eq. 1): a planar target in several "
+                                                 "images, or one view of known 3-D points");
+  cam->add_option("--images", camera->images, "planar path: a glob of images of the target, quoted");
+  cam->add_option("--board", camera->board, "chessboard: inner corners, ChArUco: squares (COLSxROWS)")->capture_default_str();
+  cam->add_option("--square", camera->square_m, "the target's square side, metres")->capture_default_str();
+  cam->add_option("--target", camera->target, "chessboard or charuco")->capture_default_str();
+  cam->add_option("--marker", camera->marker_m, "ChArUco: the marker side, metres");
+  cam->add_option("--dictionary", camera->dictionary, "ChArUco: the ArUco dictionary")->capture_default_str();
+  cam->add_option("--points", camera->points, "single-view path: a file of 'x y z row col' lines");
+  cam->add_option("--units", camera->units, "units of the points file's x y z: m or mm")->capture_default_str();
+  cam->add_option("--size", camera->size, "single-view path: the image size WIDTHxHEIGHT (default: the configured camera)");
+  cam->add_option("--receiver-pose", camera->receiver_pose,
+                  "single-view path: the camera receiver's pose at this view ('x y z qx qy qz qw', "
+                  "--units); gives the camera mount");
+  cam->add_flag("--fix-aspect", camera->fix_aspect, "hold fx = fy");
+  cam->add_option("--distortion", camera->distortion, "distortion terms: 0, 2, 3 or 5 (default 5 planar, 0 single view)")
+      ->check(CLI::IsMember({0, 2, 3, 5}));
+  add_output_options(cam, camera->out);
+  set_action(cam, [camera](const Settings& s) { return calibrate_camera(*camera, s); });
+
+  auto pointer = std::make_shared<PointerRequest>();
+  auto* ptr = calibrate.add_subcommand("pointer", "calibrate the pointer's tip by pivoting (Eq. 2)");
+  ptr->add_option("--poses", pointer->poses, "a file of 'x y z qx qy qz qw' pointer poses")->required();
+  ptr->add_option("--units", pointer->units, "units of x y z: mm or m")->capture_default_str();
+  ptr->add_flag("--robust", pointer->robust, "drop poses beyond 3 sigma, repeatedly");
+  add_output_options(ptr, pointer->out);
+  set_action(ptr, [pointer](const Settings& s) { return calibrate_pointer(*pointer, s); });
+
+  auto points = std::make_shared<RegisterPointsRequest>();
+  auto* pts = register_.add_subcommand("points", "register a real object from landmark pairs (Eq. 3)");
+  pts->add_option("--model", points->model, "the landmarks in the model's frame, 'x y z' lines")->required();
+  pts->add_option("--world", points->world, "the same landmarks measured in the world, same order")->required();
+  pts->add_option("--targets", points->targets, "points of interest in the model's frame: their expected TRE");
+  pts->add_option("--units", points->units, "units of every file: m or mm")->capture_default_str();
+  pts->add_option("--robust-loss", points->robust_loss_mm, "a Huber loss of this scale, mm (0: least squares)");
+  add_output_options(pts, points->out);
+  set_action(pts, [points](const Settings& s) { return register_points(*points, s); });
+
+  auto image = std::make_shared<RegisterImageRequest>();
+  auto* img = register_.add_subcommand("image", "register a real object from landmarks clicked in the image (PnP)");
+  img->add_option("--model", image->model, "the landmarks in the model's frame, 'x y z' lines")->required();
+  img->add_option("--pixels", image->pixels, "where they were clicked, 'row col' lines, same order")->required();
+  img->add_option("--intrinsics", image->intrinsics, "the camera: JSON from 'calibrate camera --json' or the state store")->required();
+  img->add_option("--units", image->units, "units of the model file: m or mm")->capture_default_str();
+  add_output_options(img, image->out);
+  set_action(img, [image](const Settings& s) { return register_image(*image, s); });
+
+  auto tracker = std::make_shared<RegisterTrackerRequest>();
+  auto* trk = register_.add_subcommand("tracker", "register the tracker to the world: the pointer touches known world landmarks");
+  trk->add_option("--poses", tracker->poses, "the pointer's pose at each touch, 'x y z qx qy qz qw' lines")->required();
+  trk->add_option("--world", tracker->world, "the touched landmarks' world positions, 'x y z' lines, same order")->required();
+  trk->add_option("--units", tracker->units, "units of the poses: mm or m")->capture_default_str();
+  trk->add_option("--world-units", tracker->world_units, "units of the world file: m or mm")->capture_default_str();
+  add_output_options(trk, tracker->out);
+  set_action(trk, [tracker](const Settings& s) { return register_tracker(*tracker, s); });
+}
+
+}  // namespace arkiosk::app

@@ -1,0 +1,138 @@
+#!/usr/bin/env bash
+# The calibration and registration verbs as a user runs them, on real data (Debian's
+# chessboard images, the pivot recordings) and on synthetic files with known truth
+# (tests/app/data/calib/make_inputs.py states it). Checks answers, exit codes, messages,
+# --json, and that --save stores only results that pass their quality gate.
+# usage: calibration_cli_test.sh ARKIOSK DATA_DIR PIVOT_DIR
+set -u
+arkiosk=$1
+data=$2/calib
+pivot=$3
+images=/usr/share/doc/opencv-doc/examples/data
+source "$(dirname "$0")/../lib/cli_assert.sh"
+state=$(mktemp -d)
+trap 'rm -rf "$out" "$err" "$state"' EXIT
+
+for verb in "calibrate camera" "calibrate pointer" "register points" "register image" "register tracker"; do
+  run 0 "$verb --help" -- "$arkiosk" $verb --help
+  contains "$out" "--json" "$verb --help lists --json"
+done
+
+# Camera, planar path, on the real images.
+run 0 "calibrate camera on opencv-doc's left*.jpg" -- "$arkiosk" calibrate camera \
+  --images "$images/left*.jpg" --board 9x6 --square 0.025 --json --save --state-dir "$state"
+json_true "$out" "abs(j['intrinsics']['fx'] - 536.07) < 1 and abs(j['intrinsics']['cx'] - 342.37) < 1" \
+  "fx and cx match OpenCV's on these images"
+json_true "$out" "j['intrinsics']['fv'] == j['intrinsics']['fx'] and j['intrinsics']['r0'] == j['intrinsics']['cy']" \
+  "the paper's r0, c0, fu, fv are there"
+json_true "$out" "[v['name'] for v in j['views'] if v['outlier']] == ['left02.jpg'] and j['saved']" \
+  "left02 is the outlier view, and the result was saved"
+contains "$err" "[2/14] left01.jpg: 54 corners" "progress names each image"
+contains "$err" "left.jpg: no target found, skipped" "an image without the board is skipped, not fatal"
+contains "$err" "outlier view: left02.jpg" "the outlier is a warning on stderr"
+cp "$state/camera.json" "$state/camera.before"
+
+run 0 "calibrate camera --fix-aspect" -- "$arkiosk" calibrate camera \
+  --images "$images/left0*.jpg" --board 9x6 --square 0.025 --fix-aspect --json
+json_true "$out" "j['intrinsics']['fx'] == j['intrinsics']['fy']" "fx = fy"
+run 1 "no image matches the glob" -- "$arkiosk" calibrate camera --images "$state/*.png"
+contains "$err" "no images match" "and says so"
+run 1 "a wrong board size finds the target nowhere" -- "$arkiosk" calibrate camera \
+  --images "$images/left0*.jpg" --board 7x4 --save --state-dir "$state"
+contains "$err" "found in none of the images" "and says so"
+run 1 "a malformed board size is refused" -- "$arkiosk" calibrate camera --images x --board 9by6
+contains "$err" "board size '9by6' must be COLUMNSxROWS" "naming the bad size"
+run 1 "--images and --points together are refused" -- "$arkiosk" calibrate camera --images x --points y
+contains "$err" "give either --images GLOB" "naming the two paths"
+
+# Camera, the paper's single view: fx 812, fy 790, cx 331.5, cy 247.25.
+run 0 "calibrate camera --points on the synthetic rig" -- "$arkiosk" calibrate camera \
+  --points "$data/rig_points.txt" --size 640x480 --json
+json_true "$out" "abs(j['intrinsics']['fx'] / 812 - 1) < 0.01 and abs(j['intrinsics']['fy'] / 790 - 1) < 0.01" \
+  "recovers the focal lengths"
+json_true "$out" "abs(j['intrinsics']['cx'] - 331.5) < 3 and abs(j['intrinsics']['cy'] - 247.25) < 3" \
+  "recovers the principal point"
+json_true "$out" "'camera_pose_in_world' in j and j['stddev']['fx'] > 0" "with the camera's pose and deviations"
+run 1 "coplanar points are refused" -- "$arkiosk" calibrate camera --points "$data/coplanar_points.txt" --save --state-dir "$state"
+contains "$err" "coplanar" "and the message says why"
+cmp -s "$state/camera.json" "$state/camera.before" && echo "ok: failed runs left the stored camera alone" || {
+  echo "FAIL: a failed run changed the stored camera"; failures=$((failures + 1)); }
+
+# Bad input files: each names its problem.
+printf '0 0 0 1 2\n0 0 1 3\n' >"$state/short.txt"
+run 1 "a malformed line" -- "$arkiosk" calibrate camera --points "$state/short.txt"
+contains "$err" "short.txt:2: expected 5 numbers (x y z row col), found 4" "names the file and line"
+printf '0 0 nan 1 2\n' >"$state/nan.txt"
+run 1 "a NaN" -- "$arkiosk" calibrate camera --points "$state/nan.txt"
+contains "$err" "nan.txt:1: 'nan' is not a finite number" "is named"
+run 1 "a missing file" -- "$arkiosk" calibrate camera --points "$state/absent.txt"
+contains "$err" "absent.txt" "is named"
+head -4 "$data/rig_points.txt" >"$state/few.txt"
+run 1 "too few points" -- "$arkiosk" calibrate camera --points "$state/few.txt"
+contains "$err" "too few points: 3 given" "are counted"
+
+# Pointer: the real pivot recordings, reference tip (-17.7799, 1.1113, -156.8653) mm.
+run 0 "calibrate pointer on the clean recording" -- "$arkiosk" calibrate pointer \
+  --poses "$pivot/pivotCalibrationData.txt" --units mm --json --save --state-dir "$state"
+json_true "$out" "max(abs(a * 1e3 - b) for a, b in zip(j['tip_in_receiver_m'], [-17.7799, 1.1113, -156.8653])) < 0.01" \
+  "the tip matches the reference within 0.01 mm"
+cp "$state/pointer.json" "$state/pointer.before"
+run 1 "plain least squares fails its gate on the outlier recording" -- "$arkiosk" calibrate pointer \
+  --poses "$pivot/pivotCalibrationDataWithOutliers.txt" --units mm --save --state-dir "$state"
+contains "$err" "error too high" "the verdict says why"
+contains "$err" "not saved: the stored pointer calibration is left as it was" "and nothing is replaced"
+cmp -s "$state/pointer.json" "$state/pointer.before" && echo "ok: the stored pointer is unchanged" || {
+  echo "FAIL: the stored pointer changed"; failures=$((failures + 1)); }
+run 0 "--robust passes on the outlier recording" -- "$arkiosk" calibrate pointer \
+  --poses "$pivot/pivotCalibrationDataWithOutliers.txt" --units mm --robust --json
+json_true "$out" "max(abs(a * 1e3 - b) for a, b in zip(j['tip_in_receiver_m'], [-17.7799, 1.1113, -156.8653])) < 1" \
+  "within 1 mm of the clean tip"
+head -5 "$pivot/pivotCalibrationData.txt" >"$state/five.txt"
+run 1 "five poses are too few" -- "$arkiosk" calibrate pointer --poses "$state/five.txt" --units mm
+contains "$err" "too few poses" "says so"
+run 1 "an unknown unit is refused" -- "$arkiosk" calibrate pointer --poses x --units cm
+contains "$err" "units 'cm' must be mm or m" "naming the bad unit"
+
+# Tracker to world, with the stored pointer: 30 deg about z, (0.3, 0.1, -0.4) m.
+run 0 "register tracker from four touches" -- "$arkiosk" register tracker \
+  --poses "$data/touches.txt" --world "$data/world_landmarks.txt" --json --save --state-dir "$state"
+json_true "$out" "abs(j['transform']['rotation_deg'] - 30) < 0.01 and max(abs(a - b) for a, b in zip(j['transform']['translation_m'], [0.3, 0.1, -0.4])) < 1e-4" \
+  "recovers T_world_tracker"
+test -f "$state/tracker_to_world.json" && echo "ok: tracker_to_world stored" || { echo "FAIL: not stored"; failures=$((failures + 1)); }
+run 1 "register tracker without a pointer calibration" -- "$arkiosk" register tracker \
+  --poses "$data/touches.txt" --world "$data/world_landmarks.txt" --state-dir "$state/empty"
+contains "$err" "calibrate pointer" "says what to do first"
+
+# The camera mount: the rig's view with its receiver tracked (10 deg about x, (0.02, -0.03, 0.05) m).
+run 0 "calibrate camera --points with the receiver's pose gives the mount" -- "$arkiosk" calibrate camera \
+  --points "$data/rig_points.txt" --size 640x480 --receiver-pose "$data/camera_receiver_pose.txt" \
+  --json --save --state-dir "$state"
+json_true "$out" "abs(j['camera_mount']['rotation_deg'] - 10) < 0.5 and max(abs(a - b) for a, b in zip(j['camera_mount']['translation_m'], [0.02, -0.03, 0.05])) < 0.01" \
+  "recovers T_receiver_camera"
+test -f "$state/camera_mount.json" && echo "ok: camera_mount stored" || { echo "FAIL: not stored"; failures=$((failures + 1)); }
+run 1 "the mount without tracker_to_world" -- "$arkiosk" calibrate camera --points "$data/rig_points.txt" \
+  --size 640x480 --receiver-pose "$data/camera_receiver_pose.txt" --state-dir "$state/empty"
+contains "$err" "register tracker" "says what to do first"
+
+# Object registration from landmarks: 40 deg about (1,2,3), (0.5, -0.2, 0.8) m, 0.2 mm noise.
+run 0 "register points" -- "$arkiosk" register points --model "$data/model.txt" \
+  --world "$data/world.txt" --targets "$data/targets.txt" --json
+json_true "$out" "abs(j['transform']['rotation_deg'] - 40) < 0.2 and j['fre_m'] < 0.0005 and len(j['targets']) == 2" \
+  "recovers the pose, with FRE and two TREs"
+run 1 "collinear landmarks are refused" -- "$arkiosk" register points --model "$data/collinear_model.txt" \
+  --world "$data/collinear_model.txt"
+contains "$err" "collinear" "and the message says so"
+run 1 "mismatched landmark files are refused" -- "$arkiosk" register points --model "$data/model.txt" \
+  --world "$data/world_landmarks.txt"
+contains "$err" "the model has 6 and the world 4" "naming both counts"
+
+# Object registration from clicked pixels: 25 deg, (-0.05, 0.02, 0.7) m in the camera.
+run 0 "register image" -- "$arkiosk" register image --model "$data/model.txt" \
+  --pixels "$data/pixels.txt" --intrinsics "$data/intrinsics.json" --json
+json_true "$out" "abs(j['candidates'][0]['transform']['rotation_deg'] - 25) < 1 and abs(j['candidates'][0]['transform']['translation_m'][2] - 0.7) < 0.01" \
+  "recovers the model's pose in the camera"
+run 1 "register image with a clicked pixel missing" -- "$arkiosk" register image --model "$data/model.txt" \
+  --pixels "$data/targets.txt" --intrinsics "$data/intrinsics.json"
+contains "$err" "targets.txt:2: expected 2 numbers (row col), found 3" "names the line"
+
+finish
