@@ -54,4 +54,14 @@ run 1 "a recording from a newer format is refused" -- "$arkiosk" tracker stream 
 contains "$err" "recording format version 9 is not supported" "naming the version"
 rm -f "$rec"
 
+# Live pointer calibration through the real driver: the emulated pointer pivots about
+# (0.10, 0.05, 0.80) m with its tip 15 cm along the receiver's z (hil/motions.hpp).
+run 0 "calibrate pointer --live records and calibrates the emulated pointer" -- "$emulate" -- \
+  "$arkiosk" calibrate pointer --live 3 --json
+json_true "$out" "max(abs(a - b) for a, b in zip(j['tip_in_receiver_m'], [0, 0, 0.15])) < 1e-4 and max(abs(a - b) for a, b in zip(j['pivot_in_tracker_m'], [0.10, 0.05, 0.80])) < 1e-4" \
+  "the tip and pivot are the scripted ones within 0.1 mm"
+contains "$err" "poses kept (tracking)" "progress each second"
+run 1 "calibrate pointer --live with no tracker" -- "$arkiosk" calibrate pointer --live 1
+contains "$err" "no pointer poses from the tracker" "says so"
+
 finish

@@ -2,9 +2,13 @@
 
 #include <glob.h>
 
+#include <chrono>
 #include <iostream>
 #include <memory>
+#include <mutex>
+#include <numbers>
 #include <optional>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -16,6 +20,7 @@
 #include "arkiosk/calib/stored.hpp"
 #include "arkiosk/calib/tracker_chain.hpp"
 #include "arkiosk/core/log.hpp"
+#include "arkiosk/tracker/stream.hpp"
 
 namespace arkiosk::app {
 namespace {
@@ -43,6 +48,8 @@ struct PointerRequest {
   Output out;
   std::string poses, units = "mm";
   bool robust = false;
+  double live_s = 0;   // > 0: record the pointer from the tracker for this long instead
+  std::string serial;  // which tracker, for --live
 };
 
 struct RegisterPointsRequest {
@@ -258,10 +265,47 @@ int calibrate_camera(const CameraRequest& r, const Settings& settings) {
   return r.images.empty() ? camera_from_points(r, settings) : camera_from_images(r, settings);
 }
 
+// Records the pointer's receiver from the tracker while the user pivots it. Like PLUS,
+// keeps a pose only when it moved 2 mm or turned 2 degrees from the last one kept, so
+// holding still does not stack up identical rows.
+Result<std::vector<Transform>> record_pointer(double seconds, const std::string& serial) {
+  std::mutex mutex;
+  std::vector<Transform> kept;
+  tracker::StreamOptions options;
+  options.serial = serial;
+  tracker::TrackerStream stream(options, [&](const tracker::PoseReport& report, TimeNs, TimeNs) {
+    const auto& pose = report.receivers[static_cast<std::size_t>(tracker::Receiver::pointer)];
+    if (!pose.valid || pose.out_of_range) return;
+    const std::lock_guard lock(mutex);
+    if (!kept.empty()) {
+      const Transform& last = kept.back();
+      const double moved = (pose.T_tracker_receiver.translation() - last.translation()).norm();
+      const double turned = angle_between(Quat(pose.T_tracker_receiver.linear()), Quat(last.linear()));
+      if (moved < 0.002 && turned < 2.0 * std::numbers::pi / 180.0) return;
+    }
+    kept.push_back(pose.T_tracker_receiver);
+  });
+  log()->info("pivot the pointer about its tip in the divot for {:.0f} s", seconds);
+  const auto start = std::chrono::steady_clock::now();
+  for (int second = 1; second <= static_cast<int>(std::ceil(seconds)); ++second) {
+    std::this_thread::sleep_until(start + std::chrono::duration<double>(std::min<double>(second, seconds)));
+    const auto s = stream.stats();
+    const std::lock_guard lock(mutex);
+    log()->info("[{}/{:.0f} s] {} poses kept ({})", second, std::ceil(seconds), kept.size(),
+                s.connected ? "tracking" : s.status);
+  }
+  const std::lock_guard lock(mutex);
+  if (kept.empty()) return fail(Errc::device, "no pointer poses from the tracker: " + stream.stats().status);
+  return kept;
+}
+
 int calibrate_pointer(const PointerRequest& r, const Settings& settings) {
+  if (r.poses.empty() == (r.live_s <= 0)) {
+    return failed({Errc::invalid_argument, "give either --poses FILE or --live SECONDS (record from the tracker)"});
+  }
   auto scale = calib::metres_per_unit(r.units);
   if (!scale) return failed(scale.error());
-  auto poses = calib::load_poses(r.poses, *scale);
+  auto poses = r.live_s > 0 ? record_pointer(r.live_s, r.serial) : calib::load_poses(r.poses, *scale);
   if (!poses) return failed(poses.error());
   calib::PivotOptions options;
   options.robust = r.robust;
@@ -439,7 +483,10 @@ void add_calibration_commands(CLI::App& calibrate, CLI::App& register_,
 
   auto pointer = std::make_shared<PointerRequest>();
   auto* ptr = calibrate.add_subcommand("pointer", "calibrate the pointer's tip by pivoting (Eq. 2)");
-  ptr->add_option("--poses", pointer->poses, "a file of 'x y z qx qy qz qw' pointer poses")->required();
+  ptr->add_option("--poses", pointer->poses, "a file of 'x y z qx qy qz qw' pointer poses");
+  ptr->add_option("--live", pointer->live_s, "record the pointer from the tracker for SECONDS instead")
+      ->check(CLI::Range(1.0, 600.0));
+  ptr->add_option("--serial", pointer->serial, "--live: which tracker, when several are attached");
   ptr->add_option("--units", pointer->units, "units of x y z: mm or m")->capture_default_str();
   ptr->add_flag("--robust", pointer->robust, "drop poses beyond 3 sigma, repeatedly");
   add_output_options(ptr, pointer->out);
