@@ -1,11 +1,14 @@
 include(GoogleTest)
 
-# arkiosk_unit_test(<name> SOURCES <files> LIBS <targets>)
+# arkiosk_unit_test(<name> SOURCES <files> LIBS <targets> [TIMEOUT <seconds per test>])
 function(arkiosk_unit_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main arkiosk_project_options)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
 arkiosk_unit_test(core_camera_test SOURCES core/camera_test.cpp
@@ -103,7 +106,9 @@ endif()
 # Calibration, against the real data in tests/data (copied from ../shared/data).
 arkiosk_unit_test(calib_pivot_test SOURCES calib/pivot_test.cpp LIBS arkiosk::calib)
 target_compile_definitions(calib_pivot_test PRIVATE ARKIOSK_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# TIMEOUT: 20 single-view solves of 2700 points take about 90 s under ASan.
 arkiosk_unit_test(calib_camera_test SOURCES calib/camera_calibration_test.cpp
-  LIBS arkiosk::calib opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs opencv_aruco)
+  LIBS arkiosk::calib opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs opencv_aruco
+  TIMEOUT 400)
 arkiosk_unit_test(calib_registration_test SOURCES calib/registration_test.cpp LIBS arkiosk::calib)
 arkiosk_unit_test(calib_input_files_test SOURCES calib/input_files_test.cpp LIBS arkiosk::calib)

@@ -199,6 +199,7 @@ TEST(SingleViewCalibration, RecoversANonCoplanarRigWithin_0_5PercentAnd1Px) {
     EXPECT_NEAR(r->rms_px, 0.3 * std::sqrt(2.0), 0.08);
     z2 += std::pow((k.fx - rig.k.fx) / r->stddev.fx, 2);
     last_stddev = r->stddev;
+    EXPECT_TRUE(is_rotation(r->views[0].T_camera_view.linear(), 1e-12));  // the manifold
     const Transform delta = r->views[0].T_camera_view * rig.T_camera_world.inverse();
     EXPECT_LT(delta.translation().norm(), 0.01);
   }
@@ -247,6 +248,31 @@ TEST(SingleViewCalibration, RefusesCoplanarCollinearTooFewAndBadPoints) {
   r = calibrate_single_view(bad, {640, 480});
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("points 3 and 10 are the same"), std::string::npos) << r.error().message;
+}
+
+TEST(SingleViewCalibration, PointsInTheMiddleOfTheImageOnlyWarnOfPoorCoverage) {
+  const Rig rig = make_rig();
+  std::mt19937 rng(2);
+  const auto obs = observe(rig, 0.3, rng);
+  CameraCalibrationOptions options;
+  options.distortion_terms = 0;
+  auto all = calibrate_single_view(obs, {640, 480}, options);
+  ASSERT_TRUE(all) << all.error().message;
+  std::vector<PointPixel> corner;
+  for (const auto& o : obs)
+    if ((o.pixel - Vec2(320, 240)).norm() < 110) corner.push_back(o);  // around the box's corner
+  auto some = calibrate_single_view(corner, {640, 480}, options);
+  ASSERT_TRUE(some) << some.error().message;
+  std::printf("coverage: %.2f with every point, %.2f with those near the centre\n", all->coverage, some->coverage);
+  EXPECT_GT(all->coverage, 0.5);
+  EXPECT_LT(some->coverage, 0.5);
+  const auto warned = [](const CameraCalibration& c) {
+    for (const auto& w : c.warnings)
+      if (w.find("poor coverage of the image") != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_FALSE(warned(*all));
+  EXPECT_TRUE(warned(*some));
 }
 
 TEST(SingleViewCalibration, AMismatchedPixelFailsTheRmsGate) {
