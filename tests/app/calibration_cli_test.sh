@@ -55,8 +55,16 @@ json_true "$out" "abs(j['intrinsics']['cx'] - 331.5) < 3 and abs(j['intrinsics']
 json_true "$out" "'camera_pose_in_world' in j and j['stddev']['fx'] > 0" "with the camera's pose and deviations"
 run 1 "coplanar points are refused" -- "$arkiosk" calibrate camera --points "$data/coplanar_points.txt" --save --state-dir "$state"
 contains "$err" "coplanar" "and the message says why"
+run 1 "swapped picks fail the RMS gate" -- "$arkiosk" calibrate camera --points "$data/rig_points_mismatched.txt" \
+  --size 640x480 --json --save --state-dir "$state"
+contains "$err" "error too high" "the verdict says why"
+contains "$err" "not saved: the stored camera calibration is left as it was" "and nothing is replaced"
+json_true "$out" "j['verdict'] == 'error too high' and not j['saved']" "the JSON says so too"
 cmp -s "$state/camera.json" "$state/camera.before" && echo "ok: failed runs left the stored camera alone" || {
   echo "FAIL: a failed run changed the stored camera"; failures=$((failures + 1)); }
+
+run 0 "an HD image size is accepted" -- "$arkiosk" calibrate camera --points "$data/rig_points.txt" --size 1920x1080
+contains "$err" "poor coverage of the image" "and the small rig in it is warned of"
 
 # Bad input files: each names its problem.
 printf '0 0 0 1 2\n0 0 1 3\n' >"$state/short.txt"

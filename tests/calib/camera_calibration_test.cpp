@@ -236,6 +236,12 @@ TEST(SingleViewCalibration, RefusesCoplanarCollinearTooFewAndBadPoints) {
   r = calibrate_single_view(std::span(obs).first(5), {640, 480});
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("too few points: 5"), std::string::npos);
+  CameraCalibrationOptions five_terms;
+  five_terms.distortion_terms = 5;  // 15 unknowns: 12 points would fit exactly
+  r = calibrate_single_view(std::span(obs).first(12), {640, 480}, five_terms);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("has 15 unknowns and needs at least 15 points"), std::string::npos)
+      << r.error().message;
 
   auto bad = obs;
   bad[3].pixel.x() = std::nan("");

@@ -38,6 +38,8 @@ TEST(InputFiles, MalformedLinesNameTheFileAndLine) {
   EXPECT_EQ(error_of(parse_poses("1 2 3 0 0 0 1\n1 2 3 0 0 0 2\n", "poses.txt")),
             "poses.txt:2: the quaternion (qx qy qz qw) has length 2, not 1; is a column missing or "
             "out of order?");
+  EXPECT_EQ(error_of(parse_points("1 2 +-5\n", "p.txt")), "p.txt:1: '+-5' is not a number (expected x y z)");
+  EXPECT_TRUE(parse_points("+1 2 -5\n", "p.txt"));
   EXPECT_FALSE(metres_per_unit("cm"));
 }
 

@@ -3,6 +3,8 @@
 #include <glob.h>
 
 #include <chrono>
+#include <cmath>
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -76,7 +78,8 @@ int failed(const Error& e) {
 }
 
 void print(const Output& out, const nlohmann::json& j) {
-  if (out.json) std::cout << j.dump(2) << "\n";
+  // A file name that is not UTF-8 must not throw: replace what JSON cannot hold.
+  if (out.json) std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
 Result<StateStore> open_store(const Output& out, const Settings& settings) {
@@ -243,15 +246,17 @@ int camera_from_points(const CameraRequest& r, const Settings& settings) {
     auto mount = calib::calibrate_camera_mount(std::span(&T_camera_world, 1), *pose, *T_world_tracker);
     if (!mount) return failed(mount.error());
     j["camera_mount"] = calib::transform_json(mount->T_receiver_camera);
-    if (r.out.save && passed) {
-      if (auto ok = store->save(calib::kCameraMountState,
-                                calib::transform_document("camera_mount", mount->T_receiver_camera,
-                                                          {{"views", mount->views}, {"rms_px", c->rms_px}}));
-          !ok) {
-        return failed(ok.error());
-      }
-      log()->info("saved the camera mount to {}", store->path_of(calib::kCameraMountState).string());
+    // The camera first: a mount is only meaningful beside the calibration it came from.
+    const int rc = finish(r.out, settings, passed, calib::kCameraState, doc, j);
+    if (rc != kOk || !r.out.save) return rc;
+    if (auto ok = store->save(calib::kCameraMountState,
+                              calib::transform_document("camera_mount", mount->T_receiver_camera,
+                                                        {{"views", mount->views}, {"rms_px", c->rms_px}}));
+        !ok) {
+      return failed(ok.error());
     }
+    log()->info("saved the camera mount to {}", store->path_of(calib::kCameraMountState).string());
+    return kOk;
   }
   return finish(r.out, settings, passed, calib::kCameraState, doc, j);
 }
@@ -413,6 +418,12 @@ int register_image(const RegisterImageRequest& r, const Settings& settings) {
                       {"message", reg->message}};
   // The object in the world needs the camera's world pose (the single-view calibration's).
   StateDocument doc;
+  if (r.out.save && passed && reg->ambiguous) {
+    log()->error("not saved: the planar landmarks leave two poses that fit about as well; add a "
+                 "landmark off their plane");
+    print(r.out, j);
+    return kFailed;
+  }
   if (r.out.save && passed) {
     auto store = open_store(r.out, settings);
     if (!store) return failed(store.error());
@@ -420,6 +431,18 @@ int register_image(const RegisterImageRequest& r, const Settings& settings) {
     if (!cam || !cam->data.contains("camera_pose_in_world")) {
       return failed({Errc::not_found, "saving the object needs the camera's pose in the world: "
                                       "calibrate the camera with --points ... --save first"});
+    }
+    // The world pose belongs to the stored calibration: the clicks must use its intrinsics.
+    auto stored = calib::load_camera(*store);
+    if (!stored) return failed(stored.error());
+    const Intrinsics& a = stored->intrinsics;
+    const Intrinsics& b = intrinsics->intrinsics;
+    if (std::abs(a.fx - b.fx) > 1e-6 || std::abs(a.fy - b.fy) > 1e-6 ||
+        std::abs(a.cx - b.cx) > 1e-6 || std::abs(a.cy - b.cy) > 1e-6) {
+      return failed({Errc::invalid_argument,
+                     r.intrinsics + " is not the stored camera calibration (" +
+                         store->path_of(calib::kCameraState).string() +
+                         ") whose world pose the object would take; pass that file as --intrinsics"});
     }
     auto T_world_camera = calib::transform_from_json(cam->data["camera_pose_in_world"], "camera_pose_in_world");
     if (!T_world_camera) return failed(T_world_camera.error());

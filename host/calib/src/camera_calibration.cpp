@@ -193,7 +193,11 @@ CameraCalibration assess(const detail::Refined& refined, std::span<const Calibra
     c.warnings.push_back("the parameters' standard deviations could not be computed (too few points "
                          "for the parameters estimated)");
   }
-  if (c.rms_px > options.max_rms_px) {
+  if (!std::isfinite(c.rms_px)) {
+    c.verdict = CalibrationVerdict::error_too_high;
+    c.message = "error too high: the solution puts points behind the camera; check that each "
+                "pixel belongs to its point";
+  } else if (!(c.rms_px <= options.max_rms_px)) {
     c.verdict = CalibrationVerdict::error_too_high;
     c.message = fmt::format("error too high: RMS {:.3f} px exceeds {:.3f} px; check the picked "
                             "points and the target's dimensions",
@@ -234,6 +238,15 @@ Result<CameraCalibration> calibrate_single_view(std::span<const PointPixel> poin
                 fmt::format("too few points: {} given, the single-view calibration (DLT) needs at "
                             "least {} non-coplanar points",
                             points.size(), kMinSingleViewPoints));
+  }
+  // At least twice as many residuals as unknowns, or the fit is exact and proves nothing.
+  const std::size_t unknowns = (options.fix_aspect ? 1u : 2u) + 2u +
+                               static_cast<std::size_t>(options.distortion_terms) + 6u;
+  if (points.size() < unknowns) {
+    return fail(Errc::invalid_argument,
+                fmt::format("too few points: {} given; with {} distortion terms the single-view "
+                            "calibration has {} unknowns and needs at least {} points",
+                            points.size(), options.distortion_terms, unknowns, unknowns));
   }
   if (auto ok = check_view_points(points, "calibration"); !ok) return tl::unexpected(ok.error());
   std::vector<Vec3> p;
@@ -318,9 +331,13 @@ Result<CameraCalibration> calibrate_planar(std::span<const CalibrationView> view
   std::vector<Transform> poses;
   for (std::size_t v = 0; v < views.size(); ++v) {
     cv::Mat rvec, tvec;
-    if (!cv::solvePnP(object[v], image[v], k0, cv::noArray(), rvec, tvec)) {
-      return fail(Errc::numeric, "no initial pose for view " + views[v].name);
+    bool solved = false;
+    try {
+      solved = cv::solvePnP(object[v], image[v], k0, cv::noArray(), rvec, tvec);
+    } catch (const cv::Exception& e) {
+      return fail(Errc::numeric, "no initial pose for view " + views[v].name + ": " + e.what());
     }
+    if (!solved) return fail(Errc::numeric, "no initial pose for view " + views[v].name);
     const Vec3 r(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
     const Vec3 t(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
     poses.push_back(make_transform(rotation_from_rotvec(r), t));
@@ -337,7 +354,7 @@ Result<std::pair<int, int>> parse_board_size(std::string_view text) {
   const auto x = text.find_first_of("xX");
   int a = 0, b = 0;
   const auto number = [](std::string_view s, int& out) {
-    if (s.empty() || s.size() > 3) return false;
+    if (s.empty() || s.size() > 5) return false;
     out = 0;
     for (char ch : s) {
       if (ch < '0' || ch > '9') return false;

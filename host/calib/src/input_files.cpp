@@ -39,7 +39,7 @@ Result<std::vector<Row>> parse_table(std::string_view text, std::string_view sou
       const std::string_view token = line.substr(pos, stop - pos);
       double value = 0;
       const char* first = token.data();
-      if (!token.empty() && token.front() == '+') ++first;
+      if (token.size() > 1 && token[0] == '+' && token[1] != '-') ++first;  // from_chars takes no '+'
       const auto [ptr, ec] = std::from_chars(first, token.data() + token.size(), value);
       if (ec != std::errc() || ptr != token.data() + token.size()) {
         return fail(Errc::parse, fmt::format("{}:{}: '{}' is not a number (expected {})", source,

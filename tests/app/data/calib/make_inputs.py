@@ -124,3 +124,10 @@ world_camera = inv((Q_CAMERA_WORLD, T_CAMERA_WORLD))
 q, t = compose(compose(inv((Q_WORLD_TRACKER, T_WORLD_TRACKER)), world_camera), inv(T_RECEIVER_CAMERA))
 write("camera_receiver_pose.txt", "# the camera receiver's pose at the rig view: x y z (m) qx qy qz qw; "
       "T_receiver_camera = 10 deg about x, (0.02, -0.03, 0.05) m\n", [(*t, q[1], q[2], q[3], q[0])])
+
+# 6. Picks assigned to the wrong points: the rig of section 1 with the pixels of 4
+# pairs of rows swapped. The fit still converges, and fails the 1 px RMS gate.
+swapped = [list(r) for r in rows]
+for i in range(0, 8, 2):
+    swapped[i][3:], swapped[i + 200][3:] = swapped[i + 200][3:], swapped[i][3:]
+write("rig_points_mismatched.txt", "# rig_points.txt with 4 pairs of picks swapped\n", swapped)
