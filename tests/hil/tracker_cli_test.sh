@@ -22,9 +22,14 @@ run 1 "a tracker with another protocol version is refused" -- "$emulate" --proto
 contains "$err" "speaks protocol version 3; this arkiosk speaks version 1" "naming both versions"
 
 run 0 "stream --json for 1 s" -- "$emulate" --queue 1000 -- "$arkiosk" tracker stream --seconds 1 --json
+# How many reports fit in 1 s of wall time depends on the machine's load (the handshake
+# comes out of that second), so check what does not: every report is printed, and the
+# device-clock rate is the 1 kHz asked for.
 samples=$(grep -c '"type":"sample"' "$out")
-if [ "$samples" -ge 900 ]; then echo "ok: $samples samples in 1 s"; else
-  echo "FAIL: only $samples samples in 1 s"; failures=$((failures + 1)); fi
+grep '"type":"stats"' "$out" >"$out.stats"
+json_true "$out.stats" "j['reports'] == $samples and j['reports'] >= 100" "one JSON line per report ($samples)"
+json_true "$out.stats" "abs(j['rate_hz'] - 1000) < 10" "at the device's 1 kHz"
+rm -f "$out.stats"
 contains "$out" '"type":"stats"' "ends with the statistics"
 
 run 0 "stream survives an unplug and a replug" -- "$emulate" --unplug-at 0.6 --replug-at 1.2 -- "$arkiosk" tracker stream --seconds 2.5

@@ -21,9 +21,11 @@ TrackerStream::TrackerStream(StreamOptions options, Listener listener, RawListen
   thread_ = std::thread([this] { run(); });
 }
 
-TrackerStream::~TrackerStream() {
+TrackerStream::~TrackerStream() { stop(); }
+
+void TrackerStream::stop() {
   stopping_ = true;
-  thread_.join();
+  if (thread_.joinable()) thread_.join();
 }
 
 StreamStats TrackerStream::stats() const {

@@ -299,7 +299,7 @@ Result<std::vector<Transform>> record_pointer(double seconds, const std::string&
     log()->info("[{}/{:.0f} s] {} poses kept ({})", second, std::ceil(seconds), kept.size(),
                 s.connected ? "tracking" : s.status);
   }
-  const std::lock_guard lock(mutex);
+  stream.stop();
   if (kept.empty()) return fail(Errc::device, "no pointer poses from the tracker: " + stream.stats().status);
   return kept;
 }

@@ -148,6 +148,7 @@ int tracker_stream(const StreamRequest& request) {
       next_progress += std::chrono::seconds(1);
     }
   }
+  stream.stop();  // so no sample line follows the statistics, and they count every one
   const auto s = stream.stats();
   const auto pointer = stream.history(tracker::Receiver::pointer).stats();
   nlohmann::json faults;

@@ -59,6 +59,9 @@ class TrackerStream {
   explicit TrackerStream(StreamOptions options, Listener listener = {},
                          RawListener raw_listener = {});
   ~TrackerStream();  // stops the thread
+  // Stops reading and joins the reader thread: no listener call comes after it returns.
+  // Statistics and histories stay readable. Idempotent.
+  void stop();
   TrackerStream(const TrackerStream&) = delete;
   TrackerStream& operator=(const TrackerStream&) = delete;
 
