@@ -196,16 +196,22 @@ TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn
   emulator->corrupt_next(10);
   emulator->truncate_next(5);
   emulator->drop_next(7);
-  std::this_thread::sleep_for(300ms);
+  // Waits, not sleeps: these VMs stall the emulator's socket for up to ~150 ms at times.
+  ASSERT_TRUE(wait_for([&] {
+    const auto s = stream.stats();
+    return s.faults[std::size_t(tracker::ReportFault::crc)] >= 10 &&
+           s.faults[std::size_t(tracker::ReportFault::length)] >= 5;
+  }, 3000ms));
+  std::this_thread::sleep_for(100ms);  // the dropped ones show as a gap once streaming resumes
   const auto before = stream.stats().reports;
-  std::this_thread::sleep_for(100ms);
+  EXPECT_TRUE(wait_for([&] { return stream.stats().reports > before + 50; }, 3000ms))
+      << "streaming stopped after the faults";
   const auto stats = stream.stats();
   EXPECT_EQ(stats.faults[std::size_t(tracker::ReportFault::crc)], 10u);
   EXPECT_EQ(stats.faults[std::size_t(tracker::ReportFault::length)], 5u);
   // Dropped reports show as a gap in the sequence; corrupted and truncated ones were
   // rejected, so they leave gaps too: 7 + 10 + 5.
   EXPECT_EQ(stats.lost, 22u + emulator->counters().overflowed);
-  EXPECT_GT(stats.reports, before + 50) << "streaming stopped after the faults";
   EXPECT_TRUE(stats.connected);
 }
 
