@@ -24,6 +24,18 @@ arkiosk_unit_test(core_time_test SOURCES core/time_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
   LIBS arkiosk::core PkgConfig::EGL PkgConfig::GLESV2)
 
+# The compositor on llvmpipe against ray-cast ground truth.
+arkiosk_unit_test(render_compositor_test SOURCES render/compositor_test.cpp LIBS arkiosk::render)
+arkiosk_unit_test(render_mesh_test SOURCES render/mesh_test.cpp LIBS arkiosk::render)
+
+# Every shader through Khronos' reference compiler, independent of the GL driver.
+find_program(ARKIOSK_GLSLANG glslangValidator)
+if(NOT ARKIOSK_GLSLANG)
+  message(FATAL_ERROR "arkiosk: glslangValidator was not found. Install the Debian package 'glslang-tools'.")
+endif()
+file(GLOB _arkiosk_shaders CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/host/render/shaders/*")
+add_test(NAME render_glsl COMMAND ${ARKIOSK_GLSLANG} ${_arkiosk_shaders})
+
 # The arkiosk command, run as a user would.
 add_test(NAME app_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/cli_test.sh" $<TARGET_FILE:arkiosk>

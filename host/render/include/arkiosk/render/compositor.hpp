@@ -1,0 +1,90 @@
+#pragma once
+// The GLES 3 compositor: each frame, the camera image as the background, the real world
+// into the depth buffer (model-based: registered meshes drawn depth-only; depth-based: a
+// camera-space depth map written through gl_FragDepth with the same projection), then
+// the virtual objects, depth-tested against it. Output modes for a display or a keyer.
+//
+// Everything is in the camera frame: instances carry T_camera_object. The projection is
+// core's gl_projection(), so a virtual point lands on the pixel Eq. 1 gives.
+// Needs a current GLES 3 context (HeadlessGl, or a display's) for its whole life.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/error.hpp"
+#include "arkiosk/core/gl_projection.hpp"
+#include "arkiosk/render/mesh.hpp"
+
+namespace arkiosk::render {
+
+enum class Occlusion { none, model, depth };
+enum class OutputMode {
+  composite,  // video with the virtual objects over it
+  luma_key,   // virtual objects on exact black, for an external keyer (the paper's setup)
+  alpha_key,  // virtual objects, premultiplied RGBA, alpha 0 elsewhere
+};
+
+struct RgbImage {
+  ImageSize size;
+  std::vector<std::uint8_t> rgb;  // row 0 at the top, 3 bytes a pixel
+};
+
+struct DepthMap {
+  ImageSize size;
+  std::vector<float> z_m;  // camera-space Z in metres, row 0 at the top; 0 or NaN: no data
+};
+
+struct Instance {
+  std::size_t mesh = 0;  // from Compositor::add_mesh
+  Transform T_camera_object = Transform::Identity();
+  Vec3 colour = Vec3(0.8, 0.8, 0.8);
+};
+
+struct Frame {
+  Occlusion occlusion = Occlusion::model;
+  OutputMode mode = OutputMode::composite;
+  const RgbImage* video = nullptr;     // composite: the background; none draws black
+  const DepthMap* depth = nullptr;     // Occlusion::depth: the real world's depth
+  std::vector<Instance> real;          // Occlusion::model: registered real objects
+  std::vector<Instance> virtual_objects;
+  double depth_bias_per_m = 0.0;       // depth map pushed back by this fraction of Z
+  bool unlit = false;                  // virtual objects in flat colour (coverage tests)
+};
+
+class Compositor {
+ public:
+  static Result<std::unique_ptr<Compositor>> create(const Intrinsics& intrinsics, ImageSize size,
+                                                    ClipRange clip);
+  ~Compositor();
+  Compositor(const Compositor&) = delete;
+  Compositor& operator=(const Compositor&) = delete;
+
+  // Uploads a mesh to the GPU; the index names it in Instance::mesh.
+  std::size_t add_mesh(const Mesh& mesh);
+
+  // Draws one frame into the compositor's framebuffer. Fails on an input that does not
+  // fit (a missing video or depth map the frame asks for, an unknown mesh).
+  Status render(const Frame& frame);
+
+  // The frame as RGBA, row 0 at the top (GL's rows are bottom-up; this flips them).
+  std::vector<std::uint8_t> read_rgba();
+  // The depth buffer converted to camera Z in metres, row 0 at the top; +inf where
+  // nothing was drawn.
+  std::vector<float> read_camera_z();
+
+  ImageSize size() const { return size_; }
+  const Mat4& projection() const { return projection_; }
+
+  struct Gl;  // the GL objects, in the source file
+
+ private:
+  Compositor() = default;
+  ImageSize size_;
+  ClipRange clip_;
+  Mat4 projection_ = Mat4::Identity();
+  std::unique_ptr<Gl> gl_;
+};
+
+}  // namespace arkiosk::render

@@ -1,0 +1,29 @@
+#pragma once
+// Triangle meshes on the CPU: the real objects' registered models and the virtual
+// objects, in their own frame, metres.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "arkiosk/core/error.hpp"
+#include "arkiosk/core/transform.hpp"
+
+namespace arkiosk::render {
+
+struct Mesh {
+  std::vector<Eigen::Vector3f> positions;
+  std::vector<Eigen::Vector3f> normals;  // one per position
+  std::vector<std::uint32_t> indices;    // three per triangle, counter-clockwise outside
+  std::size_t triangles() const { return indices.size() / 3; }
+};
+
+// An axis-aligned box centred on the origin with the given full extents.
+Mesh make_box(const Vec3& size);
+// A sphere of `radius`, subdivided into `rings` x `segments` (2 * rings * segments triangles).
+Mesh make_sphere(double radius, int rings, int segments);
+
+// Loads an OBJ (tinyobjloader), triangulated, in `metres_per_unit`. Fails naming the file
+// on a missing file, a parse error or a mesh without triangles.
+Result<Mesh> load_obj(const std::filesystem::path& path, double metres_per_unit = 1.0);
+
+}  // namespace arkiosk::render

@@ -1,0 +1,56 @@
+#include "gl_program.hpp"
+
+#include <string>
+#include <vector>
+
+namespace arkiosk::render::detail {
+namespace {
+
+Result<GLuint> compile(std::string_view name, GLenum type, const char* source) {
+  const GLuint shader = glCreateShader(type);
+  glShaderSource(shader, 1, &source, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    GLint length = 0;
+    glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+    std::vector<char> log(static_cast<std::size_t>(std::max(length, 1)));
+    glGetShaderInfoLog(shader, length, nullptr, log.data());
+    glDeleteShader(shader);
+    return fail(Errc::device, std::string(name) + (type == GL_VERTEX_SHADER ? " vertex" : " fragment") +
+                                  " shader does not compile: " + log.data());
+  }
+  return shader;
+}
+
+}  // namespace
+
+Result<GLuint> link_program(std::string_view name, const char* vertex, const char* fragment) {
+  auto vs = compile(name, GL_VERTEX_SHADER, vertex);
+  if (!vs) return vs;
+  auto fs = compile(name, GL_FRAGMENT_SHADER, fragment);
+  if (!fs) {
+    glDeleteShader(*vs);
+    return fs;
+  }
+  const GLuint program = glCreateProgram();
+  glAttachShader(program, *vs);
+  glAttachShader(program, *fs);
+  glLinkProgram(program);
+  glDeleteShader(*vs);
+  glDeleteShader(*fs);
+  GLint ok = 0;
+  glGetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    GLint length = 0;
+    glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
+    std::vector<char> log(static_cast<std::size_t>(std::max(length, 1)));
+    glGetProgramInfoLog(program, length, nullptr, log.data());
+    glDeleteProgram(program);
+    return fail(Errc::device, std::string(name) + " program does not link: " + log.data());
+  }
+  return program;
+}
+
+}  // namespace arkiosk::render::detail
