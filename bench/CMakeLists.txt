@@ -18,3 +18,7 @@ add_executable(calib_bench calib_bench.cpp bench_main.cpp)
 target_link_libraries(calib_bench PRIVATE arkiosk::calib benchmark::benchmark opencv_core
                       opencv_calib3d arkiosk_project_options)
 target_compile_definitions(calib_bench PRIVATE ARKIOSK_PIVOT_DATA="${PROJECT_SOURCE_DIR}/tests/data/pivot")
+
+# Frame cost of the compositor per mode and size; baseline is camera passthrough.
+add_executable(render_bench render_bench.cpp bench_main.cpp)
+target_link_libraries(render_bench PRIVATE arkiosk::render benchmark::benchmark arkiosk_project_options)

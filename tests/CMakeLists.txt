@@ -27,6 +27,7 @@ arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
 # The compositor on llvmpipe against ray-cast ground truth.
 arkiosk_unit_test(render_compositor_test SOURCES render/compositor_test.cpp LIBS arkiosk::render)
 arkiosk_unit_test(render_mesh_test SOURCES render/mesh_test.cpp LIBS arkiosk::render)
+arkiosk_unit_test(render_depth_map_test SOURCES render/depth_map_test.cpp LIBS arkiosk::render)
 
 # Every shader through Khronos' reference compiler, independent of the GL driver.
 find_program(ARKIOSK_GLSLANG glslangValidator)
@@ -45,6 +46,10 @@ add_test(NAME app_calibration_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/calibration_cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
 set_tests_properties(app_calibration_cli PROPERTIES TIMEOUT 300)
+add_test(NAME app_render_cli
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/render_cli_test.sh" $<TARGET_FILE:arkiosk>
+          "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
+set_tests_properties(app_render_cli PROPERTIES TIMEOUT 120)
 
 # docs/architecture.md must show the module graph CMake really built.
 add_test(NAME docs_module_graph

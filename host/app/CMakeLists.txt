@@ -2,11 +2,12 @@ arkiosk_module(app KIND app
   SOURCES
     src/calibration_commands.cpp
     src/cli.cpp
+    src/render_commands.cpp
     src/self_check.cpp
     src/settings.cpp
     src/tracker_commands.cpp
-  MODULES core calib tracker
-  PRIVATE_LIBS CLI11::CLI11)
+  MODULES core calib render tracker
+  PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
 
 add_executable(arkiosk src/main.cpp)

@@ -10,5 +10,6 @@ arkiosk_module(core KIND core
     src/state_store.cpp
     src/time.cpp
     src/transform.cpp
+    src/transform_json.cpp
   PUBLIC_LIBS Eigen3::Eigen tl::expected nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE_LIBS tomlplusplus::tomlplusplus)

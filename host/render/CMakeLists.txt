@@ -15,10 +15,12 @@ file(CONFIGURE OUTPUT "${_shader_header}" CONTENT "${_text}" @ONLY)
 arkiosk_module(render KIND render
   SOURCES
     src/compositor.cpp
+    src/depth_map_io.cpp
     src/gl_context.cpp
     src/gl_program.cpp
     src/mesh.cpp
+    src/scene.cpp
   MODULES core
-  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader)
+  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs)
 target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 set(ARKIOSK_SHADER_DIR "${CMAKE_CURRENT_SOURCE_DIR}/shaders" PARENT_SCOPE)

@@ -58,7 +58,7 @@ contains "$out" '"step_mm_at_1m": null' "no step is reported for a depth outside
 expect 0 "demo runs the self-check" -- --config "$data/good.toml" demo
 contains "$out" "\"ok\": true" "the demo's JSON reports success"
 
-expect 1 "a verb not built yet fails honestly" -- render still
+expect 1 "a verb not built yet fails honestly" -- run
 contains "$err" "not available in this build yet" "and says so"
 
 finish

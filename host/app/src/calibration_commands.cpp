@@ -222,7 +222,7 @@ int camera_from_points(const CameraRequest& r, const Settings& settings) {
   log_camera(*c);
   nlohmann::json j = camera_json(*c, "single_view");
   const Transform T_world_camera = c->views[0].T_camera_view.inverse();
-  j["camera_pose_in_world"] = calib::transform_json(T_world_camera);
+  j["camera_pose_in_world"] = transform_json(T_world_camera);
   StateDocument doc = calib::camera_document(*c);
   doc.data["camera_pose_in_world"] = j["camera_pose_in_world"];
   const bool passed = c->verdict == calib::CalibrationVerdict::ok;
@@ -245,7 +245,7 @@ int camera_from_points(const CameraRequest& r, const Settings& settings) {
     const Transform T_camera_world = c->views[0].T_camera_view;
     auto mount = calib::calibrate_camera_mount(std::span(&T_camera_world, 1), *pose, *T_world_tracker);
     if (!mount) return failed(mount.error());
-    j["camera_mount"] = calib::transform_json(mount->T_receiver_camera);
+    j["camera_mount"] = transform_json(mount->T_receiver_camera);
     // The camera first: a mount is only meaningful beside the calibration it came from.
     const int rc = finish(r.out, settings, passed, calib::kCameraState, doc, j);
     if (rc != kOk || !r.out.save) return rc;
@@ -337,7 +337,7 @@ nlohmann::json registration_json(const calib::PointRegistration& reg) {
     targets.push_back({{"model_m", {t.target_model.x(), t.target_model.y(), t.target_model.z()}},
                        {"world_m", {t.target_world.x(), t.target_world.y(), t.target_world.z()}},
                        {"tre_m", t.tre_m}});
-  return {{"transform", calib::transform_json(reg.T_world_model)},
+  return {{"transform", transform_json(reg.T_world_model)},
           {"fre_m", reg.fre_m},
           {"fle_m", reg.fle_m},
           {"residuals_m", reg.residual_m},
@@ -405,7 +405,7 @@ int register_image(const RegisterImageRequest& r, const Settings& settings) {
   nlohmann::json candidates = nlohmann::json::array();
   for (std::size_t i = 0; i < reg->candidates.size(); ++i) {
     const auto& c = reg->candidates[i];
-    candidates.push_back({{"transform", calib::transform_json(c.T_camera_model)},
+    candidates.push_back({{"transform", transform_json(c.T_camera_model)},
                           {"rms_px", c.rms_px}, {"max_px", c.max_px}});
     log()->info("pose {}: RMS {:.3f} px, max {:.3f} px, model at ({:.4f}, {:.4f}, {:.4f}) m in the camera",
                 i + 1, c.rms_px, c.max_px, c.T_camera_model.translation().x(),
@@ -444,10 +444,10 @@ int register_image(const RegisterImageRequest& r, const Settings& settings) {
                          store->path_of(calib::kCameraState).string() +
                          ") whose world pose the object would take; pass that file as --intrinsics"});
     }
-    auto T_world_camera = calib::transform_from_json(cam->data["camera_pose_in_world"], "camera_pose_in_world");
+    auto T_world_camera = transform_from_json(cam->data["camera_pose_in_world"], "camera_pose_in_world");
     if (!T_world_camera) return failed(T_world_camera.error());
     const Transform T_world_model = *T_world_camera * reg->candidates.front().T_camera_model;
-    j["object_in_world"] = calib::transform_json(T_world_model);
+    j["object_in_world"] = transform_json(T_world_model);
     doc = calib::transform_document("object_registration", T_world_model,
                                     {{"method", "image"}, {"rms_px", reg->candidates.front().rms_px}});
   }

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "arkiosk/app/calibration_commands.hpp"
+#include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/self_check.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/tracker_commands.hpp"
@@ -164,10 +165,9 @@ int run_cli(int argc, char** argv) {
   record->add_option("--rate", record_request.rate_hz, "report rate, Hz")->check(CLI::Range(1, 1000));
   set_action(record, [&record_request](const Settings&) { return tracker_stream(record_request); });
 
-  auto* render = app.add_subcommand("render", "render a still of a scene to a file");
+  auto* render = app.add_subcommand("render", "render a scene headless: a frame or a depth map");
   render->require_subcommand(1);
-  set_action(render->add_subcommand("still", "render one frame headless to a PNG"),
-             [](const Settings&) { return not_yet("render still", "the renderer (issue #5)"); });
+  add_render_commands(*render, set_action);
 
   auto* config = app.add_subcommand("config", "the configuration");
   config->require_subcommand(1);

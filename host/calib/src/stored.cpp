@@ -1,7 +1,6 @@
 #include "arkiosk/calib/stored.hpp"
 
 #include <cmath>
-#include <numbers>
 
 #include <fmt/format.h>
 
@@ -12,41 +11,7 @@ constexpr int kSchema = 1;
 
 nlohmann::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
-Result<Vec3> vec_from_json(const nlohmann::json& j, std::string_view what) {
-  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number()) {
-    return fail(Errc::parse, fmt::format("{}: expected 3 numbers", what));
-  }
-  const Vec3 v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
-  if (!v.allFinite()) return fail(Errc::parse, fmt::format("{}: not finite", what));
-  return v;
-}
-
 }  // namespace
-
-nlohmann::json transform_json(const Transform& T) {
-  const Quat q(T.linear());
-  const Eigen::AngleAxisd aa(q);
-  return {{"translation_m", vec(T.translation())},
-          {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}},
-          {"rotation_deg", aa.angle() * 180.0 / std::numbers::pi},
-          {"axis", vec(aa.axis())}};
-}
-
-Result<Transform> transform_from_json(const nlohmann::json& j, std::string_view what) {
-  if (!j.is_object() || !j.contains("translation_m") || !j.contains("quaternion_wxyz")) {
-    return fail(Errc::parse, fmt::format("{}: expected translation_m and quaternion_wxyz", what));
-  }
-  auto t = vec_from_json(j["translation_m"], std::string(what) + ".translation_m");
-  if (!t) return tl::unexpected(t.error());
-  const auto& q = j["quaternion_wxyz"];
-  if (!q.is_array() || q.size() != 4 ||
-      !std::all_of(q.begin(), q.end(), [](const nlohmann::json& v) { return v.is_number(); })) {
-    return fail(Errc::parse, fmt::format("{}.quaternion_wxyz: expected 4 numbers", what));
-  }
-  auto unit = normalized_quat(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
-  if (!unit) return fail(Errc::parse, fmt::format("{}.quaternion_wxyz: {}", what, unit.error().message));
-  return make_transform(*unit, *t);
-}
 
 nlohmann::json intrinsics_json(const Intrinsics& k, ImageSize size) {
   const auto& d = k.distortion;
@@ -103,7 +68,7 @@ Result<Vec3> load_pointer_tip(const StateStore& store) {
   if (!doc->data.contains("tip_in_receiver_m")) {
     return fail(Errc::parse, store.path_of(kPointerState).string() + ": no tip_in_receiver_m");
   }
-  return vec_from_json(doc->data["tip_in_receiver_m"], store.path_of(kPointerState).string());
+  return vec3_from_json(doc->data["tip_in_receiver_m"], store.path_of(kPointerState).string());
 }
 
 Result<Transform> load_transform(const StateStore& store, std::string_view name) {

@@ -21,6 +21,7 @@
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/state_store.hpp"
 #include "arkiosk/core/transform.hpp"
+#include "arkiosk/core/transform_json.hpp"  // transform_json(), as these documents use it
 
 namespace arkiosk::calib {
 
@@ -29,11 +30,6 @@ inline constexpr std::string_view kPointerState = "pointer";
 inline constexpr std::string_view kTrackerToWorldState = "tracker_to_world";
 inline constexpr std::string_view kCameraMountState = "camera_mount";
 inline constexpr std::string_view kObjectState = "object";
-
-// {"translation_m": [x, y, z], "quaternion_wxyz": [w, x, y, z],
-//  "rotation_deg": angle, "axis": [x, y, z]}
-nlohmann::json transform_json(const Transform& T);
-Result<Transform> transform_from_json(const nlohmann::json& j, std::string_view what);
 
 // {"fx", "fy", "cx", "cy", "width", "height", "distortion": [...], and the paper's
 //  "r0", "c0", "fu", "fv"}: what parse_intrinsics() reads back.

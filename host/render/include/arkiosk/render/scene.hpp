@@ -1,0 +1,48 @@
+#pragma once
+// The scene description (JSON, versioned) that `arkiosk render` draws: the camera, the
+// registered real objects and the virtual objects, each with its pose in the world, and
+// optionally a camera image and a depth map. Later issues extend it.
+//
+//   {"arkiosk_scene": 1,
+//    "camera": {"fx", "fy", "cx", "cy", "width", "height", "pose_in_world": TRANSFORM},
+//    "clip": {"near_m": 0.1, "far_m": 10},                       (optional)
+//    "video": "frame.png", "depth_map": "depth.png",             (optional, relative paths)
+//    "real": [OBJECT...], "virtual": [OBJECT...]}
+//   OBJECT: {"mesh": {"box": [x, y, z]} | {"sphere": r} | {"obj": "file.obj", "units": "mm"},
+//            "pose_in_world": TRANSFORM, "colour": [r, g, b]}
+// TRANSFORM is core/transform_json.hpp's; pose_in_world is T_world_object (T_world_camera
+// for the camera). Metres throughout.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/error.hpp"
+#include "arkiosk/core/gl_projection.hpp"
+#include "arkiosk/render/mesh.hpp"
+
+namespace arkiosk::render {
+
+struct SceneObject {
+  Mesh mesh;
+  Transform T_world_object = Transform::Identity();
+  Vec3 colour = Vec3(0.8, 0.8, 0.8);
+};
+
+struct Scene {
+  static constexpr int kVersion = 1;
+  Intrinsics intrinsics;
+  ImageSize size;
+  ClipRange clip{0.1, 10.0};
+  Transform T_world_camera = Transform::Identity();
+  std::optional<std::filesystem::path> video, depth_map;  // resolved against the file's folder
+  std::vector<SceneObject> real, virtual_objects;
+};
+
+// `source` names the input in messages; relative paths resolve against `base_dir`.
+Result<Scene> parse_scene(std::string_view text, std::string_view source,
+                          const std::filesystem::path& base_dir);
+Result<Scene> load_scene(const std::filesystem::path& path);
+
+}  // namespace arkiosk::render

@@ -1,0 +1,141 @@
+#include "arkiosk/render/scene.hpp"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "arkiosk/core/file.hpp"
+#include "arkiosk/core/transform_json.hpp"
+
+namespace arkiosk::render {
+namespace {
+
+using nlohmann::json;
+
+Result<double> number(const json& j, const char* key, const std::string& where) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_number() || !std::isfinite(it->get<double>())) {
+    return fail(Errc::parse, where + ": needs the number '" + key + "'");
+  }
+  return it->get<double>();
+}
+
+Result<Mesh> mesh_of(const json& j, const std::string& where, const std::filesystem::path& base) {
+  if (!j.is_object()) return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...} or {\"obj\": ...}");
+  if (j.contains("box")) {
+    auto size = vec3_from_json(j["box"], where + ".box");
+    if (!size) return tl::unexpected(size.error());
+    if (!(size->minCoeff() > 0)) return fail(Errc::parse, where + ".box: sizes must be positive");
+    return make_box(*size);
+  }
+  if (j.contains("sphere")) {
+    if (!j["sphere"].is_number() || !(j["sphere"].get<double>() > 0)) {
+      return fail(Errc::parse, where + ".sphere: the radius must be a positive number");
+    }
+    return make_sphere(j["sphere"].get<double>(), 32, 64);
+  }
+  if (j.contains("obj")) {
+    if (!j["obj"].is_string()) return fail(Errc::parse, where + ".obj: expected a file name");
+    double scale = 1.0;
+    if (j.contains("units")) {
+      const std::string u = j["units"].is_string() ? j["units"].get<std::string>() : "";
+      if (u == "mm") scale = 1e-3;
+      else if (u != "m") return fail(Errc::parse, where + ".units: must be \"m\" or \"mm\"");
+    }
+    return load_obj(base / j["obj"].get<std::string>(), scale);
+  }
+  return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...} or {\"obj\": ...}");
+}
+
+Result<std::vector<SceneObject>> objects_of(const json& doc, const char* key, const std::string& source,
+                                            const std::filesystem::path& base) {
+  std::vector<SceneObject> out;
+  if (!doc.contains(key)) return out;
+  if (!doc[key].is_array()) return fail(Errc::parse, source + ": '" + key + "' must be a list");
+  for (std::size_t i = 0; i < doc[key].size(); ++i) {
+    const json& o = doc[key][i];
+    const std::string where = source + ": " + key + "[" + std::to_string(i) + "]";
+    if (!o.is_object() || !o.contains("mesh") || !o.contains("pose_in_world")) {
+      return fail(Errc::parse, where + ": needs 'mesh' and 'pose_in_world'");
+    }
+    auto mesh = mesh_of(o["mesh"], where + ".mesh", base);
+    if (!mesh) return tl::unexpected(mesh.error());
+    auto pose = transform_from_json(o["pose_in_world"], where + ".pose_in_world");
+    if (!pose) return tl::unexpected(pose.error());
+    SceneObject s{std::move(*mesh), *pose, Vec3(0.8, 0.8, 0.8)};
+    if (o.contains("colour")) {
+      auto c = vec3_from_json(o["colour"], where + ".colour");
+      if (!c) return tl::unexpected(c.error());
+      s.colour = c->cwiseMax(0.0).cwiseMin(1.0);
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<Scene> parse_scene(std::string_view text, std::string_view source_name,
+                          const std::filesystem::path& base) {
+  const std::string source(source_name);
+  const json doc = json::parse(text, nullptr, false);
+  if (doc.is_discarded() || !doc.is_object()) return fail(Errc::parse, source + ": not a JSON object");
+  if (!doc.contains("arkiosk_scene") || !doc["arkiosk_scene"].is_number_integer()) {
+    return fail(Errc::parse, source + ": not an arkiosk scene (no \"arkiosk_scene\": version)");
+  }
+  if (doc["arkiosk_scene"].get<std::int64_t>() != Scene::kVersion) {
+    return fail(Errc::version, source + ": scene version " + doc["arkiosk_scene"].dump() +
+                                   " is not supported; this build reads version 1");
+  }
+  Scene scene;
+  if (!doc.contains("camera") || !doc["camera"].is_object()) return fail(Errc::parse, source + ": needs a 'camera'");
+  const json& cam = doc["camera"];
+  const std::string where = source + ": camera";
+  double* fields[] = {&scene.intrinsics.fx, &scene.intrinsics.fy, &scene.intrinsics.cx, &scene.intrinsics.cy};
+  const char* names[] = {"fx", "fy", "cx", "cy"};
+  for (int i = 0; i < 4; ++i) {
+    auto v = number(cam, names[i], where);
+    if (!v) return tl::unexpected(v.error());
+    *fields[i] = *v;
+  }
+  for (auto [key, field] : {std::pair{"width", &scene.size.width}, std::pair{"height", &scene.size.height}}) {
+    if (!cam.contains(key) || !cam[key].is_number_integer() || cam[key].get<std::int64_t>() <= 0 ||
+        cam[key].get<std::int64_t>() > 8192) {
+      return fail(Errc::parse, where + ": '" + key + "' must be an integer from 1 to 8192");
+    }
+    *field = static_cast<int>(cam[key].get<std::int64_t>());
+  }
+  if (auto ok = check_intrinsics(scene.intrinsics, scene.size, where); !ok) return tl::unexpected(ok.error());
+  if (cam.contains("pose_in_world")) {
+    auto pose = transform_from_json(cam["pose_in_world"], where + ".pose_in_world");
+    if (!pose) return tl::unexpected(pose.error());
+    scene.T_world_camera = *pose;
+  }
+  if (doc.contains("clip")) {
+    auto n = number(doc["clip"], "near_m", source + ": clip");
+    auto f = number(doc["clip"], "far_m", source + ": clip");
+    if (!n || !f) return tl::unexpected(!n ? n.error() : f.error());
+    if (!(*n > 0 && *n < *f)) return fail(Errc::parse, source + ": clip: need 0 < near_m < far_m");
+    scene.clip = {*n, *f};
+  }
+  for (auto [key, field] : {std::pair{"video", &scene.video}, std::pair{"depth_map", &scene.depth_map}}) {
+    if (!doc.contains(key)) continue;
+    if (!doc[key].is_string()) return fail(Errc::parse, source + ": '" + key + "' must be a file name");
+    *field = base / doc[key].get<std::string>();
+  }
+  auto real = objects_of(doc, "real", source, base);
+  if (!real) return tl::unexpected(real.error());
+  scene.real = std::move(*real);
+  auto virt = objects_of(doc, "virtual", source, base);
+  if (!virt) return tl::unexpected(virt.error());
+  scene.virtual_objects = std::move(*virt);
+  return scene;
+}
+
+Result<Scene> load_scene(const std::filesystem::path& path) {
+  auto text = read_file(path);
+  if (!text) return tl::unexpected(text.error());
+  return parse_scene(*text, path.string(), path.parent_path());
+}
+
+}  // namespace arkiosk::render
