@@ -93,10 +93,13 @@ TEST(TrackerRecording, BadFilesAreRefusedNamingWhatIsWrong) {
 TEST(TrackerRecording, ReplayKeepsTheRecordedSpacingAndThenEnds) {
   const auto path = temp("arkiosk-rec-replay.aktrec");
   write_sample(path, 50);  // 2 ms apart: 98 ms from first to last
-  auto source = make_replay_source(*load_recording(path), path.string());
+  const auto recording = load_recording(path);
+  ASSERT_TRUE(recording);
   std::filesystem::remove(path);
-  EXPECT_EQ(source->info().serial, "AKT-REC-1");
+  // The replay's clock starts when the source is made, so the stopwatch starts first.
   const auto start = std::chrono::steady_clock::now();
+  auto source = make_replay_source(*recording, path.string());
+  EXPECT_EQ(source->info().serial, "AKT-REC-1");
   int got = 0;
   for (;;) {
     auto r = source->read(50);

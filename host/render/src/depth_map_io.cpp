@@ -86,9 +86,12 @@ Status write_depth_map(const DepthMap& d, const std::filesystem::path& path) {
 }
 
 Result<DepthMap> read_depth_map(const std::filesystem::path& path) {
-  auto text = read_file(path);
-  if (!text) return tl::unexpected(text.error());
-  const std::string& b = *text;
+  auto bytes = read_file(path);
+  if (!bytes) return tl::unexpected(bytes.error());
+  return decode_depth_map(*bytes, path);
+}
+
+Result<DepthMap> decode_depth_map(std::string_view b, const std::filesystem::path& path) {
   DepthMap d;
   if (is_akd(path)) {
     if (b.size() < 16 || std::memcmp(b.data(), kMagic, sizeof kMagic) != 0) {
@@ -113,7 +116,12 @@ Result<DepthMap> read_depth_map(const std::filesystem::path& path) {
   }
   if (is_png(path)) {
     const std::vector<unsigned char> data(b.begin(), b.end());
-    const cv::Mat mm = cv::imdecode(data, cv::IMREAD_UNCHANGED);
+    cv::Mat mm;
+    try {
+      if (!data.empty()) mm = cv::imdecode(data, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception&) {
+      mm = cv::Mat();  // a damaged image: refused below like any other non-depth PNG
+    }
     if (mm.empty() || mm.type() != CV_16UC1) {
       return fail(Errc::parse, path.string() + ": a PNG depth map must be 16-bit greyscale (millimetres)");
     }

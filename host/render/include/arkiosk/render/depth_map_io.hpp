@@ -6,6 +6,7 @@
 //          then width*height float32 little-endian metres of camera Z, row 0 at the top;
 //          0 or NaN = no data
 #include <filesystem>
+#include <string_view>
 
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/render/compositor.hpp"
@@ -16,6 +17,8 @@ namespace arkiosk::render {
 // file renamed into place), so a power cut leaves the old file or the new one.
 Status write_depth_map(const DepthMap& depth, const std::filesystem::path& path);
 Result<DepthMap> read_depth_map(const std::filesystem::path& path);
+// The parser behind read_depth_map(): `path` names the input and its extension the format.
+Result<DepthMap> decode_depth_map(std::string_view bytes, const std::filesystem::path& path);
 
 // Renders `real` objects into the depth buffer alone and reads it back as camera Z: the
 // paper's artificial depth map (section 4.2). Pixels no object covers have no data (0).
