@@ -1,15 +1,27 @@
 include(GoogleTest)
 
-# arkiosk_unit_test(<name> SOURCES <files> LIBS <targets> [TIMEOUT <seconds per test>])
+# arkiosk_unit_test(<name> SOURCES <files> LIBS <targets> [TIMEOUT <seconds per test>]
+#                   [ENVIRONMENT <VAR=value>])
 function(arkiosk_unit_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT;ENVIRONMENT" "SOURCES;LIBS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main arkiosk_project_options)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT})
+  if(T_ENVIRONMENT)
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT}
+                         ENVIRONMENT "${T_ENVIRONMENT}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT})
+  endif()
 endfunction()
+
+# Processes that draw many frames on llvmpipe: under ASan, UBSan's per-thread state of
+# Mesa's worker threads is reported as a leak at exit with a stack LSan cannot unwind
+# (so tests/sanitizers/lsan.supp cannot name it). Leak checking is off for them alone;
+# ASan's and UBSan's error checks still run.
+set(ARKIOSK_LLVMPIPE_ASAN "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:strict_string_checks=1")
 
 arkiosk_unit_test(core_camera_test SOURCES core/camera_test.cpp
   LIBS arkiosk::core opencv_core opencv_calib3d)
@@ -25,7 +37,8 @@ arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
   LIBS arkiosk::core PkgConfig::EGL PkgConfig::GLESV2)
 
 # The compositor on llvmpipe against ray-cast ground truth.
-arkiosk_unit_test(render_compositor_test SOURCES render/compositor_test.cpp LIBS arkiosk::render)
+arkiosk_unit_test(render_compositor_test SOURCES render/compositor_test.cpp LIBS arkiosk::render
+  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 arkiosk_unit_test(render_mesh_test SOURCES render/mesh_test.cpp LIBS arkiosk::render)
 arkiosk_unit_test(render_depth_map_test SOURCES render/depth_map_test.cpp LIBS arkiosk::render)
 
@@ -49,7 +62,7 @@ set_tests_properties(app_calibration_cli PROPERTIES TIMEOUT 300)
 add_test(NAME app_render_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/render_cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
-set_tests_properties(app_render_cli PROPERTIES TIMEOUT 120)
+set_tests_properties(app_render_cli PROPERTIES TIMEOUT 120 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
 # docs/architecture.md must show the module graph CMake really built.
 add_test(NAME docs_module_graph
