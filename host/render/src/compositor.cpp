@@ -3,7 +3,6 @@
 #include <GLES3/gl3.h>
 
 #include <cmath>
-#include <limits>
 #include <string>
 
 #include "arkiosk/core/depth.hpp"
@@ -287,15 +286,12 @@ std::vector<float> Compositor::read_camera_z() {
   glBindVertexArray(gl.empty_vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
   const auto w = static_cast<std::size_t>(size_.width), h = static_cast<std::size_t>(size_.height);
-  std::vector<float> window(w * h * 4);  // RGBA/FLOAT: the read every GLES 3 must accept
-  glReadPixels(0, 0, size_.width, size_.height, GL_RGBA, GL_FLOAT, window.data());
-  std::vector<float> out(w * h);
+  std::vector<float> rgba(w * h * 4);  // RGBA/FLOAT: the read every GLES 3 must accept
+  glReadPixels(0, 0, size_.width, size_.height, GL_RGBA, GL_FLOAT, rgba.data());
+  std::vector<float> window(w * h), out(w * h);
   for (std::size_t row = 0; row < h; ++row)
-    for (std::size_t col = 0; col < w; ++col) {
-      const float d = window[((h - 1 - row) * w + col) * 4];
-      out[row * w + col] = d >= 1.0f ? std::numeric_limits<float>::infinity()
-                                     : static_cast<float>(window_depth_to_z(d, clip_));
-    }
+    for (std::size_t col = 0; col < w; ++col) window[row * w + col] = rgba[((h - 1 - row) * w + col) * 4];
+  window_depths_to_depth_map(window, clip_, out);  // sizes match by construction
   return out;
 }
 

@@ -141,10 +141,7 @@ Result<DepthMap> artificial_depth_map(Compositor& compositor, const std::vector<
   f.occlusion = Occlusion::none;
   f.virtual_objects = real;
   if (auto ok = compositor.render(f); !ok) return tl::unexpected(ok.error());
-  DepthMap d{compositor.size(), compositor.read_camera_z()};
-  for (float& z : d.z_m)
-    if (!std::isfinite(z)) z = 0.0f;
-  return d;
+  return DepthMap{compositor.size(), compositor.read_camera_z()};
 }
 
 }  // namespace arkiosk::render

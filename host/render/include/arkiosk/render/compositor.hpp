@@ -70,8 +70,8 @@ class Compositor {
 
   // The frame as RGBA, row 0 at the top (GL's rows are bottom-up; this flips them).
   std::vector<std::uint8_t> read_rgba();
-  // The depth buffer converted to camera Z in metres, row 0 at the top; +inf where
-  // nothing was drawn.
+  // The depth buffer converted to camera Z in metres, row 0 at the top; 0 (no data)
+  // where nothing was drawn, as in a DepthMap.
   std::vector<float> read_camera_z();
 
   ImageSize size() const { return size_; }
