@@ -55,7 +55,7 @@ void Frame_(benchmark::State& state, Mode mode, int width, int height) {
   const std::size_t sphere = (*c)->add_mesh(make_sphere(0.3, 158, 316));  // 99,856 triangles
   Frame f;
   f.mode = OutputMode::composite;
-  f.video = &video;
+  f.video = view_of(video);
   f.occlusion = mode == Mode::model ? Occlusion::model : mode == Mode::depth ? Occlusion::depth : Occlusion::none;
   f.depth = &depth;
   f.real = {{box, make_transform(Quat::Identity(), Vec3(-0.1, 0.0, 1.6))}};

@@ -39,6 +39,10 @@ arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
 # The compositor on llvmpipe against ray-cast ground truth.
 arkiosk_unit_test(render_compositor_test SOURCES render/compositor_test.cpp LIBS arkiosk::render
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+arkiosk_unit_test(render_compositor_options_test SOURCES render/compositor_options_test.cpp
+  LIBS arkiosk::render ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+arkiosk_unit_test(render_video_frame_test SOURCES render/video_frame_test.cpp
+  LIBS arkiosk::render PkgConfig::EGL opencv_core opencv_imgproc ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 arkiosk_unit_test(render_mesh_test SOURCES render/mesh_test.cpp LIBS arkiosk::render)
 arkiosk_unit_test(render_depth_map_test SOURCES render/depth_map_test.cpp LIBS arkiosk::render)
 

@@ -2,6 +2,7 @@
 # them into a header, and re-runs when one changes.
 set(_shader_header "${CMAKE_CURRENT_BINARY_DIR}/generated/arkiosk_render_shaders.hpp")
 file(GLOB _shaders CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/shaders/*")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_shaders})  # an edit re-embeds
 set(_text "#pragma once\n// Generated from host/render/shaders by host/render/CMakeLists.txt.\nnamespace arkiosk::render::shaders {\n")
 foreach(_shader IN LISTS _shaders)
   file(READ "${_shader}" _source)
@@ -18,8 +19,11 @@ arkiosk_module(render KIND render
     src/depth_map_io.cpp
     src/gl_context.cpp
     src/gl_program.cpp
+    src/gl_util.cpp
     src/mesh.cpp
     src/scene.cpp
+    src/video_frame.cpp
+    src/video_textures.cpp
   MODULES core
   PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs)
 target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")

@@ -29,6 +29,39 @@ TEST(Mesh, TheBoxAndSphereAreClosedAndFaceOutwards) {
   EXPECT_NEAR(volume(s), 4.0 / 3.0 * M_PI * 0.125, 0.002);
 }
 
+// The wireframe's edges as unordered position pairs, to compare with what a box has.
+std::size_t edge_count(const Mesh& m, double crease_deg = 30.0) { return feature_edges(m, crease_deg).size() / 2; }
+
+TEST(Mesh, ClosedMeshesAreRecognisedAndOpenOrMisWoundOnesAreNot) {
+  EXPECT_TRUE(is_closed(make_box(Vec3(0.2, 0.3, 0.5))));
+  EXPECT_TRUE(is_closed(make_sphere(0.5, 16, 32)));  // pole triangles are degenerate once welded
+  Mesh box = make_box(Vec3(1, 1, 1));
+  std::swap(box.indices[1], box.indices[2]);  // one triangle wound inwards
+  EXPECT_FALSE(is_closed(box));
+  Mesh open = make_box(Vec3(1, 1, 1));
+  open.indices.resize(open.indices.size() - 6);  // a face missing
+  EXPECT_FALSE(is_closed(open));
+  EXPECT_FALSE(is_closed(Mesh{}));
+}
+
+TEST(Mesh, FeatureEdgesAreABoxsTwelveEdgesAndNoneOnASmoothSphere) {
+  const Mesh box = make_box(Vec3(0.2, 0.3, 0.5));
+  const auto lines = feature_edges(box);
+  ASSERT_EQ(lines.size(), 24u);
+  for (std::size_t i = 0; i < lines.size(); i += 2) {
+    // Each edge of an axis-aligned box changes exactly one coordinate.
+    const Eigen::Vector3f d = box.positions[lines[i]] - box.positions[lines[i + 1]];
+    EXPECT_EQ((d.array().abs() > 1e-6f).count(), 1) << d.transpose();
+  }
+  EXPECT_EQ(edge_count(make_sphere(0.5, 32, 64)), 0u);  // neighbours differ by under 6 degrees
+  Mesh open = make_box(Vec3(1, 1, 1));
+  open.indices.resize(open.indices.size() - 6);
+  EXPECT_EQ(edge_count(open), 12u);  // the missing face's rim is a boundary: still 12
+  const auto b = bounds(box);
+  EXPECT_TRUE(b.min().isApprox(Eigen::Vector3f(-0.1f, -0.15f, -0.25f)));
+  EXPECT_TRUE(b.max().isApprox(Eigen::Vector3f(0.1f, 0.15f, 0.25f)));
+}
+
 TEST(Mesh, ObjFilesLoadInTheirUnitsAndBadOnesAreNamed) {
   const auto dir = std::filesystem::temp_directory_path() / ("arkiosk-obj-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
@@ -43,6 +76,8 @@ TEST(Mesh, ObjFilesLoadInTheirUnitsAndBadOnesAreNamed) {
   ASSERT_TRUE(m) << m.error().message;
   EXPECT_EQ(m->triangles(), 4u);
   EXPECT_NEAR(volume(*m), 0.1 * 0.1 * 0.1 / 6.0, 1e-9);
+  EXPECT_TRUE(m->closed);  // per-face vertices weld back into a closed tetrahedron
+  EXPECT_EQ(edge_count(*m), 6u);
   auto missing = load_obj(dir / "absent.obj");
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.error().message.find("absent.obj"), std::string::npos);

@@ -84,7 +84,7 @@ int render_frame(const RenderRequest& r) {
     auto v = load_video(*l.scene.video, l.scene.size);
     if (!v) return failed(v.error());
     video = std::move(*v);
-    f.video = &*video;
+    f.video = render::view_of(*video);
   }
   render::DepthMap depth;
   if (f.occlusion == render::Occlusion::depth) {

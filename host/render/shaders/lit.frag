@@ -1,13 +1,49 @@
 #version 300 es
 // Virtual objects: a head light (the light sits at the camera), or flat colour when
-// u_unlit is set (tests read the colour as a coverage mask).
+// u_unlit is set (tests read the colour as a coverage mask). Output is premultiplied.
+//
+// Soft occlusion edges (u_soft): instead of the hard depth test against the real world,
+// each fragment compares its Z with the real world's Z (u_real_z) at four points around
+// the pixel and blends: visibility = clamp(0.5 + (real - virtual) / ramp), the ramp a
+// fraction of the distance. At real == virtual it is half visible, so the edge sits
+// where the hard test puts it; no-data pixels never occlude.
 precision highp float;
 uniform vec3 u_colour;
 uniform bool u_unlit;
+uniform bool u_soft;
+uniform highp sampler2D u_real_z;  // camera Z in metres; 0 or NaN: no data
+uniform bool u_real_z_bottom_up;   // a render target (GL rows) rather than an uploaded map (row 0 at the top)
+uniform vec2 u_viewport;
+uniform float u_real_scale;        // 1 + depth bias per metre
+uniform float u_ramp_fraction;
+uniform float u_min_ramp_m;
+uniform float u_radius_px;
 in vec3 v_normal;
+in float v_z;
 out vec4 o_colour;
+
+float visibility(vec2 window) {
+  ivec2 size = textureSize(u_real_z, 0);
+  vec2 uv = window / u_viewport;
+  if (!u_real_z_bottom_up) uv.y = 1.0 - uv.y;
+  ivec2 pixel = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
+  float real = texelFetch(u_real_z, pixel, 0).r;
+  if (!(real > 0.0)) return 1.0;
+  float ramp = max(u_ramp_fraction * v_z, u_min_ramp_m);
+  return clamp(0.5 + (real * u_real_scale - v_z) / ramp, 0.0, 1.0);
+}
+
 void main() {
   float lambert = abs(normalize(v_normal).z);
   vec3 c = u_unlit ? u_colour : u_colour * (0.25 + 0.75 * lambert);
-  o_colour = vec4(c, 1.0);
+  float a = 1.0;
+  if (u_soft) {
+    // A rotated grid of four taps: no two share a row or a column of pixels.
+    vec2 p = gl_FragCoord.xy;
+    float r = u_radius_px;
+    a = 0.25 * (visibility(p + r * vec2(-0.25, -0.75)) + visibility(p + r * vec2(0.75, -0.25)) +
+                visibility(p + r * vec2(0.25, 0.75)) + visibility(p + r * vec2(-0.75, 0.25)));
+    if (a <= 0.0) discard;  // wholly hidden: leave the depth buffer to what is behind
+  }
+  o_colour = vec4(c * a, a);
 }

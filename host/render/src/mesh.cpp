@@ -1,11 +1,85 @@
 #include "arkiosk/render/mesh.hpp"
 
+#include <array>
 #include <cmath>
+#include <map>
 #include <numbers>
 
 #include <tiny_obj_loader.h>
 
 namespace arkiosk::render {
+
+namespace {
+
+// Vertex ids with coincident positions (to 1 micrometre) merged: meshes duplicate a
+// vertex per face for flat normals, and the topology must not see those seams.
+std::vector<std::uint32_t> welded_ids(const Mesh& mesh) {
+  std::map<std::array<long long, 3>, std::uint32_t> first;
+  std::vector<std::uint32_t> ids(mesh.positions.size());
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    const auto& p = mesh.positions[i];
+    const std::array<long long, 3> key = {std::llround(p.x() * 1e6), std::llround(p.y() * 1e6),
+                                          std::llround(p.z() * 1e6)};
+    ids[i] = first.try_emplace(key, static_cast<std::uint32_t>(i)).first->second;
+  }
+  return ids;
+}
+
+struct EdgeUse {
+  std::vector<std::size_t> triangles;
+  int forward = 0, backward = 0;  // how often it runs low -> high id, and high -> low
+};
+
+// Every welded edge of every non-degenerate triangle, keyed by (low id, high id).
+std::map<std::pair<std::uint32_t, std::uint32_t>, EdgeUse> edge_uses(const Mesh& mesh,
+                                                                     const std::vector<std::uint32_t>& ids) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, EdgeUse> edges;
+  for (std::size_t t = 0; t < mesh.triangles(); ++t) {
+    const std::uint32_t v[3] = {ids[mesh.indices[3 * t]], ids[mesh.indices[3 * t + 1]], ids[mesh.indices[3 * t + 2]]};
+    if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) continue;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = v[k], b = v[(k + 1) % 3];
+      EdgeUse& e = edges[{std::min(a, b), std::max(a, b)}];
+      e.triangles.push_back(t);
+      (a < b ? e.forward : e.backward) += 1;
+    }
+  }
+  return edges;
+}
+
+Eigen::Vector3f face_normal(const Mesh& mesh, std::size_t t) {
+  const auto& p = mesh.positions;
+  const auto& i = mesh.indices;
+  const Eigen::Vector3f n = (p[i[3 * t + 1]] - p[i[3 * t]]).cross(p[i[3 * t + 2]] - p[i[3 * t]]);
+  return n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f::Zero();
+}
+
+}  // namespace
+
+bool is_closed(const Mesh& mesh) {
+  const auto edges = edge_uses(mesh, welded_ids(mesh));
+  if (edges.empty()) return false;
+  for (const auto& [key, use] : edges)
+    if (use.forward != 1 || use.backward != 1) return false;
+  return true;
+}
+
+std::vector<std::uint32_t> feature_edges(const Mesh& mesh, double crease_deg) {
+  const float cos_crease = static_cast<float>(std::cos(crease_deg * std::numbers::pi / 180.0));
+  std::vector<std::uint32_t> lines;
+  for (const auto& [key, use] : edge_uses(mesh, welded_ids(mesh))) {
+    const bool feature = use.triangles.size() != 2 ||
+                         face_normal(mesh, use.triangles[0]).dot(face_normal(mesh, use.triangles[1])) < cos_crease;
+    if (feature) lines.insert(lines.end(), {key.first, key.second});
+  }
+  return lines;
+}
+
+Eigen::AlignedBox3f bounds(const Mesh& mesh) {
+  Eigen::AlignedBox3f box;  // empty
+  for (const auto& p : mesh.positions) box.extend(p);
+  return box;
+}
 
 Mesh make_box(const Vec3& size) {
   Mesh m;
@@ -31,6 +105,7 @@ Mesh make_box(const Vec3& size) {
       for (std::uint32_t i : order[sign > 0 ? 0 : 1]) m.indices.push_back(base + i);
     }
   }
+  m.closed = true;
   return m;
 }
 
@@ -53,6 +128,7 @@ Mesh make_sphere(double radius, int rings, int segments) {
       const std::uint32_t a = r * stride + s, b = a + stride;
       for (std::uint32_t i : {a, b, a + 1, a + 1, b, b + 1}) m.indices.push_back(i);
     }
+  m.closed = true;
   return m;
 }
 
@@ -88,6 +164,7 @@ Result<Mesh> load_obj(const std::filesystem::path& path, double metres_per_unit)
     n = n.norm() > 0 ? n.normalized() : Eigen::Vector3f::UnitZ();
     m.normals[t] = m.normals[t + 1] = m.normals[t + 2] = n;
   }
+  m.closed = is_closed(m);  // only then may the renderer cull its back faces
   return m;
 }
 

@@ -9,6 +9,7 @@
 // Needs a current GLES 3 context (HeadlessGl, or a display's) for its whole life.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -16,19 +17,19 @@
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/gl_projection.hpp"
 #include "arkiosk/render/mesh.hpp"
+#include "arkiosk/render/video_frame.hpp"
 
 namespace arkiosk::render {
 
 enum class Occlusion { none, model, depth };
+// Hard: the paper's per-pixel depth test. Soft: a blend over a depth ramp, averaged over
+// four taps around the pixel (field-references.md), against jagged, flickering edges.
+enum class OcclusionEdge { hard, soft };
 enum class OutputMode {
-  composite,  // video with the virtual objects over it
-  luma_key,   // virtual objects on exact black, for an external keyer (the paper's setup)
-  alpha_key,  // virtual objects, premultiplied RGBA, alpha 0 elsewhere
-};
-
-struct RgbImage {
-  ImageSize size;
-  std::vector<std::uint8_t> rgb;  // row 0 at the top, 3 bytes a pixel
+  composite,   // video with the virtual objects over it
+  luma_key,    // virtual objects on exact black, for an external keyer (the paper's setup)
+  alpha_key,   // virtual objects, premultiplied RGBA, alpha 0 elsewhere
+  depth_view,  // debug: the frame's depth buffer as grey, near bright, black without data
 };
 
 struct DepthMap {
@@ -40,17 +41,34 @@ struct Instance {
   std::size_t mesh = 0;  // from Compositor::add_mesh
   Transform T_camera_object = Transform::Identity();
   Vec3 colour = Vec3(0.8, 0.8, 0.8);
+  bool show_bounds = false;  // a virtual object's bounding box as lines
+};
+
+struct SoftEdges {
+  double ramp_fraction = 0.015;  // ramp width as a fraction of Z (ARCore: 1-1.5 %)
+  double min_ramp_m = 0.005;     // and never narrower than this
+  double radius_px = 1.5;        // reach of the four taps around the pixel
 };
 
 struct Frame {
   Occlusion occlusion = Occlusion::model;
+  OcclusionEdge edges = OcclusionEdge::hard;
   OutputMode mode = OutputMode::composite;
-  const RgbImage* video = nullptr;     // composite: the background; none draws black
+  std::optional<VideoFrame> video;     // composite: the background; none draws black
   const DepthMap* depth = nullptr;     // Occlusion::depth: the real world's depth
   std::vector<Instance> real;          // Occlusion::model: registered real objects
   std::vector<Instance> virtual_objects;
-  double depth_bias_per_m = 0.0;       // depth map pushed back by this fraction of Z
+  double depth_bias_per_m = 0.0;       // the real surface pushed back by this fraction of Z
+  SoftEdges soft;
+  bool wireframe_real = false;         // the registered real models as lines (Fig. 4.1)
+  Vec3 wireframe_colour = Vec3(0.1, 1.0, 0.2);
+  Vec3 bounds_colour = Vec3(1.0, 0.9, 0.1);
   bool unlit = false;                  // virtual objects in flat colour (coverage tests)
+  // The real world's depth matters only under virtual objects, so by default it is
+  // written only inside their projected bounds. Set this to write it everywhere (a
+  // read_camera_z of the real world); the depth view always does.
+  bool real_depth_everywhere = false;
+  double depth_view_far_m = 5.0;       // depth view: the Z drawn black
 };
 
 class Compositor {
@@ -61,8 +79,14 @@ class Compositor {
   Compositor(const Compositor&) = delete;
   Compositor& operator=(const Compositor&) = delete;
 
-  // Uploads a mesh to the GPU; the index names it in Instance::mesh.
+  // Uploads a mesh to the GPU (with its feature edges and bounds for the overlays); the
+  // index names it in Instance::mesh. A closed mesh has its back faces culled.
   std::size_t add_mesh(const Mesh& mesh);
+
+  // Whether camera frames may come as dmabufs (VideoFrame::dmabuf) here.
+  bool dmabuf_import() const;
+  // Drops the imported dmabufs: call when the camera frees or reallocates its buffers.
+  void forget_dmabufs();
 
   // Draws one frame into the compositor's framebuffer. Fails on an input that does not
   // fit (a missing video or depth map the frame asks for, an unknown mesh).
@@ -75,6 +99,8 @@ class Compositor {
   std::vector<float> read_camera_z();
 
   ImageSize size() const { return size_; }
+  // The GL framebuffer that holds the frame (for a display to present).
+  unsigned framebuffer() const;
   const Mat4& projection() const { return projection_; }
 
   struct Gl;  // the GL objects, in the source file

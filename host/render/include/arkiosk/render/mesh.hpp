@@ -14,8 +14,23 @@ struct Mesh {
   std::vector<Eigen::Vector3f> positions;
   std::vector<Eigen::Vector3f> normals;  // one per position
   std::vector<std::uint32_t> indices;    // three per triangle, counter-clockwise outside
+  // Closed and consistently wound (see is_closed): the renderer may cull back faces,
+  // which halves the triangles a software rasteriser sets up.
+  bool closed = false;
   std::size_t triangles() const { return indices.size() / 3; }
 };
+
+// True when, with vertices at the same position welded, every edge of a non-degenerate
+// triangle is shared by exactly two triangles that run along it in opposite directions.
+bool is_closed(const Mesh& mesh);
+
+// The edges a wireframe shows: boundary edges, and edges where the two faces meet at
+// more than `crease_deg` (a box gives its 12 edges, not its face diagonals). Index
+// pairs into mesh.positions, for GL_LINES.
+std::vector<std::uint32_t> feature_edges(const Mesh& mesh, double crease_deg = 30.0);
+
+// The axis-aligned bounds of the positions, in the mesh's own frame.
+Eigen::AlignedBox3f bounds(const Mesh& mesh);
 
 // An axis-aligned box centred on the origin with the given full extents.
 Mesh make_box(const Vec3& size);

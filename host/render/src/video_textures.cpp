@@ -1,0 +1,145 @@
+#include "video_textures.hpp"
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GLES2/gl2ext.h>
+
+#include <cstring>
+#include <string>
+
+#include "gl_util.hpp"
+
+namespace arkiosk::render::detail {
+
+struct VideoTextures::Import {
+  EGLDisplay display = EGL_NO_DISPLAY;
+  bool modifiers = false;
+  PFNEGLCREATEIMAGEKHRPROC create = nullptr;
+  PFNEGLDESTROYIMAGEKHRPROC destroy = nullptr;
+  PFNGLEGLIMAGETARGETTEXTURE2DOESPROC target = nullptr;
+};
+
+namespace {
+
+bool has_word(const char* list, const char* word) {
+  if (list == nullptr) return false;
+  const std::size_t n = std::strlen(word);
+  for (const char* p = std::strstr(list, word); p != nullptr; p = std::strstr(p + n, word))
+    if ((p == list || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return true;
+  return false;
+}
+
+// The import path needs the EGL extension, and GL's external-image sampling.
+VideoTextures::Import* find_import() {
+  const EGLDisplay display = eglGetCurrentDisplay();
+  if (display == EGL_NO_DISPLAY) return nullptr;
+  const char* egl = eglQueryString(display, EGL_EXTENSIONS);
+  const char* gl = reinterpret_cast<const char*>(glGetString(GL_EXTENSIONS));
+  if (!has_word(egl, "EGL_EXT_image_dma_buf_import") || !has_word(gl, "GL_OES_EGL_image_external_essl3")) {
+    return nullptr;
+  }
+  auto* i = new VideoTextures::Import;
+  i->display = display;
+  i->modifiers = has_word(egl, "EGL_EXT_image_dma_buf_import_modifiers");
+  i->create = reinterpret_cast<PFNEGLCREATEIMAGEKHRPROC>(eglGetProcAddress("eglCreateImageKHR"));
+  i->destroy = reinterpret_cast<PFNEGLDESTROYIMAGEKHRPROC>(eglGetProcAddress("eglDestroyImageKHR"));
+  i->target = reinterpret_cast<PFNGLEGLIMAGETARGETTEXTURE2DOESPROC>(eglGetProcAddress("glEGLImageTargetTexture2DOES"));
+  if (!i->create || !i->destroy || !i->target) {
+    delete i;
+    return nullptr;
+  }
+  return i;
+}
+
+constexpr std::size_t kMaxImported = 16;  // a camera cycles through a handful of buffers
+
+}  // namespace
+
+VideoTextures::VideoTextures() : import_(find_import()) {
+  glGenTextures(3, planes_.data());
+  for (GLuint t : planes_) {
+    glBindTexture(GL_TEXTURE_2D, t);
+    set_nearest_clamp(GL_TEXTURE_2D);
+  }
+}
+
+VideoTextures::~VideoTextures() {
+  forget_dmabufs();
+  glDeleteTextures(3, planes_.data());
+  delete import_;
+}
+
+void VideoTextures::forget_dmabufs() {
+  for (const Imported& i : imported_) {
+    glDeleteTextures(1, &i.texture);
+    import_->destroy(import_->display, i.image);
+  }
+  imported_.clear();
+  current_external_ = 0;
+}
+
+Status VideoTextures::update(const VideoFrame& frame) {
+  if (auto ok = check_video_frame(frame); !ok) return ok;
+  if (frame.is_dmabuf()) {
+    if (import_ == nullptr) {
+      return fail(Errc::device,
+                  "this GPU's EGL does not offer EGL_EXT_image_dma_buf_import with GL_OES_EGL_image_external_essl3;"
+                  " map the camera buffer and pass its planes instead");
+    }
+    for (const Imported& i : imported_)
+      if (i.fd == frame.dmabuf[0].fd && i.offset == frame.dmabuf[0].offset) {
+        current_external_ = i.texture;
+        external_ = true;
+        return {};
+      }
+    auto attributes = dmabuf_image_attributes(frame, import_->modifiers);
+    if (!attributes) return tl::unexpected(attributes.error());
+    EGLImageKHR image = import_->create(import_->display, EGL_NO_CONTEXT, EGL_LINUX_DMA_BUF_EXT, nullptr,
+                                        attributes->data());
+    if (image == EGL_NO_IMAGE_KHR) {
+      return fail(Errc::device, "EGL refused to import dmabuf fd " + std::to_string(frame.dmabuf[0].fd) +
+                                    " (EGL error " + std::to_string(eglGetError()) + ")");
+    }
+    GLuint texture = 0;
+    glGenTextures(1, &texture);
+    glBindTexture(GL_TEXTURE_EXTERNAL_OES, texture);
+    set_nearest_clamp(GL_TEXTURE_EXTERNAL_OES);
+    import_->target(GL_TEXTURE_EXTERNAL_OES, image);
+    if (imported_.size() == kMaxImported) {
+      glDeleteTextures(1, &imported_.front().texture);
+      import_->destroy(import_->display, imported_.front().image);
+      imported_.erase(imported_.begin());
+    }
+    imported_.push_back({frame.dmabuf[0].fd, frame.dmabuf[0].offset, image, texture});
+    current_external_ = texture;
+    external_ = true;
+    return {};
+  }
+  external_ = false;
+  for (int p = 0; p < plane_count(frame.format); ++p) {
+    const auto i = static_cast<std::size_t>(p);
+    const int bpp = bytes_per_pixel(frame.format, p);
+    const GLint internal = bpp == 3 ? GL_RGB8 : bpp == 2 ? GL_RG8 : GL_R8;
+    const GLenum format = bpp == 3 ? GL_RGB : bpp == 2 ? GL_RG : GL_RED;
+    if (held_internal_[i] != internal) held_[i] = {};  // another layout: reallocate
+    held_internal_[i] = internal;
+    upload(planes_[i], held_[i], plane_size(frame.format, frame.size, p), frame.planes[i].stride / bpp, internal,
+           format, GL_UNSIGNED_BYTE, frame.planes[i].data);
+  }
+  return {};
+}
+
+void VideoTextures::bind() const {
+  if (external_) {
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_EXTERNAL_OES, current_external_);
+    return;
+  }
+  for (std::size_t i = 0; i < planes_.size(); ++i) {
+    glActiveTexture(static_cast<GLenum>(GL_TEXTURE0 + i));
+    glBindTexture(GL_TEXTURE_2D, planes_[i]);
+  }
+  glActiveTexture(GL_TEXTURE0);
+}
+
+}  // namespace arkiosk::render::detail

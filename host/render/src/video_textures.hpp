@@ -1,0 +1,49 @@
+#pragma once
+// The camera frame on the GPU: each plane uploaded into its own texture in the camera's
+// layout (the shader converts YUV), or a dmabuf imported as an external EGL image with
+// no copy where EGL offers EGL_EXT_image_dma_buf_import.
+#include <GLES3/gl3.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "arkiosk/render/video_frame.hpp"
+
+namespace arkiosk::render::detail {
+
+class VideoTextures {
+ public:
+  VideoTextures();  // needs a current context
+  ~VideoTextures();
+  VideoTextures(const VideoTextures&) = delete;
+  VideoTextures& operator=(const VideoTextures&) = delete;
+
+  bool dmabuf_import() const { return import_ != nullptr; }
+  // Uploads (or imports) the frame. Fails naming what is wrong with it.
+  Status update(const VideoFrame& frame);
+  // Binds the planes to texture units 0..2, or the external image to unit 0.
+  void bind() const;
+  bool external() const { return external_; }
+  // Drops every imported image: the camera's buffers were freed or reallocated.
+  void forget_dmabufs();
+
+  struct Import;  // EGL entry points, in the source file
+
+ private:
+  std::array<GLuint, 3> planes_{};
+  std::array<ImageSize, 3> held_{};
+  std::array<GLint, 3> held_internal_{};
+  struct Imported {
+    int fd;
+    std::uint32_t offset;
+    void* image;  // EGLImage
+    GLuint texture;
+  };
+  std::vector<Imported> imported_;  // most recent last
+  GLuint current_external_ = 0;
+  bool external_ = false;
+  Import* import_ = nullptr;
+};
+
+}  // namespace arkiosk::render::detail
