@@ -316,6 +316,22 @@ TEST_F(Render, WritingRealDepthOnlyUnderVirtualObjectsChangesNoPixel) {
   EXPECT_EQ(real_everywhere, z_everywhere.size());  // the wall (or the box in front) everywhere
   EXPECT_LT(real_restricted, z_restricted.size() / 2);  // only around the virtual box
   EXPECT_GT(real_restricted, 1000u);
+
+  // A depth map at half the resolution (as depth sensors give): the texels under the
+  // region are found by scaling, and still no pixel changes.
+  Intrinsics half = k;
+  half.fx /= 2;
+  half.fy /= 2;
+  half.cx = (k.cx + 0.5) / 2 - 0.5;
+  half.cy = (k.cy + 0.5) / 2 - 0.5;
+  const DepthMap coarse = ray_cast_depth(half, {kSize.width / 2, kSize.height / 2}, kReal);
+  f.depth = &coarse;
+  f.real_depth_everywhere = false;
+  ASSERT_TRUE(c->render(f));
+  const auto coarse_restricted = c->read_rgba();
+  f.real_depth_everywhere = true;
+  ASSERT_TRUE(c->render(f));
+  EXPECT_EQ(coarse_restricted, c->read_rgba());
 }
 
 }  // namespace

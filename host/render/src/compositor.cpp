@@ -373,8 +373,15 @@ Status Compositor::render(const Frame& frame) {
   const bool model = frame.occlusion == Occlusion::model && !frame.real.empty() && !region.empty();
   const bool depth = frame.occlusion == Occlusion::depth && !region.empty();
   if (depth) {
-    detail::upload(gl.depth_map, gl.depth_map_size, frame.depth->size, frame.depth->size.width, GL_R32F, GL_RED,
-                   GL_FLOAT, frame.depth->z_m.data());
+    // Only the texels under the region travel: the map's rows run down, the window's up.
+    const ImageSize d = frame.depth->size;
+    const double sx = static_cast<double>(d.width) / size_.width, sy = static_cast<double>(d.height) / size_.height;
+    const int x0 = std::max(0, static_cast<int>(std::floor(region.x * sx)) - 1);
+    const int x1 = std::min(d.width, static_cast<int>(std::ceil((region.x + region.width) * sx)) + 1);
+    const int y0 = std::max(0, static_cast<int>(std::floor((size_.height - region.y - region.height) * sy)) - 1);
+    const int y1 = std::min(d.height, static_cast<int>(std::ceil((size_.height - region.y) * sy)) + 1);
+    detail::upload_region(gl.depth_map, gl.depth_map_size, d, x0, y0, x1, y1, GL_R32F, GL_RED, GL_FLOAT,
+                          frame.depth->z_m.data());
   }
   glEnable(GL_SCISSOR_TEST);
   glScissor(region.x, region.y, region.width, region.height);

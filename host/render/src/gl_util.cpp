@@ -32,6 +32,24 @@ void upload(GLuint texture, ImageSize& held, ImageSize size, int row_pixels, GLi
   glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
 }
 
+void upload_region(GLuint texture, ImageSize& held, ImageSize size, int x0, int y0, int x1, int y1, GLint internal,
+                   GLenum format, GLenum type, const void* data) {
+  glBindTexture(GL_TEXTURE_2D, texture);
+  if (held.width != size.width || held.height != size.height) {
+    glTexImage2D(GL_TEXTURE_2D, 0, internal, size.width, size.height, 0, format, type, nullptr);
+    held = size;
+  }
+  if (x1 <= x0 || y1 <= y0) return;
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, size.width);
+  glPixelStorei(GL_UNPACK_SKIP_PIXELS, x0);
+  glPixelStorei(GL_UNPACK_SKIP_ROWS, y0);
+  glTexSubImage2D(GL_TEXTURE_2D, 0, x0, y0, x1 - x0, y1 - y0, format, type, data);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+  glPixelStorei(GL_UNPACK_SKIP_PIXELS, 0);
+  glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
+}
+
 void set_matrix(GLuint program, const char* name, const Mat4& m) {
   const Eigen::Matrix4f f = m.cast<float>();  // column-major, as GL expects
   glUniformMatrix4fv(glGetUniformLocation(program, name), 1, GL_FALSE, f.data());
