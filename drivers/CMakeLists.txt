@@ -1,1 +1,2 @@
 add_subdirectory(tracker)
+add_subdirectory(display)
