@@ -17,7 +17,7 @@ function(arkiosk_unit_test name)
   endif()
 endfunction()
 
-# Processes that draw many frames on llvmpipe: under ASan, UBSan's per-thread state of
+# Processes that draw with llvmpipe: under ASan, UBSan's per-thread state of
 # Mesa's worker threads is reported as a leak at exit with a stack LSan cannot unwind
 # (so tests/sanitizers/lsan.supp cannot name it). Leak checking is off for them alone;
 # ASan's and UBSan's error checks still run.
@@ -34,7 +34,7 @@ arkiosk_unit_test(core_time_test SOURCES core/time_test.cpp LIBS arkiosk::core)
 
 # The real GPU path: Mesa's llvmpipe rasterises through the projection (EGL surfaceless).
 arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
-  LIBS arkiosk::core PkgConfig::EGL PkgConfig::GLESV2)
+  LIBS arkiosk::core PkgConfig::EGL PkgConfig::GLESV2 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
 # The compositor on llvmpipe against ray-cast ground truth.
 arkiosk_unit_test(render_compositor_test SOURCES render/compositor_test.cpp LIBS arkiosk::render
@@ -101,6 +101,7 @@ arkiosk_unit_test(drivers_tracker_report_test SOURCES drivers/tracker_report_tes
   LIBS arkiosk::tracker arkiosk::firmware)
 arkiosk_unit_test(drivers_tracker_timing_test SOURCES drivers/tracker_timing_test.cpp
   LIBS arkiosk::tracker)
+include(drivers/display_tests.cmake)
 
 # Hardware in the loop: the real hidapi + libudev against the emulated tracker. The
 # whole binary runs under umockdev's preload, so it is one ctest entry.

@@ -6,7 +6,7 @@ arkiosk_module(app KIND app
     src/self_check.cpp
     src/settings.cpp
     src/tracker_commands.cpp
-  MODULES core calib render tracker
+  MODULES core calib render tracker display
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
 

@@ -1,11 +1,20 @@
 #include "arkiosk/app/render_commands.hpp"
 
+#include <algorithm>
+#include <chrono>
+#include <iostream>
 #include <memory>
+#include <numbers>
+#include <optional>
+
+#include <nlohmann/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "arkiosk/app/settings.hpp"
 #include "arkiosk/core/log.hpp"
+#include "arkiosk/display/display.hpp"
 #include "arkiosk/render/compositor.hpp"
 #include "arkiosk/render/depth_map_io.hpp"
 #include "arkiosk/render/gl_context.hpp"
@@ -14,8 +23,17 @@
 namespace arkiosk::app {
 namespace {
 
+// What a render verb was asked for. Empty strings and unset values come from the
+// configuration's [render] and [display] tables.
 struct RenderRequest {
-  std::string scene, out, mode = "model", output = "composite";
+  std::string scene, out;
+  std::string occlusion, output, edges;
+  std::optional<double> depth_bias;
+  bool wireframe = false, bounds = false;
+  // render show
+  std::string display, device, connector, display_mode, frames_pattern, video;
+  int frames = 300;
+  double spin_deg = 0.0;
 };
 
 auto log() { return logger("render"); }
@@ -33,14 +51,11 @@ struct Loaded {
   std::vector<render::Instance> real, virtual_objects;
 };
 
-Result<Loaded> load(const std::string& path) {
+// Uploads the scene to the current GL context; with `gl` it is a headless one it keeps.
+Result<Loaded> load(render::Scene scene, std::unique_ptr<render::HeadlessGl> gl) {
   Loaded l;
-  auto scene = render::load_scene(path);
-  if (!scene) return tl::unexpected(scene.error());
-  l.scene = std::move(*scene);
-  auto gl = render::HeadlessGl::create();
-  if (!gl) return tl::unexpected(gl.error());
-  l.gl = std::move(*gl);
+  l.scene = std::move(scene);
+  l.gl = std::move(gl);
   auto c = render::Compositor::create(l.scene.intrinsics, l.scene.size, l.scene.clip);
   if (!c) return tl::unexpected(c.error());
   l.compositor = std::move(*c);
@@ -50,6 +65,15 @@ Result<Loaded> load(const std::string& path) {
   for (const auto& o : l.scene.virtual_objects)
     l.virtual_objects.push_back({l.compositor->add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour});
   return l;
+}
+
+// The scene file, on a headless context of its own.
+Result<Loaded> load(const std::string& path) {
+  auto scene = render::load_scene(path);
+  if (!scene) return tl::unexpected(scene.error());
+  auto gl = render::HeadlessGl::create();
+  if (!gl) return tl::unexpected(gl.error());
+  return load(std::move(*scene), std::move(*gl));
 }
 
 Result<render::RgbImage> load_video(const std::filesystem::path& path, ImageSize size) {
@@ -66,49 +90,95 @@ Result<render::RgbImage> load_video(const std::filesystem::path& path, ImageSize
   return out;
 }
 
-int render_frame(const RenderRequest& r) {
-  auto loaded = load(r.scene);
-  if (!loaded) return failed(loaded.error());
-  Loaded& l = *loaded;
-  render::Frame f;
-  if (r.mode == "model") f.occlusion = render::Occlusion::model;
-  else if (r.mode == "depth") f.occlusion = render::Occlusion::depth;
-  else if (r.mode == "none") f.occlusion = render::Occlusion::none;
-  else return failed({Errc::invalid_argument, "--mode must be model, depth or none, not '" + r.mode + "'"});
-  if (r.output == "composite") f.mode = render::OutputMode::composite;
-  else if (r.output == "luma") f.mode = render::OutputMode::luma_key;
-  else if (r.output == "alpha") f.mode = render::OutputMode::alpha_key;
-  else return failed({Errc::invalid_argument, "--output must be composite, luma or alpha, not '" + r.output + "'"});
+std::string pick(const std::string& asked, const std::string& configured) {
+  return asked.empty() ? configured : asked;
+}
+
+// The frame's options from the request, the rest from the configuration.
+Status choose_options(const RenderRequest& r, const Settings& s, render::Frame& f) {
+  const std::string occlusion = pick(r.occlusion, s.render_occlusion);
+  if (occlusion == "model") f.occlusion = render::Occlusion::model;
+  else if (occlusion == "depth") f.occlusion = render::Occlusion::depth;
+  else if (occlusion == "none") f.occlusion = render::Occlusion::none;
+  else return fail(Errc::invalid_argument, "--mode must be model, depth or none, not '" + occlusion + "'");
+  const std::string output = pick(r.output, s.render_output);
+  if (output == "composite") f.mode = render::OutputMode::composite;
+  else if (output == "luma") f.mode = render::OutputMode::luma_key;
+  else if (output == "alpha") f.mode = render::OutputMode::alpha_key;
+  else if (output == "depth") f.mode = render::OutputMode::depth_view;
+  else return fail(Errc::invalid_argument, "--output must be composite, luma, alpha or depth, not '" + output + "'");
+  const std::string edges = pick(r.edges, s.render_edges);
+  if (edges == "hard") f.edges = render::OcclusionEdge::hard;
+  else if (edges == "soft") f.edges = render::OcclusionEdge::soft;
+  else return fail(Errc::invalid_argument, "--edges must be hard or soft, not '" + edges + "'");
+  f.depth_bias_per_m = r.depth_bias.value_or(s.render_depth_bias_per_m);
+  f.soft.ramp_fraction = s.render_soft_ramp;
+  f.wireframe_real = r.wireframe || s.render_wireframe_real;
+  const bool bounds = r.bounds || s.render_show_bounds;
+  for (auto& v : f.virtual_objects) v.show_bounds = bounds;
+  return {};
+}
+
+// A frame of the scene with everything it points to, kept at stable addresses.
+struct PreparedFrame {
+  render::Frame frame;
   std::optional<render::RgbImage> video;
+  render::DepthMap depth;
+};
+
+Result<std::unique_ptr<PreparedFrame>> prepare_frame(Loaded& l, const RenderRequest& r, const Settings& s) {
+  auto p = std::make_unique<PreparedFrame>();
+  render::Frame& f = p->frame;
+  f.real = l.real;
+  f.virtual_objects = l.virtual_objects;
+  if (auto ok = choose_options(r, s, f); !ok) return tl::unexpected(ok.error());
   if (l.scene.video) {
     auto v = load_video(*l.scene.video, l.scene.size);
-    if (!v) return failed(v.error());
-    video = std::move(*v);
-    f.video = render::view_of(*video);
+    if (!v) return tl::unexpected(v.error());
+    p->video = std::move(*v);
+    f.video = render::view_of(*p->video);
   }
-  render::DepthMap depth;
   if (f.occlusion == render::Occlusion::depth) {
     if (l.scene.depth_map) {
       auto d = render::read_depth_map(*l.scene.depth_map);
-      if (!d) return failed(d.error());
-      depth = std::move(*d);
+      if (!d) return tl::unexpected(d.error());
+      p->depth = std::move(*d);
     } else {
       log()->info("the scene has no depth map: using the real objects' artificial one (paper, 4.2)");
       auto d = render::artificial_depth_map(*l.compositor, l.real);
-      if (!d) return failed(d.error());
-      depth = std::move(*d);
+      if (!d) return tl::unexpected(d.error());
+      p->depth = std::move(*d);
     }
-    f.depth = &depth;
+    f.depth = &p->depth;
   }
-  f.real = l.real;
-  f.virtual_objects = l.virtual_objects;
+  return p;
+}
+
+const char* output_name(render::OutputMode m) {
+  switch (m) {
+    case render::OutputMode::composite: return "composite";
+    case render::OutputMode::luma_key: return "luma-key";
+    case render::OutputMode::alpha_key: return "alpha-key";
+    case render::OutputMode::depth_view: return "depth-view";
+  }
+  return "?";
+}
+
+int render_frame(const RenderRequest& r, const Settings& s) {
+  auto loaded = load(r.scene);
+  if (!loaded) return failed(loaded.error());
+  Loaded& l = *loaded;
+  auto prepared = prepare_frame(l, r, s);
+  if (!prepared) return failed(prepared.error());
+  const render::Frame& f = (*prepared)->frame;
   if (auto ok = l.compositor->render(f); !ok) return failed(ok.error());
   const auto rgba = l.compositor->read_rgba();
   cv::Mat image(l.scene.size.height, l.scene.size.width, CV_8UC4, const_cast<std::uint8_t*>(rgba.data())), bgra;
   cv::cvtColor(image, bgra, cv::COLOR_RGBA2BGRA);
   if (!cv::imwrite(r.out, bgra)) return failed({Errc::io, r.out + ": cannot write the image (PNG)"});
-  log()->info("{}x{} {} frame, {} occlusion, on {}: {}", l.scene.size.width, l.scene.size.height, r.output,
-              r.mode, l.gl->renderer(), r.out);
+  log()->info("{}x{} {} frame, {} occlusion ({} edges), on {}: {}", l.scene.size.width, l.scene.size.height,
+              output_name(f.mode), pick(r.occlusion, s.render_occlusion), pick(r.edges, s.render_edges),
+              l.gl ? l.gl->renderer() : std::string("the display's GPU"), r.out);
   return 0;
 }
 
@@ -126,22 +196,114 @@ int render_depth(const RenderRequest& r) {
   return 0;
 }
 
+void add_frame_options(CLI::App& cmd, RenderRequest& r) {
+  cmd.add_option("--mode", r.occlusion, "occlusion: model, depth or none (default: render.occlusion)");
+  cmd.add_option("--output", r.output, "composite, luma (key), alpha (key) or depth (view) (default: render.output)");
+  cmd.add_option("--edges", r.edges, "occlusion edges: hard or soft (default: render.edges)");
+  cmd.add_option("--depth-bias", r.depth_bias, "depth-based: push the real surface back by this fraction of Z")
+      ->check(CLI::Range(0.0, 0.5));
+  cmd.add_flag("--wireframe", r.wireframe, "draw the real models as a wireframe");
+  cmd.add_flag("--bounds", r.bounds, "draw the virtual objects' bounding boxes");
+}
+
+// Renders the scene on a display for a number of frames and reports the timing: the
+// on-board check of the KMS output (hil/display/kms_check.sh) and the developer's window.
+int render_show(const RenderRequest& r, const Settings& s) {
+  const std::string backend = pick(r.display, s.display_backend);
+  auto scene = render::load_scene(r.scene);
+  if (!scene) return failed(scene.error());
+  const ImageSize size = scene->size;
+  // A window or KMS output makes its own GL context current; files use a headless one.
+  std::unique_ptr<render::HeadlessGl> headless;
+  Result<std::unique_ptr<display::Display>> out = fail(Errc::invalid_argument, "");
+  if (backend == "headless") {
+    auto gl = render::HeadlessGl::create();
+    if (!gl) return failed(gl.error());
+    headless = std::move(*gl);
+    out = display::open_headless({size, pick(r.frames_pattern, s.display_frames), pick(r.video, s.display_video),
+                                  s.display_fps});
+  } else if (backend == "window") {
+    display::WindowOptions w;
+    w.size = size;
+    out = display::open_window(w);
+  } else if (backend == "kms") {
+    out = display::open_kms({pick(r.device, s.display_device), pick(r.connector, s.display_connector),
+                             pick(r.display_mode, s.display_mode), 1000});
+  } else {
+    return failed({Errc::invalid_argument, "--display must be kms, window or headless, not '" + backend + "'"});
+  }
+  if (!out) return failed(out.error());
+  display::Display& screen = **out;
+  auto loaded = load(std::move(*scene), nullptr);
+  if (!loaded) return failed(loaded.error());
+  Loaded& l = *loaded;
+  auto prepared = prepare_frame(l, r, s);
+  if (!prepared) return failed(prepared.error());
+  render::Frame& f = (*prepared)->frame;
+  log()->info("showing {} on {} for {} frame(s)", r.scene, screen.describe(),
+              r.frames > 0 ? std::to_string(r.frames) : std::string("ever (until the window closes)"));
+
+  std::vector<double> frame_ms;
+  const auto turn = [&](int i) {
+    // Each virtual object turns about its own vertical axis, so motion shows on screen.
+    const Transform spin = make_transform(
+        rotation_from_rotvec(Vec3(0.0, r.spin_deg * std::numbers::pi / 180.0 * i, 0.0)), Vec3::Zero());
+    for (std::size_t k = 0; k < f.virtual_objects.size(); ++k)
+      f.virtual_objects[k].T_camera_object = l.virtual_objects[k].T_camera_object * spin;
+  };
+  for (int i = 0; r.frames == 0 || i < r.frames; ++i) {
+    if (screen.close_requested()) break;
+    turn(i);
+    const auto t0 = std::chrono::steady_clock::now();
+    if (auto ok = l.compositor->render(f); !ok) return failed(ok.error());
+    if (auto ok = screen.present(l.compositor->framebuffer(), size); !ok) return failed(ok.error());
+    frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::vector<double> sorted = frame_ms;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
+  const display::PresentStats st = screen.stats();
+  nlohmann::json j = {{"display", screen.describe()},       {"frames", st.frames},
+                      {"frame_ms_median", median},          {"interval_ms_mean", st.interval_ms_mean},
+                      {"interval_ms_max", st.interval_ms_max}, {"wait_ms_max", st.wait_ms_max},
+                      {"late", st.late}};
+  std::cout << j.dump(2) << "\n";
+  log()->info("{} frames on {}: render + present median {:.2f} ms, interval mean {:.2f} ms, max {:.2f} ms, {} late",
+              st.frames, screen.describe(), median, st.interval_ms_mean, st.interval_ms_max, st.late);
+  return 0;
+}
+
 }  // namespace
 
 void add_render_commands(CLI::App& render, const std::function<void(CLI::App*, Action)>& set_action) {
   auto frame = std::make_shared<RenderRequest>();
   auto* f = render.add_subcommand("frame", "render one composed frame headless to a PNG");
   f->add_option("--scene", frame->scene, "the scene file (JSON)")->required()->check(CLI::ExistingFile);
-  f->add_option("--mode", frame->mode, "occlusion: model, depth or none")->capture_default_str();
-  f->add_option("--output", frame->output, "composite, luma (key) or alpha (key)")->capture_default_str();
+  add_frame_options(*f, *frame);
   f->add_option("--out", frame->out, "the PNG to write")->required();
-  set_action(f, [frame](const Settings&) { return render_frame(*frame); });
+  set_action(f, [frame](const Settings& s) { return render_frame(*frame, s); });
 
   auto depth = std::make_shared<RenderRequest>();
   auto* d = render.add_subcommand("depth", "render the real objects' depth map (the paper's artificial depth map)");
   d->add_option("--scene", depth->scene, "the scene file (JSON)")->required()->check(CLI::ExistingFile);
   d->add_option("--out", depth->out, "the depth map: .png (16-bit mm) or .akd (float32 m)")->required();
   set_action(d, [depth](const Settings&) { return render_depth(*depth); });
+
+  auto show = std::make_shared<RenderRequest>();
+  auto* sh = render.add_subcommand("show", "render a scene on a display (KMS, window or files) and report timing");
+  sh->add_option("--scene", show->scene, "the scene file (JSON)")->required()->check(CLI::ExistingFile);
+  add_frame_options(*sh, *show);
+  sh->add_option("--display", show->display, "kms, window or headless (default: display.backend)");
+  sh->add_option("--frames", show->frames, "how many frames; 0 runs until the window closes")
+      ->check(CLI::Range(0, 1000000))->capture_default_str();
+  sh->add_option("--spin", show->spin_deg, "turn the virtual objects this many degrees a frame")
+      ->check(CLI::Range(-180.0, 180.0));
+  sh->add_option("--device", show->device, "KMS: the DRM device (default: display.device)");
+  sh->add_option("--connector", show->connector, "KMS: the connector, e.g. HDMI-A-1 (default: display.connector)");
+  sh->add_option("--display-mode", show->display_mode, "KMS: auto, WxH or WxH@Hz (default: display.mode)");
+  sh->add_option("--frames-out", show->frames_pattern, "headless: PNG pattern with %d (default: display.frames)");
+  sh->add_option("--video", show->video, "headless: .mp4, .mkv or .avi to write (default: display.video)");
+  set_action(sh, [show](const Settings& s) { return render_show(*show, s); });
 }
 
 }  // namespace arkiosk::app

@@ -24,6 +24,32 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
   schema.add_real("render.far_m", &s.render_far_m, 0.01, 10000.0, "far clip plane, metres");
   schema.add_integer("render.depth_bits", &s.render_depth_bits, 16, 32,
                      "depth-buffer precision in bits: 16, 24 or 32");
+  schema.add_string("render.occlusion", &s.render_occlusion, {"model", "depth", "none"},
+                    "how real objects hide virtual ones: registered models, a depth map, or not at all");
+  schema.add_string("render.edges", &s.render_edges, {"hard", "soft"},
+                    "occlusion edges: the paper's per-pixel test, or blended over a depth ramp");
+  schema.add_string("render.output", &s.render_output, {"composite", "luma", "alpha", "depth"},
+                    "video plus virtual, luma key or premultiplied alpha key for a mixer, or the depth view");
+  schema.add_real("render.depth_bias_per_m", &s.render_depth_bias_per_m, 0.0, 0.5,
+                  "depth-based: the real surface pushed back by this fraction of its distance");
+  schema.add_real("render.soft_ramp", &s.render_soft_ramp, 0.001, 0.2,
+                  "soft edges: the blend's depth ramp as a fraction of the distance");
+  schema.add_bool("render.wireframe_real", &s.render_wireframe_real,
+                  "draw the registered real models as a wireframe (checks registration, Fig. 4.1)");
+  schema.add_bool("render.show_bounds", &s.render_show_bounds, "draw the virtual objects' bounding boxes");
+  schema.add_string("display.backend", &s.display_backend, {"kms", "window", "headless"},
+                    "where frames go: the display by DRM/KMS, a desktop window, or files");
+  schema.add_string("display.device", &s.display_device, {},
+                    "KMS: the DRM device; empty takes the first /dev/dri/card* with a connected output");
+  schema.add_string("display.connector", &s.display_connector, {},
+                    "KMS: the connector by name (such as HDMI-A-1), or auto for the first connected");
+  schema.add_string("display.mode", &s.display_mode, {},
+                    "KMS: auto (the preferred mode), WIDTHxHEIGHT or WIDTHxHEIGHT@HZ");
+  schema.add_string("display.frames", &s.display_frames, {},
+                    "headless: PNG path pattern with a %d for the frame number; empty writes none");
+  schema.add_string("display.video", &s.display_video, {},
+                    "headless: a video file (.mp4, .mkv or .avi) to write; empty writes none");
+  schema.add_real("display.fps", &s.display_fps, 1.0, 240.0, "headless video: frames per second");
 }
 
 Status validate_settings(const Settings& s, std::string_view source) {

@@ -1,6 +1,7 @@
 #pragma once
-// `arkiosk render frame` and `arkiosk render depth`: one composed frame, or the real
-// objects' artificial depth map, rendered headless from a scene file (render/scene.hpp).
+// `arkiosk render frame|depth|show`: one composed frame, or the real objects' artificial
+// depth map, rendered headless from a scene file (render/scene.hpp); or the scene shown
+// on a display (drivers/display: KMS, window or files) with its frame timing.
 #include <functional>
 
 #include <CLI/CLI.hpp>

@@ -19,6 +19,21 @@ struct Settings {
   double render_near_m = 0.05;
   double render_far_m = 20.0;
   int render_depth_bits = 24;
+  std::string render_occlusion = "model";  // model, depth, none
+  std::string render_edges = "hard";       // hard, soft
+  std::string render_output = "composite"; // composite, luma, alpha, depth
+  double render_depth_bias_per_m = 0.0;
+  double render_soft_ramp = 0.015;
+  bool render_wireframe_real = false;
+  bool render_show_bounds = false;
+
+  std::string display_backend = "kms";     // kms, window, headless
+  std::string display_device;              // KMS: empty = the first card with a connected output
+  std::string display_connector = "auto";  // KMS: e.g. "HDMI-A-1"
+  std::string display_mode = "auto";       // KMS: "auto", "1280x720" or "1280x720@60"
+  std::string display_frames;              // headless: PNG pattern such as "out/frame-%06d.png"
+  std::string display_video;               // headless: an .mp4 / .mkv / .avi to write
+  double display_fps = 30.0;               // headless video: frames per second
 };
 
 inline constexpr const char* kDefaultConfigPath = "/etc/arkiosk/arkiosk.toml";
