@@ -6,11 +6,15 @@
 // each fragment compares its Z with the real world's Z (u_real_z) at four points around
 // the pixel and blends: visibility = clamp(0.5 + (real - virtual) / ramp), the ramp a
 // fraction of the distance. At real == virtual it is half visible, so the edge sits
-// where the hard test puts it; no-data pixels never occlude.
+// where the hard test puts it; no-data pixels never occlude. The compositor links it
+// twice, with ARKIOSK_SOFT 0 and 1 defined after the version line: llvmpipe would run
+// the taps under a mask for every fragment otherwise.
+#ifndef ARKIOSK_SOFT
+#define ARKIOSK_SOFT 1
+#endif
 precision highp float;
 uniform vec3 u_colour;
 uniform bool u_unlit;
-uniform bool u_soft;
 uniform highp sampler2D u_real_z;  // camera Z in metres; 0 or NaN: no data
 uniform bool u_real_z_bottom_up;   // a render target (GL rows) rather than an uploaded map (row 0 at the top)
 uniform vec2 u_viewport;
@@ -22,6 +26,7 @@ in vec3 v_normal;
 in float v_z;
 out vec4 o_colour;
 
+#if ARKIOSK_SOFT
 float visibility(vec2 window) {
   ivec2 size = textureSize(u_real_z, 0);
   vec2 uv = window / u_viewport;
@@ -32,12 +37,14 @@ float visibility(vec2 window) {
   float ramp = max(u_ramp_fraction * v_z, u_min_ramp_m);
   return clamp(0.5 + (real * u_real_scale - v_z) / ramp, 0.0, 1.0);
 }
+#endif
 
 void main() {
   float lambert = abs(normalize(v_normal).z);
   vec3 c = u_unlit ? u_colour : u_colour * (0.25 + 0.75 * lambert);
   float a = 1.0;
-  if (u_soft) {
+#if ARKIOSK_SOFT
+  {
     // A rotated grid of four taps: no two share a row or a column of pixels.
     vec2 p = gl_FragCoord.xy;
     float r = u_radius_px;
@@ -45,5 +52,6 @@ void main() {
                 visibility(p + r * vec2(0.25, 0.75)) + visibility(p + r * vec2(-0.75, 0.25)));
     if (a <= 0.0) discard;  // wholly hidden: leave the depth buffer to what is behind
   }
+#endif
   o_colour = vec4(c * a, a);
 }

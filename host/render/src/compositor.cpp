@@ -36,14 +36,14 @@ struct Compositor::Gl {
   GLuint depth_map = 0;
   ImageSize depth_map_size;
   std::unique_ptr<detail::VideoTextures> video;
-  GLuint lit = 0, depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
+  GLuint lit = 0, lit_soft = 0, depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
          real_z_program = 0, flat = 0, depth_view = 0;
   std::array<GLuint, 3> background{};  // one per PixelFormat
   GLuint empty_vao = 0;
   std::vector<GpuMesh> meshes;
 
   std::vector<GLuint*> programs() {
-    return {&lit, &depth_only, &background[0], &background[1], &background[2], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
+    return {&lit, &lit_soft, &depth_only, &background[0], &background[1], &background[2], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
             &depth_view};
   }
 };
@@ -148,8 +148,7 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
     const char* fragment;
   };
   namespace s = shaders;
-  for (const ProgramSource& p : {ProgramSource{&gl.lit, "lit", s::mesh_vert, s::lit_frag},
-                                 ProgramSource{&gl.depth_only, "depth-only", s::mesh_vert, s::depth_only_frag},
+  for (const ProgramSource& p : {ProgramSource{&gl.depth_only, "depth-only", s::mesh_vert, s::depth_only_frag},
                                  ProgramSource{&gl.depth_write, "depth-map", s::fullscreen_vert, s::depth_map_frag},
                                  ProgramSource{&gl.copy_depth, "copy-depth", s::fullscreen_vert, s::copy_depth_frag},
                                  ProgramSource{&gl.real_z_program, "real-z", s::mesh_vert, s::real_z_frag},
@@ -159,15 +158,16 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
     if (!program) return tl::unexpected(program.error());
     *p.out = *program;
   }
-  // The background per camera layout: the shader with ARKIOSK_FORMAT defined.
-  const std::string background = s::background_frag;
-  const std::size_t line = background.find('\n') + 1;
+  // The background per camera layout, and the virtual objects with and without soft edges.
   for (int format = 0; format < 3; ++format) {
-    const std::string source =
-        background.substr(0, line) + "#define ARKIOSK_FORMAT " + std::to_string(format) + "\n" + background.substr(line);
-    auto program = detail::link_program("background", s::fullscreen_vert, source.c_str());
+    auto program = detail::link_variant("background", s::fullscreen_vert, s::background_frag, "ARKIOSK_FORMAT", format);
     if (!program) return tl::unexpected(program.error());
     gl.background[static_cast<std::size_t>(format)] = *program;
+  }
+  for (GLuint* out : {&gl.lit, &gl.lit_soft}) {
+    auto program = detail::link_variant("lit", s::mesh_vert, s::lit_frag, "ARKIOSK_SOFT", out == &gl.lit_soft ? 1 : 0);
+    if (!program) return tl::unexpected(program.error());
+    *out = *program;
   }
   gl.video = std::make_unique<detail::VideoTextures>();
   if (gl.video->dmabuf_import()) {
@@ -424,25 +424,26 @@ Status Compositor::render(const Frame& frame) {
   // the ramp (soft; premultiplied, so one blend serves composite and both keys).
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
-  glUseProgram(gl.lit);
-  set_matrix(gl.lit, "u_projection", projection_);
-  glUniform1i(glGetUniformLocation(gl.lit, "u_unlit"), frame.unlit ? 1 : 0);
-  glUniform1i(glGetUniformLocation(gl.lit, "u_soft"), soft && (model || depth) ? 1 : 0);
-  if (soft && (model || depth)) {
+  const bool blend = soft && (model || depth);
+  const GLuint lit = blend ? gl.lit_soft : gl.lit;
+  glUseProgram(lit);
+  set_matrix(lit, "u_projection", projection_);
+  glUniform1i(glGetUniformLocation(lit, "u_unlit"), frame.unlit ? 1 : 0);
+  if (blend) {
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, model ? gl.real_z : gl.depth_map);
-    glUniform1i(glGetUniformLocation(gl.lit, "u_real_z"), 0);
-    glUniform1i(glGetUniformLocation(gl.lit, "u_real_z_bottom_up"), model ? 1 : 0);
-    glUniform2fv(glGetUniformLocation(gl.lit, "u_viewport"), 1, viewport);
-    glUniform1f(glGetUniformLocation(gl.lit, "u_real_scale"),
+    glUniform1i(glGetUniformLocation(lit, "u_real_z"), 0);
+    glUniform1i(glGetUniformLocation(lit, "u_real_z_bottom_up"), model ? 1 : 0);
+    glUniform2fv(glGetUniformLocation(lit, "u_viewport"), 1, viewport);
+    glUniform1f(glGetUniformLocation(lit, "u_real_scale"),
                 static_cast<float>(1.0 + (depth ? frame.depth_bias_per_m : 0.0)));
-    glUniform1f(glGetUniformLocation(gl.lit, "u_ramp_fraction"), static_cast<float>(frame.soft.ramp_fraction));
-    glUniform1f(glGetUniformLocation(gl.lit, "u_min_ramp_m"), static_cast<float>(frame.soft.min_ramp_m));
-    glUniform1f(glGetUniformLocation(gl.lit, "u_radius_px"), static_cast<float>(frame.soft.radius_px));
+    glUniform1f(glGetUniformLocation(lit, "u_ramp_fraction"), static_cast<float>(frame.soft.ramp_fraction));
+    glUniform1f(glGetUniformLocation(lit, "u_min_ramp_m"), static_cast<float>(frame.soft.min_ramp_m));
+    glUniform1f(glGetUniformLocation(lit, "u_radius_px"), static_cast<float>(frame.soft.radius_px));
   }
-  draw_instances(gl.lit, gl.meshes, frame.virtual_objects, true);
+  draw_instances(lit, gl.meshes, frame.virtual_objects, true);
   glDisable(GL_BLEND);
 
   if (depth_view) {

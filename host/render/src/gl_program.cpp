@@ -53,4 +53,14 @@ Result<GLuint> link_program(std::string_view name, const char* vertex, const cha
   return program;
 }
 
+Result<GLuint> link_variant(std::string_view name, const char* vertex, const char* fragment, std::string_view macro,
+                            int value) {
+  const std::string source = fragment;
+  const std::size_t line = source.find('\n') + 1;
+  const std::string defined = source.substr(0, line) + "#define " + std::string(macro) + " " +
+                              std::to_string(value) + "\n" + source.substr(line);
+  return link_program(std::string(name) + " (" + std::string(macro) + " " + std::to_string(value) + ")", vertex,
+                      defined.c_str());
+}
+
 }  // namespace arkiosk::render::detail
