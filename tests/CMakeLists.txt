@@ -53,6 +53,17 @@ if(NOT ARKIOSK_GLSLANG)
 endif()
 file(GLOB _arkiosk_shaders CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/host/render/shaders/*")
 add_test(NAME render_glsl COMMAND ${ARKIOSK_GLSLANG} ${_arkiosk_shaders})
+# The variants the compositor links (a macro defined after #version), each linked with
+# its vertex shader so the interfaces must match too.
+set(_sh "${PROJECT_SOURCE_DIR}/host/render/shaders")
+foreach(_variant "ARKIOSK_FORMAT=0;fullscreen.vert;background.frag" "ARKIOSK_FORMAT=1;fullscreen.vert;background.frag"
+                 "ARKIOSK_FORMAT=2;fullscreen.vert;background.frag" "ARKIOSK_SOFT=0;mesh.vert;lit.frag"
+                 "ARKIOSK_SOFT=1;mesh.vert;lit.frag")
+  list(GET _variant 0 _define)
+  list(GET _variant 1 _vert)
+  list(GET _variant 2 _frag)
+  add_test(NAME render_glsl_${_define} COMMAND ${ARKIOSK_GLSLANG} -l -D${_define} "${_sh}/${_vert}" "${_sh}/${_frag}")
+endforeach()
 
 # The arkiosk command, run as a user would.
 add_test(NAME app_cli
