@@ -49,9 +49,9 @@ fi
 # The run itself. The verb prints its result (with the flip statistics) as JSON on stdout.
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
-echo "== $arkiosk render show --display kms --scene $scene --frames $frames $*" >&2
+echo "== $arkiosk render show --display kms --scene $scene --frames $frames --spin 2 $*" >&2
 start=$(date +%s.%N)
-"$arkiosk" render show --display kms --scene "$scene" --frames "$frames" "$@" >"$out"
+"$arkiosk" render show --display kms --scene "$scene" --frames "$frames" --spin 2 "$@" >"$out"
 rc=$?
 end=$(date +%s.%N)
 echo "== exit status $rc, $(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", b - a }') s" >&2
