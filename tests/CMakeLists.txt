@@ -76,8 +76,10 @@ add_test(NAME app_calibration_cli
 set_tests_properties(app_calibration_cli PROPERTIES TIMEOUT 300)
 add_test(NAME app_render_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/render_cli_test.sh" $<TARGET_FILE:arkiosk>
-          "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
-set_tests_properties(app_render_cli PROPERTIES TIMEOUT 120 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+          "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "$<IF:$<BOOL:${ARKIOSK_WITH_GLFW}>,window,>"
+          "$<IF:$<BOOL:${ARKIOSK_WITH_KMS}>,kms,>")
+set_tests_properties(app_render_cli PROPERTIES TIMEOUT 180 RESOURCE_LOCK xvfb
+  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
 # docs/architecture.md must show the module graph CMake really built.
 add_test(NAME docs_module_graph

@@ -3,10 +3,12 @@
 # Depth-based occlusion from the real box's artificial depth map (rendered, read back,
 # written as .png in mm and .akd in metres, read again) must hide exactly what
 # model-based occlusion of the same box hides.
-# usage: render_cli_test.sh ARKIOSK DATA_DIR
+# usage: render_cli_test.sh ARKIOSK DATA_DIR [window] [kms]   (the display backends built)
 set -u
 arkiosk=$1
 data=$2/render
+with_window=${3:-}
+with_kms=${4:-}
 source "$(dirname "$0")/../lib/cli_assert.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$out" "$err" "$work"' EXIT
@@ -94,13 +96,21 @@ test "$(ls "$work/show"/f-*.png | wc -l)" -eq 12 && test -s "$work/show/v.mkv" &
   echo "FAIL: show's files"; failures=$((failures + 1)); }
 run 1 "render show on KMS without /dev/dri fails clearly" -- "$arkiosk" render show --scene "$data/scene.json" \
   --display kms --device /dev/dri/card9 --frames 1
-contains "$err" "/dev/dri" "naming the device"
+if [ -n "$with_kms" ]; then contains "$err" "/dev/dri" "naming the device"
+else contains "$err" "built without KMS support" "saying the build lacks it"; fi
 run 1 "render show in a window without a display fails clearly" -- env -u DISPLAY -u WAYLAND_DISPLAY \
   "$arkiosk" render show --scene "$data/scene.json" --display window --frames 1
-contains "$err" "xvfb-run" "saying what would work"
-run 0 "render show in a window under Xvfb" -- xvfb-run -a "$arkiosk" render show --scene "$data/scene.json" \
-  --display window --frames 20 --spin 3
-json_true "$out" "j['frames'] == 20 and j['display'].startswith('window')" "presents 20 frames in the window"
+if [ -n "$with_window" ]; then
+  contains "$err" "xvfb-run" "saying what would work"
+  run 0 "render show in a window under Xvfb" -- xvfb-run -a "$arkiosk" render show --scene "$data/scene.json" \
+    --display window --frames 20 --spin 3
+  json_true "$out" "j['frames'] == 20 and j['display'].startswith('window')" "presents 20 frames in the window"
+else
+  contains "$err" "built without GLFW support" "saying the build lacks it"
+fi
+run 2 "endless frames are for a window only" -- "$arkiosk" render show --scene "$data/scene.json" \
+  --display headless --frames 0
+contains "$err" "--frames 0" "naming the option"
 run 1 "a headless video of an unknown kind is refused" -- "$arkiosk" render show --scene "$data/scene.json" \
   --display headless --frames 1 --video "$work/v.webm"
 contains "$err" "v.webm" "naming the file"

@@ -195,7 +195,9 @@ TEST_F(DisplayHeadless, PngsAndAVideoTogether) {
   }
   EXPECT_TRUE(fs::exists(path("both/f3.png")));
   cv::VideoCapture video(path("both/run.mkv"), cv::CAP_FFMPEG);
-  EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_COUNT), 4);
+  int frames = 0;  // counted by decoding: a container's frame count is an estimate
+  for (cv::Mat image; video.read(image);) ++frames;
+  EXPECT_EQ(frames, 4);
 }
 
 std::string open_error(const HeadlessOptions& options) {

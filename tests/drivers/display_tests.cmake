@@ -25,7 +25,8 @@ if(ARKIOSK_WITH_GLFW)
                         PkgConfig::GLESV2 PkgConfig::X11 GTest::gtest_main arkiosk_project_options)
   add_test(NAME drivers_display_window
     COMMAND ${ARKIOSK_XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:drivers_display_window_test>)
-  set_tests_properties(drivers_display_window PROPERTIES TIMEOUT 120
+  # xvfb-run -a picks a free display number, but two started at once can pick the same.
+  set_tests_properties(drivers_display_window PROPERTIES TIMEOUT 120 RESOURCE_LOCK xvfb
     ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
   add_test(NAME drivers_display_window_no_display
     COMMAND drivers_display_window_test --gtest_filter=DisplayWindow.WithoutADisplay*:DisplayWindow.ABadSize*)

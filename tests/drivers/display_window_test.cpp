@@ -144,7 +144,8 @@ TEST(DisplayWindow, ThePresentedFrameReachesTheWindowLetterboxed) {
   XWindowReader reader(options.title);
   ASSERT_TRUE(reader.found()) << "no X window titled '" << options.title << "'";
   int worst = 255;
-  for (int attempt = 0; attempt < 50 && worst != 0; ++attempt) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);  // busy CI, ASan
+  for (int attempt = 0; worst != 0 && std::chrono::steady_clock::now() < deadline; ++attempt) {
     if (attempt > 0) {
       ASSERT_TRUE((*window)->present(frame.fbo(), kFrame));
       std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -21,22 +21,25 @@ std::uint8_t at(const std::vector<std::uint8_t>& rgba, int u, int v, int channel
 
 // --- soft edges --------------------------------------------------------------------
 
-// What lit.frag computes, on the CPU: four taps around the pixel centre, each the real Z
-// of the pixel it falls in against the fragment's own Z, through the ramp.
+// What lit.frag computes, on the CPU: the pixel itself (weight 1/2) and four neighbours
+// (1/8 each), each the real Z of the pixel it falls in against the fragment's own Z,
+// through the ramp.
 double predicted_visibility(const Intrinsics& k, const Box& real, const Box& virtual_plane, const SoftEdges& soft,
                             int u, int v) {
   const double z_virtual = *hit(virtual_plane, k, u, v);
   const double ramp = std::max(soft.ramp_fraction * z_virtual, soft.min_ramp_m);
-  const std::array<Vec2, 4> taps = {Vec2(-0.25, -0.75), Vec2(0.75, -0.25), Vec2(0.25, 0.75), Vec2(-0.75, 0.25)};
+  const std::array<Vec2, 5> taps = {Vec2(0, 0), Vec2(1, 0), Vec2(-1, 0), Vec2(0, 1), Vec2(0, -1)};
+  const std::array<double, 5> weight = {0.5, 0.125, 0.125, 0.125, 0.125};
   double sum = 0;
-  for (const Vec2& t : taps) {
+  for (std::size_t i = 0; i < taps.size(); ++i) {
+    const Vec2& t = taps[i];
     // Window offsets are y-up; image rows run down.
     const int col = std::clamp(static_cast<int>(std::floor(u + 0.5 + soft.radius_px * t.x())), 0, kSize.width - 1);
     const int row = std::clamp(static_cast<int>(std::floor(v + 0.5 - soft.radius_px * t.y())), 0, kSize.height - 1);
     const auto z_real = hit(real, k, col, row);
-    sum += z_real ? std::clamp(0.5 + (*z_real - z_virtual) / ramp, 0.0, 1.0) : 1.0;
+    sum += weight[i] * (z_real ? std::clamp(0.5 + (*z_real - z_virtual) / ramp, 0.0, 1.0) : 1.0);
   }
-  return sum / 4.0;
+  return sum;
 }
 
 TEST_F(Render, SoftEdgesFollowTheDepthRampTapByTap) {
@@ -332,6 +335,46 @@ TEST_F(Render, WritingRealDepthOnlyUnderVirtualObjectsChangesNoPixel) {
   f.real_depth_everywhere = true;
   ASSERT_TRUE(c->render(f));
   EXPECT_EQ(coarse_restricted, c->read_rgba());
+}
+
+TEST_F(Render, TheFootprintChangesNoPixelWithSoftEdgesOrAnObjectAtTheNearPlane) {
+  const Intrinsics k = camera(kSize);
+  const Box wall{{8.0, 8.0, 0.01}, make_transform(Quat::Identity(), Vec3(0, 0, 2.3))};
+  const Box near_wall{{8.0, 8.0, 0.01}, make_transform(Quat::Identity(), Vec3(0, 0, 0.5))};
+  const DepthMap depth = ray_cast_depth(k, kSize, kReal);
+  const DepthMap near_depth = ray_cast_depth(k, kSize, near_wall);
+  // A box that reaches behind the near plane and off the left edge of the image.
+  const Transform T_camera_close = make_transform(Quat::Identity(), Vec3(-0.25, 0.05, 0.12));
+  for (const OcclusionEdge edges : {OcclusionEdge::hard, OcclusionEdge::soft})
+    for (const Occlusion mode : {Occlusion::depth, Occlusion::model})
+      for (const bool close : {false, true}) {
+        auto c = compositor(kSize);
+        ASSERT_TRUE(c);
+        const std::size_t real = c->add_mesh(make_box(kReal.size)), plane = c->add_mesh(make_box(wall.size));
+        const std::size_t virt = c->add_mesh(make_box(kVirtual.size)), small = c->add_mesh(make_box(Vec3::Constant(0.1)));
+        Frame f;
+        f.mode = OutputMode::luma_key;
+        f.occlusion = mode;
+        f.edges = edges;
+        // First a frame whose real world is a wall near the camera everywhere: anything
+        // the footprint failed to refresh would still hold it.
+        f.depth = &near_depth;
+        f.real = {{plane, near_wall.T_camera_box}};
+        f.virtual_objects = {{virt, kVirtual.T_camera_box, Vec3(0.9, 0.6, 0.3)}};
+        f.real_depth_everywhere = true;
+        ASSERT_TRUE(c->render(f));
+        f.depth = &depth;
+        f.real = {{real, kReal.T_camera_box}};
+        if (close) f.virtual_objects.push_back({small, T_camera_close, Vec3(0.2, 0.9, 0.4)});
+        f.real_depth_everywhere = false;
+        ASSERT_TRUE(c->render(f));
+        const auto restricted = c->read_rgba();
+        f.real_depth_everywhere = true;
+        ASSERT_TRUE(c->render(f));
+        EXPECT_EQ(restricted, c->read_rgba()) << (edges == OcclusionEdge::soft ? "soft " : "hard ")
+                                              << (mode == Occlusion::depth ? "depth" : "model")
+                                              << (close ? " with a box at the near plane" : "");
+      }
 }
 
 }  // namespace

@@ -42,6 +42,9 @@ TEST(Mesh, ClosedMeshesAreRecognisedAndOpenOrMisWoundOnesAreNot) {
   open.indices.resize(open.indices.size() - 6);  // a face missing
   EXPECT_FALSE(is_closed(open));
   EXPECT_FALSE(is_closed(Mesh{}));
+  Mesh inside_out = make_box(Vec3(1, 1, 1));
+  for (std::size_t t = 0; t < inside_out.indices.size(); t += 3) std::swap(inside_out.indices[t + 1], inside_out.indices[t + 2]);
+  EXPECT_FALSE(is_closed(inside_out));  // consistent, but it faces inwards: culling would hide its front
 }
 
 TEST(Mesh, FeatureEdgesAreABoxsTwelveEdgesAndNoneOnASmoothSphere) {
@@ -69,6 +72,8 @@ TEST(Mesh, ObjFilesLoadInTheirUnitsAndBadOnesAreNamed) {
     std::ofstream f(dir / "tetra.obj");
     f << "# a tetrahedron, millimetres\nv 0 0 0\nv 100 0 0\nv 0 100 0\nv 0 0 100\n"
          "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    std::ofstream r(dir / "inward.obj");  // the same tetrahedron, every face wound clockwise
+    r << "v 0 0 0\nv 100 0 0\nv 0 100 0\nv 0 0 100\nf 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n";
     std::ofstream g(dir / "bad.obj");
     g << "v 0 0 0\nf 1 2 3\n";
   }
@@ -78,6 +83,10 @@ TEST(Mesh, ObjFilesLoadInTheirUnitsAndBadOnesAreNamed) {
   EXPECT_NEAR(volume(*m), 0.1 * 0.1 * 0.1 / 6.0, 1e-9);
   EXPECT_TRUE(m->closed);  // per-face vertices weld back into a closed tetrahedron
   EXPECT_EQ(edge_count(*m), 6u);
+  const auto inward = load_obj(dir / "inward.obj", 1e-3);
+  ASSERT_TRUE(inward) << inward.error().message;
+  EXPECT_TRUE(inward->closed);  // turned right side out on loading
+  EXPECT_NEAR(volume(*inward), 0.1 * 0.1 * 0.1 / 6.0, 1e-9);
   auto missing = load_obj(dir / "absent.obj");
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.error().message.find("absent.obj"), std::string::npos);

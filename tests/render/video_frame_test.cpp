@@ -109,8 +109,17 @@ TEST(VideoFrame, DmabufAttributesNameEveryPlane) {
   ASSERT_TRUE(m);
   EXPECT_EQ(value(*m, EGL_DMA_BUF_PLANE0_MODIFIER_LO_EXT), 0);
   EXPECT_EQ(value(*m, EGL_DMA_BUF_PLANE1_MODIFIER_HI_EXT), 0);
+  f.modifier = 0x00ffffffffffffffULL;  // implicit layout: no modifier attributes at all
+  auto implicit = dmabuf_image_attributes(f, true);
+  ASSERT_TRUE(implicit);
+  EXPECT_FALSE(value(*implicit, EGL_DMA_BUF_PLANE0_MODIFIER_LO_EXT));
+  f.modifier = (std::uint64_t{1} << 56) | 1;  // a vendor's tiled layout
+  auto tiled = dmabuf_image_attributes(f, false);
+  ASSERT_FALSE(tiled);
+  EXPECT_NE(tiled.error().message.find("EGL_EXT_image_dma_buf_import_modifiers"), std::string::npos);
+  EXPECT_TRUE(dmabuf_image_attributes(f, true));
   f.dmabuf[1].fd = -1;
-  EXPECT_FALSE(dmabuf_image_attributes(f, false));
+  EXPECT_FALSE(dmabuf_image_attributes(f, true));
 }
 
 // An image with smooth gradients and fine detail, in RGB.

@@ -209,7 +209,9 @@ Result<std::uint32_t> fb_for(int fd, gbm_bo* bo) {
     rc = drmModeAddFB2WithModifiers(fd, gbm_bo_get_width(bo), gbm_bo_get_height(bo), DRM_FORMAT_XRGB8888,
                                     handles, strides, offsets, modifiers, &id, DRM_MODE_FB_MODIFIERS);
   }
-  if (rc != 0) {  // a kernel or driver without modifier support: the implicit layout
+  // A kernel or driver without modifier support: the implicit layout, but only for a
+  // buffer that has no other (a tiled or compressed one would scan out as garbage).
+  if (rc != 0 && (modifier == DRM_FORMAT_MOD_INVALID || modifier == DRM_FORMAT_MOD_LINEAR)) {
     rc = drmModeAddFB2(fd, gbm_bo_get_width(bo), gbm_bo_get_height(bo), DRM_FORMAT_XRGB8888, handles,
                        strides, offsets, &id, 0);
   }
@@ -332,8 +334,10 @@ Status KmsDisplay::init_egl() {
   for (std::uint32_t want : {GBM_FORMAT_XRGB8888, GBM_FORMAT_ARGB8888}) {
     for (EGLConfig candidate : configs) {
       EGLint visual = 0;
+      EGLint samples = 0;  // a multisampled surface cannot take the letterbox blit
       if (eglGetConfigAttrib(egl_, candidate, EGL_NATIVE_VISUAL_ID, &visual) &&
-          static_cast<std::uint32_t>(visual) == want) {
+          static_cast<std::uint32_t>(visual) == want && eglGetConfigAttrib(egl_, candidate, EGL_SAMPLES, &samples) &&
+          samples == 0) {
         config = candidate;
         format = want;
         break;
@@ -366,6 +370,7 @@ Status KmsDisplay::init_egl() {
     destroy_sync_ = reinterpret_cast<PFNEGLDESTROYSYNCKHRPROC>(eglGetProcAddress("eglDestroySyncKHR"));
     dup_fence_ = reinterpret_cast<PFNEGLDUPNATIVEFENCEFDANDROIDPROC>(
         eglGetProcAddress("eglDupNativeFenceFDANDROID"));
+    if (destroy_sync_ == nullptr || dup_fence_ == nullptr) create_sync_ = nullptr;  // all three or none
   }
   return {};
 }
@@ -380,14 +385,16 @@ Status KmsDisplay::wait_for_flip() {
   int rc = 0;
   do rc = ::poll(&p, 1, flip_timeout_ms_);
   while (rc < 0 && errno == EINTR);
-  ::close(out_fence_);
-  out_fence_ = -1;
   stats_.waited(static_cast<double>(monotonic_ns() - start) * 1e-6);
+  // Until the fence signals the flip is still pending: keep the fence and both buffers,
+  // so a later present waits again instead of committing over it (EBUSY, a leaked bo).
   if (rc == 0) {
     return fail(Errc::timeout, "the page flip on " + path_ + " CRTC " + std::to_string(crtc_) +
                                    " did not complete within " + std::to_string(flip_timeout_ms_) + " ms");
   }
   if (rc < 0) return fail(Errc::device, "waiting for the page flip on " + path_ + ": " + errno_text());
+  ::close(out_fence_);
+  out_fence_ = -1;
   release(on_screen_);
   on_screen_ = pending_;
   pending_ = nullptr;
@@ -438,6 +445,10 @@ Status KmsDisplay::present(unsigned gl_framebuffer, ImageSize frame) {
   }
 
   drmModeAtomicReq* req = drmModeAtomicAlloc();
+  if (req == nullptr) {
+    gbm_surface_release_buffer(surface_, bo);
+    return fail(Errc::device, "out of memory for an atomic KMS request");
+  }
   const auto add = [&](std::uint32_t object, const Properties& props, const char* name, std::uint64_t value) {
     drmModeAtomicAddProperty(req, object, props.id(name), value);
   };

@@ -1,7 +1,9 @@
 #include "arkiosk/app/render_commands.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <iostream>
 #include <memory>
 #include <numbers>
@@ -208,8 +210,15 @@ void add_frame_options(CLI::App& cmd, RenderRequest& r) {
 
 // Renders the scene on a display for a number of frames and reports the timing: the
 // on-board check of the KMS output (hil/display/kms_check.sh) and the developer's window.
+std::atomic<bool> stop_requested{false};
+extern "C" void request_stop(int) { stop_requested = true; }
+
 int render_show(const RenderRequest& r, const Settings& s) {
   const std::string backend = pick(r.display, s.display_backend);
+  if (r.frames == 0 && backend != "window") {
+    log()->error("--frames 0 (until the window closes) needs --display window; give a number of frames");
+    return 2;
+  }
   auto scene = render::load_scene(r.scene);
   if (!scene) return failed(scene.error());
   const ImageSize size = scene->size;
@@ -243,6 +252,10 @@ int render_show(const RenderRequest& r, const Settings& s) {
   log()->info("showing {} on {} for {} frame(s)", r.scene, screen.describe(),
               r.frames > 0 ? std::to_string(r.frames) : std::string("ever (until the window closes)"));
 
+  // Ctrl-C or a service stop ends the run cleanly, so the display hands the screen back.
+  stop_requested = false;
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
   std::vector<double> frame_ms;
   const auto turn = [&](int i) {
     // Each virtual object turns about its own vertical axis, so motion shows on screen.
@@ -252,13 +265,16 @@ int render_show(const RenderRequest& r, const Settings& s) {
       f.virtual_objects[k].T_camera_object = l.virtual_objects[k].T_camera_object * spin;
   };
   for (int i = 0; r.frames == 0 || i < r.frames; ++i) {
-    if (screen.close_requested()) break;
+    if (screen.close_requested() || stop_requested) break;
     turn(i);
     const auto t0 = std::chrono::steady_clock::now();
     if (auto ok = l.compositor->render(f); !ok) return failed(ok.error());
     if (auto ok = screen.present(l.compositor->framebuffer(), size); !ok) return failed(ok.error());
+    if (frame_ms.size() == 100000) frame_ms.erase(frame_ms.begin(), frame_ms.begin() + 50000);  // an endless run
     frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
   std::vector<double> sorted = frame_ms;
   std::sort(sorted.begin(), sorted.end());
   const double median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];

@@ -12,7 +12,9 @@ out vec4 o_colour;
 void main() {
   vec2 uv = vec2(gl_FragCoord.x / u_viewport.x, 1.0 - gl_FragCoord.y / u_viewport.y);
   float z = texture(u_depth, uv).r;
-  if (!(z > 0.0)) discard;  // also true for NaN
+  // No data: zero, negative, or NaN/infinity (tested on the bits: ES compilers may
+  // assume NaN away).
+  if (!(z > 0.0) || (floatBitsToUint(z) & 0x7f800000u) == 0x7f800000u) discard;
   z *= 1.0 + u_bias_per_m;
   float clip_z = u_projection_zw.x * z + u_projection_zw.y;
   float clip_w = u_projection_zw.z * z + u_projection_zw.w;

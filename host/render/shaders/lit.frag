@@ -2,11 +2,12 @@
 // Virtual objects: a head light (the light sits at the camera), or flat colour when
 // u_unlit is set (tests read the colour as a coverage mask). Output is premultiplied.
 //
-// Soft occlusion edges (u_soft): instead of the hard depth test against the real world,
-// each fragment compares its Z with the real world's Z (u_real_z) at four points around
-// the pixel and blends: visibility = clamp(0.5 + (real - virtual) / ramp), the ramp a
-// fraction of the distance. At real == virtual it is half visible, so the edge sits
-// where the hard test puts it; no-data pixels never occlude. The compositor links it
+// Soft occlusion edges (ARKIOSK_SOFT): instead of the hard depth test against the real
+// world, each fragment compares its Z with the real world's Z (u_real_z) at its own pixel
+// (half the weight) and at four neighbours u_radius_px away (an eighth each), and blends:
+// visibility = clamp(0.5 + (real - virtual) / ramp), the ramp a fraction of the distance.
+// At real == virtual it is half visible, so the edge sits where the hard test puts it;
+// no-data pixels never occlude. The compositor links it
 // twice, with ARKIOSK_SOFT 0 and 1 defined after the version line: llvmpipe would run
 // the taps under a mask for every fragment otherwise.
 #ifndef ARKIOSK_SOFT
@@ -33,23 +34,24 @@ float visibility(vec2 window) {
   if (!u_real_z_bottom_up) uv.y = 1.0 - uv.y;
   ivec2 pixel = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
   float real = texelFetch(u_real_z, pixel, 0).r;
-  if (!(real > 0.0)) return 1.0;
+  // No data: zero, negative, or NaN/infinity (tested on the bits: ES compilers may
+  // assume NaN away).
+  if (!(real > 0.0) || (floatBitsToUint(real) & 0x7f800000u) == 0x7f800000u) return 1.0;
   float ramp = max(u_ramp_fraction * v_z, u_min_ramp_m);
   return clamp(0.5 + (real * u_real_scale - v_z) / ramp, 0.0, 1.0);
 }
 #endif
 
 void main() {
-  float lambert = abs(normalize(v_normal).z);
+  float lambert = abs(normalize(v_normal).z);  // add_mesh never passes a zero normal
   vec3 c = u_unlit ? u_colour : u_colour * (0.25 + 0.75 * lambert);
   float a = 1.0;
 #if ARKIOSK_SOFT
   {
-    // A rotated grid of four taps: no two share a row or a column of pixels.
     vec2 p = gl_FragCoord.xy;
     float r = u_radius_px;
-    a = 0.25 * (visibility(p + r * vec2(-0.25, -0.75)) + visibility(p + r * vec2(0.75, -0.25)) +
-                visibility(p + r * vec2(0.25, 0.75)) + visibility(p + r * vec2(-0.75, 0.25)));
+    a = 0.5 * visibility(p) + 0.125 * (visibility(p + vec2(r, 0.0)) + visibility(p - vec2(r, 0.0)) +
+                                       visibility(p + vec2(0.0, r)) + visibility(p - vec2(0.0, r)));
     if (a <= 0.0) discard;  // wholly hidden: leave the depth buffer to what is behind
   }
 #endif

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "arkiosk/core/depth.hpp"
@@ -60,15 +61,24 @@ void draw_fullscreen(GLuint vao) {
   glDrawArrays(GL_TRIANGLES, 0, 3);
 }
 
+// Back faces of a closed mesh are never visible from outside it: culling them halves the
+// triangles a software rasteriser sets up. From inside (a room around the camera) its
+// inner faces are what shows, so then nothing is culled.
+bool cull(const GpuMesh& m, const Transform& T_camera_object, double near_m) {
+  if (!m.closed) return false;
+  const Eigen::Vector3f eye = T_camera_object.inverse().translation().cast<float>();
+  const float margin = static_cast<float>(near_m);
+  const Eigen::AlignedBox3f around(m.bounds.min().array() - margin, m.bounds.max().array() + margin);
+  return !around.contains(eye);
+}
+
 void draw_instances(GLuint program, const std::vector<GpuMesh>& meshes, const std::vector<Instance>& instances,
-                    bool colour) {
+                    bool colour, double near_m) {
   for (const Instance& instance : instances) {
     const GpuMesh& m = meshes[instance.mesh];
     set_matrix(program, "u_model_view", instance.T_camera_object.matrix());
     if (colour) set_vec3(program, "u_colour", instance.colour);
-    // Back faces of a closed mesh are never visible: culling them halves the triangles
-    // a software rasteriser sets up.
-    if (m.closed) {
+    if (cull(m, instance.T_camera_object, near_m)) {
       glEnable(GL_CULL_FACE);
       glCullFace(GL_BACK);
     } else {
@@ -103,10 +113,10 @@ Rect virtual_footprint(const Mat4& projection, ImageSize size, ClipRange clip, c
     }
   }
   if (x1 < x0) return {};
-  const int left = std::clamp(static_cast<int>(std::floor(x0)) - margin, 0, size.width);
-  const int bottom = std::clamp(static_cast<int>(std::floor(y0)) - margin, 0, size.height);
-  const int right = std::clamp(static_cast<int>(std::ceil(x1)) + margin, 0, size.width);
-  const int top = std::clamp(static_cast<int>(std::ceil(y1)) + margin, 0, size.height);
+  // Clamped as doubles first: a corner just in front of the near plane projects far out.
+  const auto px = [&](double x, int limit) { return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(limit))); };
+  const int left = px(std::floor(x0) - margin, size.width), right = px(std::ceil(x1) + margin, size.width);
+  const int bottom = px(std::floor(y0) - margin, size.height), top = px(std::ceil(y1) + margin, size.height);
   return {left, bottom, right - left, top - bottom};
 }
 
@@ -120,7 +130,7 @@ Status check_frame(const Frame& frame, std::size_t meshes) {
   if (frame.occlusion == Occlusion::depth) {
     if (frame.depth == nullptr) return fail(Errc::invalid_argument, "depth-based occlusion needs a depth map");
     if (frame.depth->z_m.size() != static_cast<std::size_t>(frame.depth->size.width) * frame.depth->size.height ||
-        frame.depth->size.width <= 0) {
+        frame.depth->size.width <= 0 || frame.depth->size.height <= 0) {
       return fail(Errc::invalid_argument, "the depth map's values do not match its size");
     }
   }
@@ -270,7 +280,10 @@ std::size_t Compositor::add_mesh(const Mesh& mesh) {
   interleaved.reserve(mesh.positions.size() * 6);
   for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
     for (int k = 0; k < 3; ++k) interleaved.push_back(mesh.positions[i][k]);
-    for (int k = 0; k < 3; ++k) interleaved.push_back(i < mesh.normals.size() ? mesh.normals[i][k] : 0.f);
+    // A mesh without normals is lit as facing the camera rather than as NaN.
+    const Eigen::Vector3f n = i < mesh.normals.size() && mesh.normals[i].norm() > 0 ? mesh.normals[i]
+                                                                                     : Eigen::Vector3f::UnitZ();
+    for (int k = 0; k < 3; ++k) interleaved.push_back(n[k]);
   }
   glBindVertexArray(0);
   glGenBuffers(1, &m.vbo);
@@ -324,9 +337,17 @@ Status Compositor::render(const Frame& frame) {
     if (auto ok = gl.video->update(*frame.video); !ok) return ok;
   }
 
+  while (glGetError() != GL_NO_ERROR) {
+  }  // what earlier code left is not this frame's error
+  // Every state the passes rely on, set here: the context is shared with overlays.
   glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
   glViewport(0, 0, size_.width, size_.height);
   glDepthRangef(0.0f, 1.0f);
+  glFrontFace(GL_CCW);
+  glBlendEquation(GL_FUNC_ADD);
+  for (GLenum off : {GL_STENCIL_TEST, GL_POLYGON_OFFSET_FILL, GL_SAMPLE_ALPHA_TO_COVERAGE, GL_SAMPLE_COVERAGE,
+                     GL_DITHER, GL_RASTERIZER_DISCARD})
+    glDisable(off);
   glDisable(GL_BLEND);
   glDisable(GL_CULL_FACE);
   glDisable(GL_SCISSOR_TEST);
@@ -393,7 +414,7 @@ Status Compositor::render(const Frame& frame) {
     glDepthFunc(GL_LESS);
     glUseProgram(gl.real_z_program);
     set_matrix(gl.real_z_program, "u_projection", projection_);
-    draw_instances(gl.real_z_program, gl.meshes, frame.real, false);
+    draw_instances(gl.real_z_program, gl.meshes, frame.real, false, clip_.near_m);
     glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
   } else if (model) {
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
@@ -401,7 +422,7 @@ Status Compositor::render(const Frame& frame) {
     glDepthFunc(GL_LESS);
     glUseProgram(gl.depth_only);
     set_matrix(gl.depth_only, "u_projection", projection_);
-    draw_instances(gl.depth_only, gl.meshes, frame.real, false);
+    draw_instances(gl.depth_only, gl.meshes, frame.real, false, clip_.near_m);
   } else if (depth && !soft) {
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glEnable(GL_DEPTH_TEST);
@@ -443,7 +464,7 @@ Status Compositor::render(const Frame& frame) {
     glUniform1f(glGetUniformLocation(lit, "u_min_ramp_m"), static_cast<float>(frame.soft.min_ramp_m));
     glUniform1f(glGetUniformLocation(lit, "u_radius_px"), static_cast<float>(frame.soft.radius_px));
   }
-  draw_instances(lit, gl.meshes, frame.virtual_objects, true);
+  draw_instances(lit, gl.meshes, frame.virtual_objects, true, clip_.near_m);
   glDisable(GL_BLEND);
 
   if (depth_view) {
@@ -484,7 +505,9 @@ Status Compositor::render(const Frame& frame) {
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
   if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
-    return fail(Errc::device, "GL error " + std::to_string(e) + " while rendering the frame");
+    char code[16];
+    std::snprintf(code, sizeof code, "0x%04x", e);
+    return fail(Errc::device, std::string("GL error ") + code + " while rendering the frame");
   }
   return {};
 }

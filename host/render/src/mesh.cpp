@@ -54,15 +54,30 @@ Eigen::Vector3f face_normal(const Mesh& mesh, std::size_t t) {
   return n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f::Zero();
 }
 
-}  // namespace
-
-bool is_closed(const Mesh& mesh) {
+// Every welded edge shared by exactly two triangles running along it opposite ways.
+bool consistently_wound_and_closed(const Mesh& mesh) {
   const auto edges = edge_uses(mesh, welded_ids(mesh));
   if (edges.empty()) return false;
   for (const auto& [key, use] : edges)
     if (use.forward != 1 || use.backward != 1) return false;
   return true;
 }
+
+// By the divergence theorem: positive when the triangles wind counter-clockwise outside.
+double signed_volume(const Mesh& mesh) {
+  double v = 0;
+  for (std::size_t t = 0; t < mesh.triangles(); ++t) {
+    const Vec3 a = mesh.positions[mesh.indices[3 * t]].cast<double>();
+    const Vec3 b = mesh.positions[mesh.indices[3 * t + 1]].cast<double>();
+    const Vec3 c = mesh.positions[mesh.indices[3 * t + 2]].cast<double>();
+    v += a.dot(b.cross(c)) / 6.0;
+  }
+  return v;
+}
+
+}  // namespace
+
+bool is_closed(const Mesh& mesh) { return consistently_wound_and_closed(mesh) && signed_volume(mesh) > 0; }
 
 std::vector<std::uint32_t> feature_edges(const Mesh& mesh, double crease_deg) {
   const float cos_crease = static_cast<float>(std::cos(crease_deg * std::numbers::pi / 180.0));
@@ -157,6 +172,11 @@ Result<Mesh> load_obj(const std::filesystem::path& path, double metres_per_unit)
     }
   }
   if (m.indices.size() < 3) return fail(Errc::parse, path.string() + ": holds no triangles");
+  // A closed model wound clockwise throughout is turned right side out, so that culling
+  // and the normals below see its outside.
+  if (consistently_wound_and_closed(m) && signed_volume(m) < 0) {
+    for (std::size_t t = 0; t + 2 < m.positions.size(); t += 3) std::swap(m.positions[t + 1], m.positions[t + 2]);
+  }
   // Flat normals per triangle: the OBJ's own normals are optional and often missing.
   m.normals.resize(m.positions.size());
   for (std::size_t t = 0; t + 2 < m.positions.size(); t += 3) {

@@ -104,6 +104,14 @@ YuvToRgb yuv_to_rgb(YuvMatrix matrix, YuvRange range) {
 Result<std::vector<std::int32_t>> dmabuf_image_attributes(const VideoFrame& frame, bool with_modifier) {
   if (!frame.is_dmabuf()) return fail(Errc::invalid_argument, "video frame names no dmabuf");
   if (auto ok = check_video_frame(frame); !ok) return tl::unexpected(ok.error());
+  constexpr std::uint64_t kInvalid = 0x00ffffffffffffffULL, kLinear = 0;
+  // Without the modifiers extension only an implicit or linear layout can be described;
+  // a tiled buffer imported as if linear would show as garbage.
+  if (!with_modifier && frame.modifier != kInvalid && frame.modifier != kLinear) {
+    return fail(Errc::device, "the camera's dmabuf has a tiled layout (modifier " + std::to_string(frame.modifier) +
+                                  ") and this EGL lacks EGL_EXT_image_dma_buf_import_modifiers");
+  }
+  with_modifier = with_modifier && frame.modifier != kInvalid;  // implicit: say nothing
   const std::int32_t drm_format = frame.format == PixelFormat::rgb24 ? kDrmBgr888
                                   : frame.format == PixelFormat::nv12 ? kDrmNv12 : kDrmYuv420;
   std::vector<std::int32_t> a = {EGL_WIDTH, frame.size.width, EGL_HEIGHT, frame.size.height,

@@ -4,6 +4,10 @@
 #include <EGL/eglext.h>
 #include <GLES2/gl2ext.h>
 
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <string>
 
@@ -51,6 +55,12 @@ VideoTextures::Import* find_import() {
   return i;
 }
 
+std::string hex(int value) {
+  char text[16];
+  std::snprintf(text, sizeof text, "%04x", static_cast<unsigned>(value));
+  return text;
+}
+
 constexpr std::size_t kMaxImported = 16;  // a camera cycles through a handful of buffers
 
 }  // namespace
@@ -86,10 +96,28 @@ Status VideoTextures::update(const VideoFrame& frame) {
                   "this GPU's EGL does not offer EGL_EXT_image_dma_buf_import with GL_OES_EGL_image_external_essl3;"
                   " map the camera buffer and pass its planes instead");
     }
-    for (const Imported& i : imported_)
-      if (i.fd == frame.dmabuf[0].fd && i.offset == frame.dmabuf[0].offset) {
-        current_external_ = i.texture;
+    Signature signature;
+    signature.format = static_cast<int>(frame.format);
+    signature.width = frame.size.width;
+    signature.height = frame.size.height;
+    signature.modifier = frame.modifier;
+    for (int p = 0; p < plane_count(frame.format); ++p) {
+      const auto i = static_cast<std::size_t>(p);
+      struct stat st {};
+      if (::fstat(frame.dmabuf[i].fd, &st) != 0) {
+        return fail(Errc::invalid_argument, "dmabuf plane " + std::to_string(p) + ": fd " +
+                                                std::to_string(frame.dmabuf[i].fd) + " is not open");
+      }
+      signature.device[i] = st.st_dev;
+      signature.inode[i] = st.st_ino;
+      signature.offset[i] = frame.dmabuf[i].offset;
+      signature.stride[i] = frame.dmabuf[i].stride;
+    }
+    for (auto i = imported_.begin(); i != imported_.end(); ++i)
+      if (i->signature == signature) {
+        current_external_ = i->texture;
         external_ = true;
+        std::rotate(i, i + 1, imported_.end());  // most recently used last
         return {};
       }
     auto attributes = dmabuf_image_attributes(frame, import_->modifiers);
@@ -98,19 +126,26 @@ Status VideoTextures::update(const VideoFrame& frame) {
                                         attributes->data());
     if (image == EGL_NO_IMAGE_KHR) {
       return fail(Errc::device, "EGL refused to import dmabuf fd " + std::to_string(frame.dmabuf[0].fd) +
-                                    " (EGL error " + std::to_string(eglGetError()) + ")");
+                                    " (EGL error 0x" + hex(eglGetError()) + ")");
     }
     GLuint texture = 0;
     glGenTextures(1, &texture);
     glBindTexture(GL_TEXTURE_EXTERNAL_OES, texture);
     set_nearest_clamp(GL_TEXTURE_EXTERNAL_OES);
+    while (glGetError() != GL_NO_ERROR) {
+    }
     import_->target(GL_TEXTURE_EXTERNAL_OES, image);
+    if (glGetError() != GL_NO_ERROR) {
+      glDeleteTextures(1, &texture);
+      import_->destroy(import_->display, image);
+      return fail(Errc::device, "GL cannot sample the imported dmabuf (glEGLImageTargetTexture2DOES)");
+    }
     if (imported_.size() == kMaxImported) {
       glDeleteTextures(1, &imported_.front().texture);
       import_->destroy(import_->display, imported_.front().image);
       imported_.erase(imported_.begin());
     }
-    imported_.push_back({frame.dmabuf[0].fd, frame.dmabuf[0].offset, image, texture});
+    imported_.push_back({signature, image, texture});
     current_external_ = texture;
     external_ = true;
     return {};

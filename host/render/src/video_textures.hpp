@@ -34,9 +34,17 @@ class VideoTextures {
   std::array<GLuint, 3> planes_{};
   std::array<ImageSize, 3> held_{};
   std::array<GLint, 3> held_internal_{};
+  // What identifies an imported buffer. fd numbers are reused once a camera frees its
+  // buffers, so each plane's file is named by (device, inode), with the whole layout.
+  struct Signature {
+    std::array<std::uint64_t, 3> device{}, inode{};
+    std::array<std::uint32_t, 3> offset{}, stride{};
+    int format = 0, width = 0, height = 0;
+    std::uint64_t modifier = 0;
+    bool operator==(const Signature&) const = default;
+  };
   struct Imported {
-    int fd;
-    std::uint32_t offset;
+    Signature signature;
     void* image;  // EGLImage
     GLuint texture;
   };

@@ -23,7 +23,7 @@ namespace arkiosk::render {
 
 enum class Occlusion { none, model, depth };
 // Hard: the paper's per-pixel depth test. Soft: a blend over a depth ramp, averaged over
-// four taps around the pixel (field-references.md), against jagged, flickering edges.
+// the pixel and four taps around it (field-references.md), against jagged, flickering edges.
 enum class OcclusionEdge { hard, soft };
 enum class OutputMode {
   composite,   // video with the virtual objects over it
@@ -47,7 +47,7 @@ struct Instance {
 struct SoftEdges {
   double ramp_fraction = 0.015;  // ramp width as a fraction of Z (ARCore: 1-1.5 %)
   double min_ramp_m = 0.005;     // and never narrower than this
-  double radius_px = 1.5;        // reach of the four taps around the pixel
+  double radius_px = 1.0;        // reach of the four taps around the pixel's own
 };
 
 struct Frame {

@@ -21,7 +21,8 @@ struct Mesh {
 };
 
 // True when, with vertices at the same position welded, every edge of a non-degenerate
-// triangle is shared by exactly two triangles that run along it in opposite directions.
+// triangle is shared by exactly two triangles that run along it in opposite directions,
+// and the enclosed volume is positive (the triangles face outwards).
 bool is_closed(const Mesh& mesh);
 
 // The edges a wireframe shows: boundary edges, and edges where the two faces meet at
@@ -37,7 +38,8 @@ Mesh make_box(const Vec3& size);
 // A sphere of `radius`, subdivided into `rings` x `segments` (2 * rings * segments triangles).
 Mesh make_sphere(double radius, int rings, int segments);
 
-// Loads an OBJ (tinyobjloader), triangulated, in `metres_per_unit`. Fails naming the file
+// Loads an OBJ (tinyobjloader), triangulated, in `metres_per_unit`; a closed model wound
+// inside out is turned right side out. Fails naming the file
 // on a missing file, a parse error or a mesh without triangles.
 Result<Mesh> load_obj(const std::filesystem::path& path, double metres_per_unit = 1.0);
 

@@ -74,7 +74,8 @@ YuvToRgb yuv_to_rgb(YuvMatrix matrix, YuvRange range);
 
 // The EGL attribute list (EGL_LINUX_DMA_BUF_EXT) that imports a dmabuf frame: size,
 // DRM fourcc, each plane's fd, offset and pitch, the modifier when the driver takes
-// modifiers, and the colour-space hints. Ends with EGL_NONE.
+// modifiers (and the frame has one), and the colour-space hints. Ends with EGL_NONE.
+// Refuses a tiled modifier the driver cannot be told about.
 Result<std::vector<std::int32_t>> dmabuf_image_attributes(const VideoFrame& frame, bool with_modifier);
 
 }  // namespace arkiosk::render
