@@ -291,6 +291,13 @@ TEST_F(Render, ClosedMeshesShowTheirNearSideAndOpenOnesAreNotCulled) {
   ASSERT_TRUE(c->render(f));
   const auto z_open = c->read_camera_z();
   EXPECT_NEAR(z_open[static_cast<std::size_t>(150 * kSize.width + 200)], centre.z() + 0.2, 0.002);
+
+  // A closed room around the camera: from inside, its walls are back faces, and they
+  // must still be drawn (the far wall at Z = 2 m on every pixel).
+  f.virtual_objects = {{c->add_mesh(make_box(Vec3(3.0, 3.0, 4.0))), Transform::Identity()}};
+  ASSERT_TRUE(c->render(f));
+  const auto z_room = c->read_camera_z();
+  EXPECT_NEAR(z_room[static_cast<std::size_t>(150 * kSize.width + 200)], 2.0, 0.002);
 }
 
 TEST_F(Render, WritingRealDepthOnlyUnderVirtualObjectsChangesNoPixel) {
