@@ -11,5 +11,6 @@ arkiosk_module(core KIND core
     src/time.cpp
     src/transform.cpp
     src/transform_json.cpp
+    src/video_frame.cpp
   PUBLIC_LIBS Eigen3::Eigen tl::expected nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE_LIBS tomlplusplus::tomlplusplus)

@@ -1,0 +1,57 @@
+#pragma once
+// A camera frame's layout: a non-owning view of one image in the camera's own format
+// (packed RGB, or YUV as NV12 / I420 with their strides), or the dmabufs it lives in.
+// The camera drivers produce it and the renderer consumes it, with no copy between.
+#include <array>
+#include <cstdint>
+
+#include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/error.hpp"
+
+namespace arkiosk {
+
+enum class PixelFormat {
+  rgb24,  // one plane, 3 bytes a pixel
+  nv12,   // Y plane, then one plane of interleaved U,V at half width and height
+  i420,   // Y plane, U plane, V plane; chroma at half width and height
+};
+
+// The YUV encoding: which matrix and whether Y spans 16..235 (limited, video) or 0..255
+// (full, JPEG/sYCC). libcamera reports it as the stream's ColorSpace.
+enum class YuvMatrix { bt601, bt709 };
+enum class YuvRange { limited, full };
+
+struct VideoPlane {
+  const std::uint8_t* data = nullptr;
+  int stride = 0;  // bytes from one row to the next
+};
+
+struct DmabufPlane {
+  int fd = -1;
+  std::uint32_t offset = 0, stride = 0;
+};
+
+struct VideoFrame {
+  PixelFormat format = PixelFormat::rgb24;
+  ImageSize size;
+  std::array<VideoPlane, 3> planes{};  // as many as the format has; row 0 at the top
+  YuvMatrix matrix = YuvMatrix::bt601;
+  YuvRange range = YuvRange::limited;
+  // When dmabuf[0].fd >= 0 the frame lives in these buffers instead of `planes`.
+  std::array<DmabufPlane, 3> dmabuf{};
+  std::uint64_t modifier = 0x00ffffffffffffffULL;  // DRM_FORMAT_MOD_INVALID: implicit layout
+
+  bool is_dmabuf() const { return dmabuf[0].fd >= 0; }
+};
+
+int plane_count(PixelFormat format);
+// Width and height of plane `plane` of a frame of `size`.
+ImageSize plane_size(PixelFormat format, ImageSize size, int plane);
+int bytes_per_pixel(PixelFormat format, int plane);
+const char* format_name(PixelFormat format);  // "RGB24", "NV12", "I420"
+
+// Checks a frame's layout before anything reads it: a known format, a size the format
+// allows (YUV needs even width and height), planes present, strides that hold a row.
+Status check_video_frame(const VideoFrame& frame);
+
+}  // namespace arkiosk

@@ -1,0 +1,62 @@
+#include "arkiosk/core/video_frame.hpp"
+
+#include <string>
+
+namespace arkiosk {
+
+const char* format_name(PixelFormat f) {
+  switch (f) {
+    case PixelFormat::rgb24: return "RGB24";
+    case PixelFormat::nv12: return "NV12";
+    case PixelFormat::i420: return "I420";
+  }
+  return "an unknown format";
+}
+
+int plane_count(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::rgb24: return 1;
+    case PixelFormat::nv12: return 2;
+    case PixelFormat::i420: return 3;
+  }
+  return 0;
+}
+
+ImageSize plane_size(PixelFormat format, ImageSize size, int plane) {
+  if (plane == 0 || format == PixelFormat::rgb24) return size;
+  return {size.width / 2, size.height / 2};
+}
+
+int bytes_per_pixel(PixelFormat format, int plane) {
+  if (format == PixelFormat::rgb24) return 3;
+  return format == PixelFormat::nv12 && plane == 1 ? 2 : 1;
+}
+
+Status check_video_frame(const VideoFrame& frame) {
+  const int planes = plane_count(frame.format);
+  if (planes == 0) return fail(Errc::invalid_argument, "video frame: unknown pixel format");
+  const std::string what = std::string("video frame (") + format_name(frame.format) + " " +
+                           std::to_string(frame.size.width) + "x" + std::to_string(frame.size.height) + ")";
+  if (frame.size.width <= 0 || frame.size.height <= 0) return fail(Errc::invalid_argument, what + ": empty");
+  if (frame.format != PixelFormat::rgb24 && (frame.size.width % 2 != 0 || frame.size.height % 2 != 0)) {
+    return fail(Errc::invalid_argument, what + ": YUV 4:2:0 needs an even width and height");
+  }
+  for (int p = 0; p < planes; ++p) {
+    const int row = plane_size(frame.format, frame.size, p).width * bytes_per_pixel(frame.format, p);
+    const int stride = frame.is_dmabuf() ? static_cast<int>(frame.dmabuf[p].stride) : frame.planes[p].stride;
+    const bool present = frame.is_dmabuf() ? frame.dmabuf[p].fd >= 0 : frame.planes[p].data != nullptr;
+    const std::string name = what + " plane " + std::to_string(p);
+    if (!present) return fail(Errc::invalid_argument, name + " is missing");
+    if (stride < row) {
+      return fail(Errc::invalid_argument, name + ": stride " + std::to_string(stride) +
+                                              " bytes is shorter than a row (" + std::to_string(row) + ")");
+    }
+    if (!frame.is_dmabuf() && stride % bytes_per_pixel(frame.format, p) != 0) {
+      return fail(Errc::invalid_argument, name + ": stride " + std::to_string(stride) +
+                                              " is not a whole number of pixels");
+    }
+  }
+  return {};
+}
+
+}  // namespace arkiosk
