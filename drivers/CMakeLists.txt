@@ -1,2 +1,3 @@
 add_subdirectory(tracker)
 add_subdirectory(display)
+add_subdirectory(camera)

@@ -81,6 +81,11 @@ add_test(NAME app_render_cli
 set_tests_properties(app_render_cli PROPERTIES TIMEOUT 180 RESOURCE_LOCK xvfb
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
+add_test(NAME app_camera_cli
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/camera_cli_test.sh" $<TARGET_FILE:arkiosk>
+          "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "$<IF:$<BOOL:${ARKIOSK_WITH_LIBCAMERA}>,libcamera,>")
+set_tests_properties(app_camera_cli PROPERTIES TIMEOUT 120 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+
 # docs/architecture.md must show the module graph CMake really built.
 add_test(NAME docs_module_graph
   COMMAND ${CMAKE_COMMAND} -DGENERATED=${CMAKE_BINARY_DIR}/module-graph.md
@@ -115,6 +120,7 @@ arkiosk_unit_test(drivers_tracker_report_test SOURCES drivers/tracker_report_tes
 arkiosk_unit_test(drivers_tracker_timing_test SOURCES drivers/tracker_timing_test.cpp
   LIBS arkiosk::tracker)
 include(drivers/display_tests.cmake)
+include(drivers/camera_tests.cmake)
 
 # Hardware in the loop: the real hidapi + libudev against the emulated tracker. The
 # whole binary runs under umockdev's preload, so it is one ctest entry.

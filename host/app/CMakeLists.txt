@@ -1,12 +1,13 @@
 arkiosk_module(app KIND app
   SOURCES
     src/calibration_commands.cpp
+    src/camera_commands.cpp
     src/cli.cpp
     src/render_commands.cpp
     src/self_check.cpp
     src/settings.cpp
     src/tracker_commands.cpp
-  MODULES core calib render tracker display
+  MODULES core calib render tracker display camera
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
 

@@ -13,7 +13,7 @@ expect() {
 }
 
 expect 0 "--help" -- --help
-for sub in demo run calibrate register tracker render config; do
+for sub in demo run calibrate register tracker camera render config; do
   contains "$out" "  $sub " "--help lists '$sub'"
 done
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "arkiosk/app/calibration_commands.hpp"
+#include "arkiosk/app/camera_commands.hpp"
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/self_check.hpp"
 #include "arkiosk/app/settings.hpp"
@@ -164,6 +165,10 @@ int run_cli(int argc, char** argv) {
   record->add_option("--seconds", record_request.seconds, "how long")->check(CLI::Range(0.1, 86400.0));
   record->add_option("--rate", record_request.rate_hz, "report rate, Hz")->check(CLI::Range(1, 1000));
   set_action(record, [&record_request](const Settings&) { return tracker_stream(record_request); });
+
+  auto* camera = app.add_subcommand("camera", "the camera: list, grab a frame");
+  camera->require_subcommand(1);
+  add_camera_commands(*camera, set_action);
 
   auto* render = app.add_subcommand("render", "render a scene headless: a frame or a depth map");
   render->require_subcommand(1);

@@ -1,0 +1,19 @@
+# The camera driver: the FrameSource interface and its file backend always build; the
+# libcamera backend needs ARKIOSK_WITH_LIBCAMERA.
+set(device_sources "")
+set(device_libs "")
+set(device_defs "")
+if(ARKIOSK_WITH_LIBCAMERA)
+  list(APPEND device_sources src/libcamera_source.cpp)
+  list(APPEND device_libs PkgConfig::LIBCAMERA)
+  list(APPEND device_defs ARKIOSK_CAMERA_WITH_LIBCAMERA)
+endif()
+arkiosk_module(camera KIND driver
+  SOURCES
+    src/camera_format.cpp
+    src/file_source.cpp
+    src/frame_pool.cpp
+    ${device_sources}
+  MODULES core
+  PRIVATE_LIBS opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio ${device_libs})
+target_compile_definitions(arkiosk_camera PRIVATE ${device_defs})

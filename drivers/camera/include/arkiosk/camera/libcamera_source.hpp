@@ -1,0 +1,43 @@
+#pragma once
+// The box's camera through libcamera (Debian 12: libcamera 0.0.3): enumeration, a
+// viewfinder stream (size, pixel format, frame rate) and the request loop, behind
+// FrameSource. Buffers are mmapped once and handed out without a copy; a frame's
+// request is queued again when the last copy of the frame is dropped. A camera that
+// delivers nothing within the stall timeout is stopped and started again (as
+// rpicam-apps does), and status() says so, rather than the program failing.
+#include <string>
+#include <vector>
+
+#include "arkiosk/camera/frame_source.hpp"
+
+namespace arkiosk::camera {
+
+struct CameraInfo {
+  std::string id;        // libcamera's id, stable across boots for a given port
+  std::string model;     // properties::Model, when the pipeline knows it
+  std::string location;  // "front", "back", "external" or ""
+};
+
+// Starts a libcamera CameraManager and lists what it finds. An empty list is not an
+// error (no camera attached); a manager that cannot start is.
+Result<std::vector<CameraInfo>> list_cameras();
+
+struct LibcameraOptions {
+  std::string camera = "0";    // a camera id, or its index in list_cameras()
+  ImageSize size{1280, 720};
+  std::string format = "NV12";  // NV12, YUV420 (I420) or BGR888 (R,G,B in memory; see parse_camera_format)
+  double fps = 30.0;
+  int buffers = 4;
+  TimeNs stall_timeout_ns = 1'000'000'000;  // no frame for this long: restart the camera
+};
+
+// The pixel formats the renderer samples, by their libcamera (DRM fourcc) names. Fails
+// naming the format and listing the supported ones.
+Result<PixelFormat> parse_camera_format(const std::string& name);
+
+// Opens and starts the camera. Fails with a clear message when there is no camera, when
+// the id or index names none (listing those present), or when the camera cannot deliver
+// the size or format asked for (naming what it offers instead).
+Result<std::unique_ptr<FrameSource>> open_libcamera(const LibcameraOptions& options);
+
+}  // namespace arkiosk::camera

@@ -1,0 +1,63 @@
+// The camera pixel formats the renderer samples, by their libcamera names, and the
+// libcamera entry points of a build without libcamera.
+#include <algorithm>
+#include <cctype>
+
+#include "arkiosk/camera/libcamera_source.hpp"
+
+namespace arkiosk::camera {
+namespace {
+
+// libcamera names packed RGB as DRM does, by the bits of a little-endian word, so the
+// memory order is the name reversed: RGB888 is B,G,R in memory and BGR888 is R,G,B, which
+// is our rgb24 (and what the renderer imports as DRM_FORMAT_BGR888).
+struct NamedFormat {
+  const char* name;
+  PixelFormat format;
+};
+constexpr NamedFormat kFormats[] = {
+    {"NV12", PixelFormat::nv12},
+    {"YUV420", PixelFormat::i420},
+    {"BGR888", PixelFormat::rgb24},
+};
+
+std::string upper(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  return s;
+}
+
+}  // namespace
+
+Result<PixelFormat> parse_camera_format(const std::string& name) {
+  const std::string key = upper(name);
+  for (const auto& f : kFormats)
+    if (key == f.name) return f.format;
+  // The two names people reach for first: say what they would get.
+  if (key == "I420") return PixelFormat::i420;
+  if (key == "RGB888") {
+    return fail(Errc::invalid_argument,
+                "camera format 'RGB888' is B,G,R in memory (libcamera and DRM name packed RGB by "
+                "the bits of a little-endian word); for R,G,B ask for BGR888");
+  }
+  std::string list;
+  for (const auto& f : kFormats) list += (list.empty() ? "" : ", ") + std::string(f.name);
+  return fail(Errc::invalid_argument, "camera format '" + name + "' is not supported; use one of " +
+                                          list + " (YUV420 is I420; BGR888 is R,G,B in memory)");
+}
+
+#ifndef ARKIOSK_CAMERA_WITH_LIBCAMERA
+namespace {
+constexpr const char* kNoLibcamera =
+    "built without libcamera support (install libcamera-dev, configure with "
+    "-DARKIOSK_WITH_LIBCAMERA=ON)";
+}
+
+Result<std::vector<CameraInfo>> list_cameras() { return fail(Errc::not_found, kNoLibcamera); }
+
+Result<std::unique_ptr<FrameSource>> open_libcamera(const LibcameraOptions&) {
+  return fail(Errc::not_found, kNoLibcamera);
+}
+#endif
+
+}  // namespace arkiosk::camera

@@ -1,0 +1,119 @@
+// The libcamera backend where no camera is attached (CI, a desktop): format names, option
+// errors, and enumeration through the real libcamera. Streaming needs the box's camera
+// (docs/camera.md, "libcamera").
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "arkiosk/camera/libcamera_source.hpp"
+
+namespace arkiosk::camera {
+namespace {
+
+std::string open_error(const LibcameraOptions& options) {
+  auto source = open_libcamera(options);
+  EXPECT_FALSE(source) << "a camera opened: " << (*source)->describe();
+  return source ? std::string() : source.error().message;
+}
+
+TEST(CameraLibcameraFormat, NamesAreLibcamerasInAnyCase) {
+  EXPECT_EQ(parse_camera_format("NV12").value(), PixelFormat::nv12);
+  EXPECT_EQ(parse_camera_format("nv12").value(), PixelFormat::nv12);
+  EXPECT_EQ(parse_camera_format("YUV420").value(), PixelFormat::i420);
+  EXPECT_EQ(parse_camera_format("yuv420").value(), PixelFormat::i420);
+  EXPECT_EQ(parse_camera_format("I420").value(), PixelFormat::i420);
+  EXPECT_EQ(parse_camera_format("BGR888").value(), PixelFormat::rgb24);
+  EXPECT_EQ(parse_camera_format("bgr888").value(), PixelFormat::rgb24);
+}
+
+// libcamera's RGB888 is B,G,R in memory: taking it for our R,G,B would swap red and blue.
+TEST(CameraLibcameraFormat, Rgb888IsRefusedPointingToBgr888) {
+  auto f = parse_camera_format("rgb888");
+  ASSERT_FALSE(f);
+  EXPECT_EQ(f.error().code, Errc::invalid_argument);
+  EXPECT_NE(f.error().message.find("B,G,R in memory"), std::string::npos) << f.error().message;
+  EXPECT_NE(f.error().message.find("ask for BGR888"), std::string::npos) << f.error().message;
+}
+
+TEST(CameraLibcameraFormat, AnUnknownNameIsNamedWithTheChoices) {
+  auto f = parse_camera_format("MJPEG");
+  ASSERT_FALSE(f);
+  EXPECT_EQ(f.error().code, Errc::invalid_argument);
+  EXPECT_EQ(f.error().message, "camera format 'MJPEG' is not supported; use one of NV12, YUV420, BGR888 "
+                               "(YUV420 is I420; BGR888 is R,G,B in memory)");
+  EXPECT_FALSE(parse_camera_format(""));
+}
+
+#ifdef ARKIOSK_TEST_WITH_LIBCAMERA
+
+// The options are checked before libcamera is asked for a camera, so their errors show
+// here too, naming the value.
+TEST(CameraLibcamera, BadOptionsAreNamedBeforeAnyCameraIsLookedFor) {
+  LibcameraOptions o;
+  o.format = "MJPEG";
+  EXPECT_NE(open_error(o).find("camera format 'MJPEG' is not supported"), std::string::npos);
+  EXPECT_EQ(open_libcamera(o).error().code, Errc::invalid_argument);
+
+  o = {};
+  o.size = {1279, 720};
+  EXPECT_EQ(open_error(o), "camera size 1279x720: NV12 needs an even width and height");
+
+  o = {};
+  o.size = {0, 720};
+  EXPECT_NE(open_error(o).find("camera size 0x720 is empty"), std::string::npos);
+  o = {};
+  o.fps = 0;
+  EXPECT_NE(open_error(o).find("camera fps"), std::string::npos);
+  o = {};
+  o.buffers = 1;
+  EXPECT_NE(open_error(o).find("camera buffers 1 must be 2 to 32"), std::string::npos);
+}
+
+TEST(CameraLibcamera, NoCameraIsAnEmptyListNotAnError) {
+  auto cameras = list_cameras();
+  ASSERT_TRUE(cameras) << cameras.error().message;
+  if (!cameras->empty()) GTEST_SKIP() << "this machine has a camera: " << cameras->front().id;
+  EXPECT_TRUE(cameras->empty());
+}
+
+TEST(CameraLibcamera, OpeningWithoutACameraSaysNoneIsAttached) {
+  auto cameras = list_cameras();
+  ASSERT_TRUE(cameras) << cameras.error().message;
+  if (!cameras->empty()) GTEST_SKIP() << "this machine has a camera: " << cameras->front().id;
+  for (const char* id : {"0", "imx219 /base/soc"}) {
+    LibcameraOptions o;
+    o.camera = id;
+    EXPECT_EQ(open_error(o), "no camera is attached (libcamera found none)") << id;
+    EXPECT_EQ(open_libcamera(o).error().code, Errc::not_found) << id;
+  }
+}
+
+// libcamera 0.0.3 aborts the process when two CameraManagers exist at once: listing from
+// several threads must share one.
+TEST(CameraLibcamera, ListingFromSeveralThreadsSharesOneManager) {
+  std::vector<std::thread> threads;
+  std::vector<int> ok(4, 0);
+  for (std::size_t t = 0; t < ok.size(); ++t) {
+    threads.emplace_back([&ok, t] {
+      for (int i = 0; i < 3; ++i) ok[t] += list_cameras() ? 1 : 0;
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (int n : ok) EXPECT_EQ(n, 3);
+}
+
+#else
+
+TEST(CameraLibcamera, ABuildWithoutLibcameraSaysHowToGetIt) {
+  const std::string why = "built without libcamera support (install libcamera-dev, configure with "
+                          "-DARKIOSK_WITH_LIBCAMERA=ON)";
+  ASSERT_FALSE(list_cameras());
+  EXPECT_EQ(list_cameras().error().message, why);
+  EXPECT_EQ(open_error({}), why);
+}
+
+#endif
+
+}  // namespace
+}  // namespace arkiosk::camera
