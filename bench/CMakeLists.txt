@@ -22,3 +22,9 @@ target_compile_definitions(calib_bench PRIVATE ARKIOSK_PIVOT_DATA="${PROJECT_SOU
 # Frame cost of the compositor per mode and size; baseline is camera passthrough.
 add_executable(render_bench render_bench.cpp bench_main.cpp)
 target_link_libraries(render_bench PRIVATE arkiosk::render benchmark::benchmark arkiosk_project_options)
+
+# Stereo depth on the Aloe pair: semi-global matching next to block matching, with the
+# share of bad pixels against the ground truth.
+add_executable(world_bench world_bench.cpp bench_main.cpp)
+target_link_libraries(world_bench PRIVATE arkiosk::world benchmark::benchmark opencv_core opencv_calib3d
+                      opencv_imgcodecs arkiosk_project_options)

@@ -8,11 +8,18 @@
 // A depth map holds camera-space Z in metres; 0 (or NaN) means "no data".
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/gl_projection.hpp"
 
 namespace arkiosk {
+
+// A camera-space depth map: the renderer occludes with it, collision tests read it.
+struct DepthMap {
+  ImageSize size;
+  std::vector<float> z_m;  // camera-space Z in metres, row 0 at the top; 0 or NaN: no data
+};
 
 double window_depth_to_z(double window_depth, ClipRange clip);
 double z_to_window_depth(double z, ClipRange clip);

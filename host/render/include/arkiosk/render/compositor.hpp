@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/depth.hpp"
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/gl_projection.hpp"
 #include "arkiosk/render/mesh.hpp"
@@ -32,10 +33,7 @@ enum class OutputMode {
   depth_view,  // debug: the frame's depth buffer as grey, near bright, black without data
 };
 
-struct DepthMap {
-  ImageSize size;
-  std::vector<float> z_m;  // camera-space Z in metres, row 0 at the top; 0 or NaN: no data
-};
+using arkiosk::DepthMap;  // core/depth.hpp
 
 struct Instance {
   std::size_t mesh = 0;  // from Compositor::add_mesh
