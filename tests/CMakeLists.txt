@@ -36,6 +36,10 @@ arkiosk_unit_test(core_time_test SOURCES core/time_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
   LIBS arkiosk::core PkgConfig::EGL PkgConfig::GLESV2 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
+# The emulated camera's ground truth against a ray cast of the same world (llvmpipe).
+arkiosk_unit_test(hil_emulated_camera_test SOURCES hil/emulated_camera_test.cpp
+  LIBS arkiosk::hil_camera TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+
 # Stereo depth on a synthetic pair and on Middlebury's Aloe pair (opencv-doc).
 arkiosk_unit_test(world_stereo_depth_test SOURCES world/stereo_depth_test.cpp
   LIBS arkiosk::world opencv_core opencv_imgcodecs TIMEOUT 300)

@@ -1,0 +1,5 @@
+# The emulated camera: the scene's real world rendered headless, with its ground truth.
+arkiosk_module(hil_camera KIND hil
+  SOURCES
+    src/emulated_camera.cpp
+  MODULES core camera render)

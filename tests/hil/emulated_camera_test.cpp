@@ -1,0 +1,119 @@
+// The emulated camera at 1280x720: its ground-truth depth against an analytic ray cast of
+// the same boxes and planes (within 1 mm), its object masks against the ray cast's
+// nearest object, the colour frame, and a pose that follows the tracker.
+#include "arkiosk/hil_camera/emulated_camera.hpp"
+
+#include <gtest/gtest.h>
+
+#include "../render/render_truth.hpp"
+
+namespace arkiosk::hil {
+namespace {
+
+using render::test::Box;
+using render::test::hit;
+
+const ImageSize kSize{1280, 720};
+
+Intrinsics intrinsics() {
+  Intrinsics k;
+  k.fx = 1000;
+  k.fy = 1002;
+  k.cx = 641.3;
+  k.cy = 358.6;
+  return k;
+}
+
+// A room in the camera's frame at the identity pose (x right, y down, z forward): a
+// floor 1.2 m below, a wall 4 m ahead, and a box on the floor, turned.
+struct World {
+  std::vector<Box> boxes = {
+      {{6.0, 0.02, 8.0}, make_transform(Quat::Identity(), Vec3(0.0, 1.21, 3.0))},
+      {{6.0, 3.0, 0.05}, make_transform(Quat::Identity(), Vec3(0.0, 0.0, 4.025))},
+      {{0.6, 0.5, 0.4}, make_transform(rotation_from_rotvec(Vec3(0.0, 0.5, 0.0)), Vec3(-0.3, 0.95, 2.5))}};
+  render::Scene scene() const {
+    render::Scene s;
+    s.intrinsics = intrinsics();
+    s.size = kSize;
+    s.clip = {0.1, 20.0};
+    const Vec3 colours[3] = {Vec3(0.5, 0.4, 0.3), Vec3(0.7, 0.7, 0.65), Vec3(0.8, 0.2, 0.1)};
+    for (std::size_t i = 0; i < boxes.size(); ++i)
+      s.real.push_back({render::make_box(boxes[i].size), boxes[i].T_camera_box, colours[i]});
+    return s;
+  }
+  // The nearest box along pixel (u, v)'s ray, seen from T_world_camera: its Z and number.
+  std::pair<double, int> cast(double u, double v, const Transform& T_world_camera) const {
+    double best = 0;
+    int id = 0;
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+      const Box in_camera{boxes[i].size, T_world_camera.inverse() * boxes[i].T_camera_box};
+      if (const auto z = hit(in_camera, intrinsics(), u, v); z && (id == 0 || *z < best)) {
+        best = *z;
+        id = static_cast<int>(i) + 1;
+      }
+    }
+    return {best, id};
+  }
+};
+
+class EmulatedCameraTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto gl = render::HeadlessGl::create();
+    ASSERT_TRUE(gl) << gl.error().message;
+    gl_ = std::move(*gl);
+  }
+  std::unique_ptr<render::HeadlessGl> gl_;
+};
+
+void expect_truth(EmulatedCamera& camera, const World& world, const Transform& T_world_camera) {
+  auto frame = camera.next(1'000'000'000);
+  ASSERT_TRUE(frame) << frame.error().message;
+  const GroundTruth& t = camera.truth();
+  double worst = 0;
+  std::size_t compared = 0, same_object = 0, lit = 0;
+  for (int v = 1; v + 1 < kSize.height; ++v)
+    for (int u = 1; u + 1 < kSize.width; ++u) {
+      const auto [z, id] = world.cast(u, v, T_world_camera);
+      bool edge = false;  // where the nearest object changes, the raster and the cast may differ
+      for (int dv = -1; dv <= 1 && !edge; ++dv)
+        for (int du = -1; du <= 1 && !edge; ++du) edge = world.cast(u + du, v + dv, T_world_camera).second != id;
+      if (edge) continue;
+      const auto i = static_cast<std::size_t>(v * kSize.width + u);
+      ++compared;
+      same_object += t.object[i] == id;
+      if (id != 0) worst = std::max(worst, std::abs(t.depth.z_m[i] - z));
+      else EXPECT_EQ(t.depth.z_m[i], 0.0f);
+      lit += id != 0 && frame->image.planes[0].data[3 * i] > 0;
+    }
+  std::printf("%zu pixels: object mask agrees on %zu; worst depth error %.4f mm; %zu lit\n", compared, same_object,
+              1e3 * worst, lit);
+  EXPECT_GT(compared, static_cast<std::size_t>(0.9 * kSize.width * kSize.height));
+  EXPECT_EQ(same_object, compared);
+  EXPECT_LT(worst, 0.001);
+  EXPECT_GT(lit, compared / 2);
+}
+
+TEST_F(EmulatedCameraTest, GroundTruthDepthAndMasksMatchARayCastAt720p) {
+  const World world;
+  auto camera = EmulatedCamera::create(world.scene(), 0.0);
+  ASSERT_TRUE(camera) << camera.error().message;
+  expect_truth(**camera, world, Transform::Identity());
+  // The camera moves as its tracker receiver would: half a metre back, a little turned.
+  const Transform moved = make_transform(rotation_from_rotvec(Vec3(0.05, -0.1, 0.0)), Vec3(0.2, -0.1, -0.5));
+  (*camera)->set_pose(moved);
+  expect_truth(**camera, world, moved);
+  EXPECT_EQ((*camera)->status().frames, 2u);
+}
+
+TEST_F(EmulatedCameraTest, ASceneWithNothingRealIsRefused) {
+  render::Scene empty;
+  empty.intrinsics = intrinsics();
+  empty.size = kSize;
+  auto camera = EmulatedCamera::create(empty, 30.0);
+  ASSERT_FALSE(camera);
+  EXPECT_NE(camera.error().message.find("no real objects"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace arkiosk::hil
