@@ -52,6 +52,8 @@ arkiosk_unit_test(render_compositor_options_test SOURCES render/compositor_optio
 arkiosk_unit_test(render_video_frame_test SOURCES render/video_frame_test.cpp
   LIBS arkiosk::render PkgConfig::EGL opencv_core opencv_imgproc ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 arkiosk_unit_test(render_mesh_test SOURCES render/mesh_test.cpp LIBS arkiosk::render)
+arkiosk_unit_test(render_scene_test SOURCES render/scene_test.cpp LIBS arkiosk::render)
+target_compile_definitions(render_scene_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 arkiosk_unit_test(render_depth_map_test SOURCES render/depth_map_test.cpp LIBS arkiosk::render)
 
 # Every shader through Khronos' reference compiler, independent of the GL driver.
@@ -66,7 +68,7 @@ add_test(NAME render_glsl COMMAND ${ARKIOSK_GLSLANG} ${_arkiosk_shaders})
 set(_sh "${PROJECT_SOURCE_DIR}/host/render/shaders")
 foreach(_variant "ARKIOSK_FORMAT=0;fullscreen.vert;background.frag" "ARKIOSK_FORMAT=1;fullscreen.vert;background.frag"
                  "ARKIOSK_FORMAT=2;fullscreen.vert;background.frag" "ARKIOSK_SOFT=0;mesh.vert;lit.frag"
-                 "ARKIOSK_SOFT=1;mesh.vert;lit.frag")
+                 "ARKIOSK_SOFT=1;mesh.vert;lit.frag" "ARKIOSK_TEXTURED=0;mesh.vert;lit.frag")
   list(GET _variant 0 _define)
   list(GET _variant 1 _vert)
   list(GET _variant 2 _frag)
@@ -86,8 +88,9 @@ add_test(NAME app_render_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/render_cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "$<IF:$<BOOL:${ARKIOSK_WITH_GLFW}>,window,>"
           "$<IF:$<BOOL:${ARKIOSK_WITH_KMS}>,kms,>")
-set_tests_properties(app_render_cli PROPERTIES TIMEOUT 180 RESOURCE_LOCK xvfb
-  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+# The paper's scenes rendered at 1280x720 are kept in build/<preset>/artifacts/ to look at.
+set_tests_properties(app_render_cli PROPERTIES TIMEOUT 300 RESOURCE_LOCK xvfb
+  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN};ARKIOSK_ARTIFACTS=${CMAKE_BINARY_DIR}/artifacts/scenes")
 
 add_test(NAME app_camera_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/camera_cli_test.sh" $<TARGET_FILE:arkiosk>

@@ -24,6 +24,7 @@ arkiosk_module(render KIND render
     src/scene.cpp
     src/video_frame.cpp
     src/video_textures.cpp
+    src/world_view.cpp
   MODULES core
   PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs)
 target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")

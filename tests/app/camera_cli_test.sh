@@ -8,6 +8,7 @@ arkiosk=$1
 data=$2/render
 with_libcamera=${3:-}
 source "$(dirname "$0")/../lib/cli_assert.sh"
+lib="$(cd "$(dirname "$0")/../lib" && pwd)"
 work=$(mktemp -d)
 trap 'rm -rf "$out" "$err" "$work"' EXIT
 
@@ -31,26 +32,11 @@ run 0 "record a sequence with render show" -- "$arkiosk" render show --scene "$d
 run 0 "grab frame 3 of the recording" -- "$arkiosk" camera grab --source "file:$work/rec/f-%04d.png" \
   --skip 3 --out "$work/grabbed.png"
 json_true "$out" "j['sequence'] == 3 and j['width'] == 320 and j['format'] == 'RGB24'" "reports frame 3, 320 wide, RGB"
-python3 - "$work/rec/f-0003.png" "$work/grabbed.png" "$work/rec/f-0002.png" <<'PY' && echo "ok: the grabbed frame is frame 3, pixel for pixel" || { echo "FAIL: grabbed pixels"; failures=$((failures + 1)); }
-import sys, zlib, struct
-def pixels(path):  # the decompressed, unfiltered scanlines of a PNG, with no third-party module
-    data, pos, idat, w, h, kind_bytes = open(path, 'rb').read(), 8, b'', 0, 0, 0
-    while pos < len(data):
-        n, kind = struct.unpack('>I4s', data[pos:pos + 8])
-        body = data[pos + 8:pos + 8 + n]
-        if kind == b'IHDR': w, h, depth, colour = struct.unpack('>IIBB', body[:10]); bpp = {2: 3, 6: 4}[colour]
-        if kind == b'IDAT': idat += body
-        pos += 12 + n
-    raw, rows, prev = zlib.decompress(idat), [], bytearray(bpp * w)
-    for y in range(h):
-        f, line = raw[y * (bpp * w + 1)], bytearray(raw[y * (bpp * w + 1) + 1:(y + 1) * (bpp * w + 1)])
-        for i in range(len(line)):
-            a = line[i - bpp] if i >= bpp else 0; b = prev[i]; c = prev[i - bpp] if i >= bpp else 0
-            p = a + b - c; pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-            line[i] = (line[i] + [0, a, b, (a + b) // 2, a if pa <= pb and pa <= pc else (b if pb <= pc else c)][f]) & 255
-        rows.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)]); prev = line
-    return rows
-recorded, grabbed, other = (pixels(p) for p in sys.argv[1:4])
+python3 - "$work/rec/f-0003.png" "$work/grabbed.png" "$work/rec/f-0002.png" "$lib" <<'PY' && echo "ok: the grabbed frame is frame 3, pixel for pixel" || { echo "FAIL: grabbed pixels"; failures=$((failures + 1)); }
+import sys
+sys.path.insert(0, sys.argv[4])
+from png_rows import rows
+recorded, grabbed, other = (rows(p) for p in sys.argv[1:4])
 assert grabbed == recorded, "differs from frame 3"
 assert grabbed != other, "the frames do not differ: the test would not see a wrong frame"
 PY

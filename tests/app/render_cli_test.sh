@@ -10,6 +10,7 @@ data=$2/render
 with_window=${3:-}
 with_kms=${4:-}
 source "$(dirname "$0")/../lib/cli_assert.sh"
+lib="$(cd "$(dirname "$0")/../lib" && pwd)"
 work=$(mktemp -d)
 trap 'rm -rf "$out" "$err" "$work"' EXIT
 
@@ -58,33 +59,16 @@ run 0 "render.output from the configuration" -- "$arkiosk" --config "$work/luma.
   --scene "$data/scene.json" --out "$work/config-luma.png"
 cmp -s "$work/model.png" "$work/config-luma.png" && echo "ok: render.output = luma gives the luma-key frame" || {
   echo "FAIL: the configured luma frame differs from --output luma"; failures=$((failures + 1)); }
-python3 - "$work" <<'PY' && echo "ok: the depth view, wireframe and bounds show in the pictures" || { echo "FAIL: pictures"; failures=$((failures + 1)); }
-import sys, zlib, struct
-def png(path):  # 8-bit RGBA PNG -> rows of pixels, with no third-party module
-    data = open(path, 'rb').read()
-    pos, idat, w, h = 8, b'', 0, 0
-    while pos < len(data):
-        n, kind = struct.unpack('>I4s', data[pos:pos + 8])
-        body = data[pos + 8:pos + 8 + n]
-        if kind == b'IHDR': w, h = struct.unpack('>II', body[:8])
-        if kind == b'IDAT': idat += body
-        pos += 12 + n
-    raw, rows, prev, bpp = zlib.decompress(idat), [], bytearray(4 * w), 4
-    for y in range(h):
-        f, line = raw[y * (4 * w + 1)], bytearray(raw[y * (4 * w + 1) + 1:(y + 1) * (4 * w + 1)])
-        for i in range(len(line)):
-            a = line[i - bpp] if i >= bpp else 0; b = prev[i]; c = prev[i - bpp] if i >= bpp else 0
-            p = a + b - c; pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-            line[i] = (line[i] + [0, a, b, (a + b) // 2, a if pa <= pb and pa <= pc else (b if pb <= pc else c)][f]) & 255
-        rows.append(line); prev = line
-    return w, h, rows
+python3 - "$work" "$lib" <<'PY' && echo "ok: the depth view, wireframe and bounds show in the pictures" || { echo "FAIL: pictures"; failures=$((failures + 1)); }
+import sys
+sys.path.insert(0, sys.argv[2])
+from png_rows import rows
 work = sys.argv[1]
-w, h, dv = png(work + '/dv.png')
-grey = [r[4 * x] for r in dv for x in range(w) if r[4 * x] and r[4 * x] == r[4 * x + 1] == r[4 * x + 2]]
+grey = [p for r in rows(work + '/dv.png') for p in r if p[0] and p[0] == p[1] == p[2]]
 assert len(grey) > 1000, len(grey)  # surfaces in grey
-w, h, soft = png(work + '/soft.png')
-green = sum(1 for r in soft for x in range(w) if r[4 * x + 1] > 200 and r[4 * x] < 100)
-yellow = sum(1 for r in soft for x in range(w) if r[4 * x] > 200 and r[4 * x + 1] > 180 and r[4 * x + 2] < 80)
+soft = rows(work + '/soft.png')
+green = sum(1 for r in soft for p in r if p[1] > 200 and p[0] < 100)
+yellow = sum(1 for r in soft for p in r if p[0] > 200 and p[1] > 180 and p[2] < 80)
 assert green > 100 and yellow > 100, (green, yellow)
 PY
 
@@ -114,6 +98,31 @@ contains "$err" "--frames 0" "naming the option"
 run 1 "a headless video of an unknown kind is refused" -- "$arkiosk" render show --scene "$data/scene.json" \
   --display headless --frames 1 --video "$work/v.webm"
 contains "$err" "v.webm" "naming the file"
+
+# The paper's scenes by name, at 1280x720: each written to the artifacts folder to look at.
+artifacts=${ARKIOSK_ARTIFACTS:-$work/artifacts}
+mkdir -p "$artifacts"
+for scene in table doorway wall; do
+  run 0 "render frame --scene $scene (composite with model-based occlusion)" -- "$arkiosk" render frame \
+    --scene "$scene" --out "$artifacts/$scene.png"
+  contains "$err" "1280x720 composite frame" "at 1280x720"
+done
+run 0 "render frame --scene doorway with depth-based occlusion" -- "$arkiosk" render frame --scene doorway \
+  --mode depth --out "$artifacts/doorway-depth.png"
+run 0 "render frame --scene table, the registration wireframe (Fig. 4.1)" -- "$arkiosk" render frame --scene table \
+  --wireframe --out "$artifacts/table-wireframe.png"
+python3 - "$artifacts" "$lib" <<'PY' && echo "ok: the scenes look like rooms (many colours, the virtual objects in them)" || { echo "FAIL: the scene pictures"; failures=$((failures + 1)); }
+import sys
+sys.path.insert(0, sys.argv[2])
+from png_rows import rows
+for name in ['table', 'doorway', 'wall', 'doorway-depth', 'table-wireframe']:
+    picture = rows(f"{sys.argv[1]}/{name}.png")
+    assert (len(picture[0]), len(picture)) == (1280, 720), name
+    seen = {p for r in picture[::8] for p in r[::4]}
+    assert len(seen) > 150, (name, len(seen))  # textured rooms, not flat colours (the table: 326)
+PY
+run 1 "an unknown scene name is refused" -- "$arkiosk" render frame --scene kitchen --out "$work/x.png"
+contains "$err" "no scene 'kitchen'" "naming it and where it looked"
 
 run 1 "a depth map in an unknown format is refused" -- "$arkiosk" render depth --scene "$data/scene.json" --out "$work/d.tiff"
 contains "$err" ".png (16-bit mm) or .akd (float32 m)" "naming the formats"

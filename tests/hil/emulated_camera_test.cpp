@@ -38,7 +38,8 @@ struct World {
     s.clip = {0.1, 20.0};
     const Vec3 colours[3] = {Vec3(0.5, 0.4, 0.3), Vec3(0.7, 0.7, 0.65), Vec3(0.8, 0.2, 0.1)};
     for (std::size_t i = 0; i < boxes.size(); ++i)
-      s.real.push_back({render::make_box(boxes[i].size), boxes[i].T_camera_box, colours[i]});
+      s.real.push_back({"box " + std::to_string(i), render::make_box(boxes[i].size), boxes[i].T_camera_box, colours[i],
+                        render::Material::plain});
     return s;
   }
   // The nearest box along pixel (u, v)'s ray, seen from T_world_camera: its Z and number.

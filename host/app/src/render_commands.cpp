@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <csignal>
 #include <iostream>
 #include <memory>
@@ -21,6 +23,7 @@
 #include "arkiosk/render/depth_map_io.hpp"
 #include "arkiosk/render/gl_context.hpp"
 #include "arkiosk/render/scene.hpp"
+#include "arkiosk/render/world_view.hpp"
 
 namespace arkiosk::app {
 namespace {
@@ -63,15 +66,33 @@ Result<Loaded> load(render::Scene scene, std::unique_ptr<render::HeadlessGl> gl)
   l.compositor = std::move(*c);
   const Transform T_camera_world = l.scene.T_world_camera.inverse();
   for (const auto& o : l.scene.real)
-    l.real.push_back({l.compositor->add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour});
+    l.real.push_back({l.compositor->add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour, false, o.material});
   for (const auto& o : l.scene.virtual_objects)
-    l.virtual_objects.push_back({l.compositor->add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour});
+    l.virtual_objects.push_back(
+        {l.compositor->add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour, false, o.material});
   return l;
 }
 
 // The scene file, on a headless context of its own.
+// A scene file, or the name of one of the paper's scenes (table, doorway, wall): looked
+// for in $ARKIOSK_SCENES, the installed /usr/share/arkiosk/scenes, then the source tree.
+Result<render::Scene> load_named_scene(const std::string& name) {
+  namespace fs = std::filesystem;
+  if (fs::exists(name) || name.find('/') != std::string::npos || fs::path(name).has_extension()) {
+    return render::load_scene(name);
+  }
+  std::vector<fs::path> dirs;
+  if (const char* env = std::getenv("ARKIOSK_SCENES")) dirs.emplace_back(env);
+  dirs.emplace_back("/usr/share/arkiosk/scenes");
+  dirs.emplace_back(ARKIOSK_SOURCE_SCENES);
+  for (const fs::path& dir : dirs)
+    if (fs::exists(dir / (name + ".json"))) return render::load_scene(dir / (name + ".json"));
+  return fail(Errc::not_found, "no scene '" + name + "': not a file, and not a scene name (table, doorway, wall) in " +
+                                   "$ARKIOSK_SCENES, /usr/share/arkiosk/scenes or " + ARKIOSK_SOURCE_SCENES);
+}
+
 Result<Loaded> load(const std::string& path) {
-  auto scene = render::load_scene(path);
+  auto scene = load_named_scene(path);
   if (!scene) return tl::unexpected(scene.error());
   auto gl = render::HeadlessGl::create();
   if (!gl) return tl::unexpected(gl.error());
@@ -138,6 +159,14 @@ Result<std::unique_ptr<PreparedFrame>> prepare_frame(Loaded& l, const RenderRequ
     auto v = load_video(*l.scene.video, l.scene.size);
     if (!v) return tl::unexpected(v.error());
     p->video = std::move(*v);
+    f.video = render::view_of(*p->video);
+  } else if (!l.scene.real.empty() && f.mode == render::OutputMode::composite) {
+    // No camera image: the camera's view of the scene's real world stands in for it.
+    auto world = render::WorldRenderer::create(l.scene);
+    if (!world) return tl::unexpected(world.error());
+    auto view = (*world)->render(l.scene.T_world_camera);
+    if (!view) return tl::unexpected(view.error());
+    p->video = std::move(view->colour);
     f.video = render::view_of(*p->video);
   }
   if (f.occlusion == render::Occlusion::depth) {
@@ -219,7 +248,7 @@ int render_show(const RenderRequest& r, const Settings& s) {
     log()->error("--frames 0 (until the window closes) needs --display window; give a number of frames");
     return 2;
   }
-  auto scene = render::load_scene(r.scene);
+  auto scene = load_named_scene(r.scene);
   if (!scene) return failed(scene.error());
   const ImageSize size = scene->size;
   // A window or KMS output makes its own GL context current; files use a headless one.
@@ -294,20 +323,20 @@ int render_show(const RenderRequest& r, const Settings& s) {
 void add_render_commands(CLI::App& render, const std::function<void(CLI::App*, Action)>& set_action) {
   auto frame = std::make_shared<RenderRequest>();
   auto* f = render.add_subcommand("frame", "render one composed frame headless to a PNG");
-  f->add_option("--scene", frame->scene, "the scene file (JSON)")->required()->check(CLI::ExistingFile);
+  f->add_option("--scene", frame->scene, "the scene file (JSON), or table, doorway or wall")->required();
   add_frame_options(*f, *frame);
   f->add_option("--out", frame->out, "the PNG to write")->required();
   set_action(f, [frame](const Settings& s) { return render_frame(*frame, s); });
 
   auto depth = std::make_shared<RenderRequest>();
   auto* d = render.add_subcommand("depth", "render the real objects' depth map (the paper's artificial depth map)");
-  d->add_option("--scene", depth->scene, "the scene file (JSON)")->required()->check(CLI::ExistingFile);
+  d->add_option("--scene", depth->scene, "the scene file (JSON), or table, doorway or wall")->required();
   d->add_option("--out", depth->out, "the depth map: .png (16-bit mm) or .akd (float32 m)")->required();
   set_action(d, [depth](const Settings&) { return render_depth(*depth); });
 
   auto show = std::make_shared<RenderRequest>();
   auto* sh = render.add_subcommand("show", "render a scene on a display (KMS, window or files) and report timing");
-  sh->add_option("--scene", show->scene, "the scene file (JSON)")->required()->check(CLI::ExistingFile);
+  sh->add_option("--scene", show->scene, "the scene file (JSON), or table, doorway or wall")->required();
   add_frame_options(*sh, *show);
   sh->add_option("--display", show->display, "kms, window or headless (default: display.backend)");
   sh->add_option("--frames", show->frames, "how many frames; 0 runs until the window closes")

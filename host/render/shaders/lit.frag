@@ -13,6 +13,11 @@
 #ifndef ARKIOSK_SOFT
 #define ARKIOSK_SOFT 1
 #endif
+// ARKIOSK_TEXTURED: procedural materials from the object-space position (render/mesh.hpp
+// Material), linked only for frames that have a non-plain object.
+#ifndef ARKIOSK_TEXTURED
+#define ARKIOSK_TEXTURED 1
+#endif
 precision highp float;
 uniform vec3 u_colour;
 uniform bool u_unlit;
@@ -23,9 +28,35 @@ uniform float u_real_scale;        // 1 + depth bias per metre
 uniform float u_ramp_fraction;
 uniform float u_min_ramp_m;
 uniform float u_radius_px;
+uniform int u_material;            // 0 plain, 1 wood, 2 tiles, 3 plaster, 4 fabric
 in vec3 v_normal;
 in float v_z;
+in vec3 v_object;
 out vec4 o_colour;
+
+#if ARKIOSK_TEXTURED
+float hash(vec3 p) { return fract(sin(dot(p, vec3(12.9898, 78.233, 37.719))) * 43758.5453); }
+
+// A brightness factor around 1 for the material at object-space point p (metres).
+float material_shade(vec3 p) {
+  if (u_material == 1) {  // wood: wavy rings along x
+    float rings = sin(60.0 * (p.x + 0.02 * sin(9.0 * p.y) + 0.015 * sin(17.0 * p.z)));
+    return 0.8 + 0.2 * (0.5 + 0.5 * rings);
+  }
+  if (u_material == 2) {  // tiles: 30 cm squares in two tones with grout lines
+    vec2 q = p.xy / 0.3;
+    vec2 f = fract(q);
+    float grout = step(0.04, f.x) * step(0.04, f.y);
+    float tone = mod(floor(q.x) + floor(q.y), 2.0);
+    return mix(0.45, 0.85 + 0.15 * tone, grout);
+  }
+  if (u_material == 3) return 0.9 + 0.1 * hash(floor(p * 80.0));  // plaster: fine grain
+  if (u_material == 4) {                                           // fabric: a weave
+    return 0.85 + 0.15 * sin(400.0 * p.x) * sin(400.0 * (p.y + p.z));
+  }
+  return 1.0;
+}
+#endif
 
 #if ARKIOSK_SOFT
 float visibility(vec2 window) {
@@ -45,6 +76,9 @@ float visibility(vec2 window) {
 void main() {
   float lambert = abs(normalize(v_normal).z);  // add_mesh never passes a zero normal
   vec3 c = u_unlit ? u_colour : u_colour * (0.25 + 0.75 * lambert);
+#if ARKIOSK_TEXTURED
+  if (!u_unlit) c *= material_shade(v_object);
+#endif
   float a = 1.0;
 #if ARKIOSK_SOFT
   {

@@ -37,14 +37,15 @@ struct Compositor::Gl {
   GLuint depth_map = 0;
   ImageSize depth_map_size;
   std::unique_ptr<detail::VideoTextures> video;
-  GLuint lit = 0, lit_soft = 0, depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
+  std::array<GLuint, 4> lit{};  // [2 * soft + textured]
+  GLuint depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
          real_z_program = 0, flat = 0, depth_view = 0;
   std::array<GLuint, 3> background{};  // one per PixelFormat
   GLuint empty_vao = 0;
   std::vector<GpuMesh> meshes;
 
   std::vector<GLuint*> programs() {
-    return {&lit, &lit_soft, &depth_only, &background[0], &background[1], &background[2], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
+    return {&lit[0], &lit[1], &lit[2], &lit[3], &depth_only, &background[0], &background[1], &background[2], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
             &depth_view};
   }
 };
@@ -77,7 +78,10 @@ void draw_instances(GLuint program, const std::vector<GpuMesh>& meshes, const st
   for (const Instance& instance : instances) {
     const GpuMesh& m = meshes[instance.mesh];
     set_matrix(program, "u_model_view", instance.T_camera_object.matrix());
-    if (colour) set_vec3(program, "u_colour", instance.colour);
+    if (colour) {
+      set_vec3(program, "u_colour", instance.colour);
+      glUniform1i(glGetUniformLocation(program, "u_material"), static_cast<GLint>(instance.material));
+    }
     if (cull(m, instance.T_camera_object, near_m)) {
       glEnable(GL_CULL_FACE);
       glCullFace(GL_BACK);
@@ -170,15 +174,17 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
   }
   // The background per camera layout, and the virtual objects with and without soft edges.
   for (int format = 0; format < 3; ++format) {
-    auto program = detail::link_variant("background", s::fullscreen_vert, s::background_frag, "ARKIOSK_FORMAT", format);
+    auto program = detail::link_variant("background", s::fullscreen_vert, s::background_frag, {{"ARKIOSK_FORMAT", format}});
     if (!program) return tl::unexpected(program.error());
     gl.background[static_cast<std::size_t>(format)] = *program;
   }
-  for (GLuint* out : {&gl.lit, &gl.lit_soft}) {
-    auto program = detail::link_variant("lit", s::mesh_vert, s::lit_frag, "ARKIOSK_SOFT", out == &gl.lit_soft ? 1 : 0);
-    if (!program) return tl::unexpected(program.error());
-    *out = *program;
-  }
+  for (int soft = 0; soft < 2; ++soft)
+    for (int textured = 0; textured < 2; ++textured) {
+      auto program = detail::link_variant("lit", s::mesh_vert, s::lit_frag,
+                                          {{"ARKIOSK_SOFT", soft}, {"ARKIOSK_TEXTURED", textured}});
+      if (!program) return tl::unexpected(program.error());
+      gl.lit[static_cast<std::size_t>(2 * soft + textured)] = *program;
+    }
   gl.video = std::make_unique<detail::VideoTextures>();
   if (gl.video->dmabuf_import()) {
     // Only a driver with external images compiles this shader.
@@ -446,7 +452,9 @@ Status Compositor::render(const Frame& frame) {
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   const bool blend = soft && (model || depth);
-  const GLuint lit = blend ? gl.lit_soft : gl.lit;
+  const bool textured = std::any_of(frame.virtual_objects.begin(), frame.virtual_objects.end(),
+                                    [](const Instance& i) { return i.material != Material::plain; });
+  const GLuint lit = gl.lit[(blend ? 2 : 0) + (textured ? 1 : 0)];
   glUseProgram(lit);
   set_matrix(lit, "u_projection", projection_);
   glUniform1i(glGetUniformLocation(lit, "u_unlit"), frame.unlit ? 1 : 0);

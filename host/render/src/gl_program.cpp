@@ -53,14 +53,17 @@ Result<GLuint> link_program(std::string_view name, const char* vertex, const cha
   return program;
 }
 
-Result<GLuint> link_variant(std::string_view name, const char* vertex, const char* fragment, std::string_view macro,
-                            int value) {
+Result<GLuint> link_variant(std::string_view name, const char* vertex, const char* fragment,
+                            std::initializer_list<std::pair<std::string_view, int>> defines) {
   const std::string source = fragment;
   const std::size_t line = source.find('\n') + 1;
-  const std::string defined = source.substr(0, line) + "#define " + std::string(macro) + " " +
-                              std::to_string(value) + "\n" + source.substr(line);
-  return link_program(std::string(name) + " (" + std::string(macro) + " " + std::to_string(value) + ")", vertex,
-                      defined.c_str());
+  std::string inserted, label;
+  for (const auto& [macro, value] : defines) {
+    inserted += "#define " + std::string(macro) + " " + std::to_string(value) + "\n";
+    label += (label.empty() ? "" : ", ") + std::string(macro) + " " + std::to_string(value);
+  }
+  const std::string defined = source.substr(0, line) + inserted + source.substr(line);
+  return link_program(std::string(name) + " (" + label + ")", vertex, defined.c_str());
 }
 
 }  // namespace arkiosk::render::detail

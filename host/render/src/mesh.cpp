@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <string>
 
 #include <tiny_obj_loader.h>
 
@@ -144,6 +145,30 @@ Mesh make_sphere(double radius, int rings, int segments) {
       for (std::uint32_t i : {a, b, a + 1, a + 1, b, b + 1}) m.indices.push_back(i);
     }
   m.closed = true;
+  return m;
+}
+
+Result<Material> material_from_name(std::string_view name) {
+  static constexpr std::pair<std::string_view, Material> kNames[] = {
+      {"plain", Material::plain}, {"wood", Material::wood}, {"tiles", Material::tiles},
+      {"plaster", Material::plaster}, {"fabric", Material::fabric}};
+  for (const auto& [n, m] : kNames)
+    if (n == name) return m;
+  return fail(Errc::parse, "material '" + std::string(name) + "': one of plain, wood, tiles, plaster, fabric");
+}
+
+Mesh combine(const std::vector<std::pair<Mesh, Transform>>& parts) {
+  Mesh m;
+  m.closed = !parts.empty();
+  for (const auto& [part, T] : parts) {
+    const auto base = static_cast<std::uint32_t>(m.positions.size());
+    const Eigen::Matrix3f R = T.linear().cast<float>();
+    const Eigen::Vector3f t = T.translation().cast<float>();
+    for (const auto& p : part.positions) m.positions.push_back(R * p + t);
+    for (const auto& n : part.normals) m.normals.push_back(R * n);
+    for (std::uint32_t i : part.indices) m.indices.push_back(base + i);
+    m.closed = m.closed && part.closed;
+  }
   return m;
 }
 

@@ -34,6 +34,27 @@ Result<Mesh> mesh_of(const json& j, const std::string& where, const std::filesys
     }
     return make_sphere(j["sphere"].get<double>(), 32, 64);
   }
+  if (j.contains("parts")) {
+    if (!j["parts"].is_array() || j["parts"].empty()) return fail(Errc::parse, where + ".parts: expected a list of parts");
+    std::vector<std::pair<Mesh, Transform>> parts;
+    for (std::size_t i = 0; i < j["parts"].size(); ++i) {
+      const json& part = j["parts"][i];
+      const std::string at = where + ".parts[" + std::to_string(i) + "]";
+      if (!part.is_object() || part.contains("parts") || part.contains("obj")) {
+        return fail(Errc::parse, at + ": a part is a box or a sphere with an 'at'");
+      }
+      auto mesh = mesh_of(part, at, base);
+      if (!mesh) return tl::unexpected(mesh.error());
+      Vec3 offset = Vec3::Zero();
+      if (part.contains("at")) {
+        auto o = vec3_from_json(part["at"], at + ".at");
+        if (!o) return tl::unexpected(o.error());
+        offset = *o;
+      }
+      parts.emplace_back(std::move(*mesh), make_transform(Quat::Identity(), offset));
+    }
+    return combine(parts);
+  }
   if (j.contains("obj")) {
     if (!j["obj"].is_string()) return fail(Errc::parse, where + ".obj: expected a file name");
     double scale = 1.0;
@@ -44,7 +65,7 @@ Result<Mesh> mesh_of(const json& j, const std::string& where, const std::filesys
     }
     return load_obj(base / j["obj"].get<std::string>(), scale);
   }
-  return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...} or {\"obj\": ...}");
+  return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...}, {\"obj\": ...} or {\"parts\": ...}");
 }
 
 Result<std::vector<SceneObject>> objects_of(const json& doc, const char* key, const std::string& source,
@@ -62,7 +83,16 @@ Result<std::vector<SceneObject>> objects_of(const json& doc, const char* key, co
     if (!mesh) return tl::unexpected(mesh.error());
     auto pose = transform_from_json(o["pose_in_world"], where + ".pose_in_world");
     if (!pose) return tl::unexpected(pose.error());
-    SceneObject s{std::move(*mesh), *pose, Vec3(0.8, 0.8, 0.8)};
+    SceneObject s{"", std::move(*mesh), *pose, Vec3(0.8, 0.8, 0.8), Material::plain};
+    if (o.contains("name")) {
+      if (!o["name"].is_string()) return fail(Errc::parse, where + ".name: expected a string");
+      s.name = o["name"].get<std::string>();
+    }
+    if (o.contains("material")) {
+      auto m = material_from_name(o["material"].is_string() ? o["material"].get<std::string>() : "");
+      if (!m) return fail(Errc::parse, where + ".material: " + m.error().message);
+      s.material = *m;
+    }
     if (o.contains("colour")) {
       auto c = vec3_from_json(o["colour"], where + ".colour");
       if (!c) return tl::unexpected(c.error());
@@ -129,6 +159,27 @@ Result<Scene> parse_scene(std::string_view text, std::string_view source_name,
   auto virt = objects_of(doc, "virtual", source, base);
   if (!virt) return tl::unexpected(virt.error());
   scene.virtual_objects = std::move(*virt);
+  if (doc.contains("landmarks")) {
+    const json& list = doc["landmarks"];
+    if (!list.is_array()) return fail(Errc::parse, source + ": 'landmarks' must be a list");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string at = source + ": landmarks[" + std::to_string(i) + "]";
+      if (!list[i].is_object() || !list[i].contains("name") || !list[i]["name"].is_string() || !list[i].contains("world")) {
+        return fail(Errc::parse, at + ": needs a 'name' and a 'world' point");
+      }
+      auto p = vec3_from_json(list[i]["world"], at + ".world");
+      if (!p) return tl::unexpected(p.error());
+      scene.landmarks.push_back({list[i]["name"].get<std::string>(), *p});
+    }
+  }
+  if (doc.contains("trajectories")) {
+    const json& t = doc["trajectories"];
+    if (!t.is_object()) return fail(Errc::parse, source + ": 'trajectories' must map names to files");
+    for (const auto& [name, file] : t.items()) {
+      if (!file.is_string()) return fail(Errc::parse, source + ": trajectories." + name + " must be a file name");
+      scene.trajectories.emplace_back(name, base / file.get<std::string>());
+    }
+  }
   return scene;
 }
 

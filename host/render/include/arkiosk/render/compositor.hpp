@@ -40,6 +40,7 @@ struct Instance {
   Transform T_camera_object = Transform::Identity();
   Vec3 colour = Vec3(0.8, 0.8, 0.8);
   bool show_bounds = false;  // a virtual object's bounding box as lines
+  Material material = Material::plain;
 };
 
 struct SoftEdges {

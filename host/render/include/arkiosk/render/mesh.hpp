@@ -3,12 +3,19 @@
 // objects, in their own frame, metres.
 #include <cstdint>
 #include <filesystem>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/transform.hpp"
 
 namespace arkiosk::render {
+
+// A surface's look, made procedurally from the object-space position in the shader (no
+// image files): rooms that look like rooms, not flat colours.
+enum class Material { plain, wood, tiles, plaster, fabric };
+Result<Material> material_from_name(std::string_view name);  // "plain", "wood", ...
 
 struct Mesh {
   std::vector<Eigen::Vector3f> positions;
@@ -37,6 +44,10 @@ Eigen::AlignedBox3f bounds(const Mesh& mesh);
 Mesh make_box(const Vec3& size);
 // A sphere of `radius`, subdivided into `rings` x `segments` (2 * rings * segments triangles).
 Mesh make_sphere(double radius, int rings, int segments);
+
+// One mesh of several, each placed by T_whole_part: furniture from boxes. The result is
+// closed when every part is.
+Mesh combine(const std::vector<std::pair<Mesh, Transform>>& parts);
 
 // Loads an OBJ (tinyobjloader), triangulated, in `metres_per_unit`; a closed model wound
 // inside out is turned right side out. Fails naming the file

@@ -8,13 +8,18 @@
 //    "clip": {"near_m": 0.1, "far_m": 10},                       (optional)
 //    "video": "frame.png", "depth_map": "depth.png",             (optional, relative paths)
 //    "real": [OBJECT...], "virtual": [OBJECT...]}
-//   OBJECT: {"mesh": {"box": [x, y, z]} | {"sphere": r} | {"obj": "file.obj", "units": "mm"},
-//            "pose_in_world": TRANSFORM, "colour": [r, g, b]}
+//   OBJECT: {"name": "table", "mesh": MESH, "pose_in_world": TRANSFORM, "colour": [r, g, b],
+//            "material": "plain" | "wood" | "tiles" | "plaster" | "fabric"}     (name, colour, material optional)
+//   MESH:   {"box": [x, y, z]} | {"sphere": r} | {"obj": "file.obj", "units": "mm"}
+//           | {"parts": [{"box" | "sphere": ..., "at": [x, y, z]}, ...]}  (boxes and spheres placed in the object)
+//   "landmarks": [{"name": "table corner", "world": [x, y, z]}, ...]  (optional: registration points)
+//   "trajectories": {"pointer": "pivot.json", ...}  (optional: what the emulated tracker plays)
 // TRANSFORM is core/transform_json.hpp's; pose_in_world is T_world_object (T_world_camera
 // for the camera). Metres throughout.
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "arkiosk/core/camera.hpp"
@@ -25,9 +30,16 @@
 namespace arkiosk::render {
 
 struct SceneObject {
+  std::string name;
   Mesh mesh;
   Transform T_world_object = Transform::Identity();
   Vec3 colour = Vec3(0.8, 0.8, 0.8);
+  Material material = Material::plain;
+};
+
+struct Landmark {
+  std::string name;
+  Vec3 p_world;
 };
 
 struct Scene {
@@ -38,6 +50,8 @@ struct Scene {
   Transform T_world_camera = Transform::Identity();
   std::optional<std::filesystem::path> video, depth_map;  // resolved against the file's folder
   std::vector<SceneObject> real, virtual_objects;
+  std::vector<Landmark> landmarks;
+  std::vector<std::pair<std::string, std::filesystem::path>> trajectories;  // resolved against the folder
 };
 
 // `source` names the input in messages; relative paths resolve against `base_dir`.

@@ -1,0 +1,148 @@
+#!/usr/bin/env python3
+"""Writes the paper's real worlds as arkiosk scene files (table.json, doorway.json,
+wall.json) from simple boxes and spheres. The world frame has z up and the floor at
+z = 0; metres. Run it again after an edit: the JSON files are its output, kept in git
+so that nothing is generated at build time.
+
+  table    Fig. 4.1 (registration), 5.1 (two chairs behind a real table), 6.2 (drops)
+  doorway  Fig. 5.2 (a sofa through a real doorway, depth-based)
+  wall     Fig. 6.1 (a lamp carried into a real wall)
+"""
+import json
+import math
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def quat_from_matrix(m):
+    """(w, x, y, z) of a rotation matrix given as rows."""
+    t = m[0][0] + m[1][1] + m[2][2]
+    if t > 0:
+        s = math.sqrt(t + 1.0) * 2
+        return [0.25 * s, (m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s]
+    i = max(range(3), key=lambda k: m[k][k])
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = math.sqrt(1.0 + m[i][i] - m[j][j] - m[k][k]) * 2
+    q = [0.0] * 4
+    q[0] = (m[k][j] - m[j][k]) / s
+    q[1 + i] = 0.25 * s
+    q[1 + j] = (m[j][i] + m[i][j]) / s
+    q[1 + k] = (m[k][i] + m[i][k]) / s
+    return q
+
+
+def pose(at, yaw_deg=0.0):
+    """An object standing on the floor at `at`, turned about z."""
+    h = math.radians(yaw_deg) / 2
+    return {"translation_m": list(at), "quaternion_wxyz": [round(math.cos(h), 6), 0, 0, round(math.sin(h), 6)]}
+
+
+def camera_pose(at, tilt_down_deg):
+    """The camera (x right, y down, z forward) looking along world +y, tilted down."""
+    c, s = math.cos(math.radians(tilt_down_deg)), math.sin(math.radians(tilt_down_deg))
+    x, y, z = [1, 0, 0], [0, -s, -c], [0, c, -s]  # camera axes in the world
+    m = [[x[r], y[r], z[r]] for r in range(3)]
+    return {"translation_m": list(at), "quaternion_wxyz": [round(v, 6) for v in quat_from_matrix(m)]}
+
+
+def box(size, at):
+    return {"box": list(size), "at": list(at)}
+
+
+CAMERA = {"fx": 1000, "fy": 1000, "cx": 639.5, "cy": 359.5, "width": 1280, "height": 720}
+
+FLOOR = {"name": "floor", "mesh": {"box": [8, 8, 0.02]}, "pose_in_world": pose([0, 1, -0.01]),
+         "colour": [0.78, 0.74, 0.68], "material": "tiles"}
+
+
+def room_wall(name, y):
+    return {"name": name, "mesh": {"box": [8, 0.1, 3.0]}, "pose_in_world": pose([0, y, 1.5]),
+            "colour": [0.86, 0.84, 0.79], "material": "plaster"}
+
+
+def table():  # 1.6 x 0.9 top at 0.75 m on four legs
+    parts = [box([1.6, 0.9, 0.04], [0, 0, 0.73])]
+    parts += [box([0.06, 0.06, 0.71], [sx * 0.74, sy * 0.39, 0.355]) for sx in (-1, 1) for sy in (-1, 1)]
+    return {"parts": parts}
+
+
+def chair():  # seat at 0.45 m, back to 0.95 m
+    parts = [box([0.45, 0.45, 0.04], [0, 0, 0.45]), box([0.45, 0.04, 0.5], [0, 0.205, 0.72])]
+    parts += [box([0.04, 0.04, 0.43], [sx * 0.2, sy * 0.2, 0.215]) for sx in (-1, 1) for sy in (-1, 1)]
+    return {"parts": parts}
+
+
+def sofa():  # 2.0 m wide, seat at 0.45 m
+    return {"parts": [box([2.0, 0.9, 0.45], [0, 0, 0.225]), box([2.0, 0.2, 0.5], [0, 0.35, 0.7]),
+                      box([0.2, 0.9, 0.2], [-0.9, 0, 0.55]), box([0.2, 0.9, 0.2], [0.9, 0, 0.55])]}
+
+
+def lamp():  # a floor lamp 1.6 m tall
+    return {"parts": [box([0.3, 0.3, 0.03], [0, 0, 0.015]), box([0.03, 0.03, 1.4], [0, 0, 0.73]),
+                      {"sphere": 0.18, "at": [0, 0, 1.5]}]}
+
+
+def doorway_wall(y, width=1.0, height=2.1):  # 6 m of wall with a doorway in the middle
+    side = (6.0 - width) / 2
+    return {"parts": [box([side, 0.15, 3.0], [-(width + side) / 2, 0, 1.5]),
+                      box([side, 0.15, 3.0], [(width + side) / 2, 0, 1.5]),
+                      box([width, 0.15, 3.0 - height], [0, 0, height + (3.0 - height) / 2])]}
+
+
+def scene(name, figure, camera_at, tilt, real, virtual, landmarks, trajectories):
+    return {"arkiosk_scene": 1,
+            "about": f"{name}: the paper's {figure}; written by hil/scenes/make_scenes.py",
+            "camera": dict(CAMERA, pose_in_world=camera_pose(camera_at, tilt)),
+            "clip": {"near_m": 0.1, "far_m": 20},
+            "real": real, "virtual": virtual,
+            "landmarks": landmarks, "trajectories": trajectories}
+
+
+def write(name, doc):
+    with open(os.path.join(HERE, name + ".json"), "w") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+
+
+table_at = [0, 0.6, 0]
+corners = [[table_at[0] + sx * 0.8, table_at[1] + sy * 0.45, 0.75] for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+write("table", scene(
+    "table", "Fig. 4.1, 5.1 and 6.2", [0.3, -2.6, 1.55], 18,
+    real=[FLOOR, room_wall("back wall", 3.0),
+          {"name": "table", "mesh": table(), "pose_in_world": pose(table_at), "colour": [0.55, 0.36, 0.2],
+           "material": "wood"}],
+    virtual=[{"name": "chair 1", "mesh": chair(), "pose_in_world": pose([-0.45, 1.35, 0], 180),
+              "colour": [0.25, 0.4, 0.7], "material": "fabric"},
+             {"name": "chair 2", "mesh": chair(), "pose_in_world": pose([0.5, 1.3, 0], 170),
+              "colour": [0.25, 0.4, 0.7], "material": "fabric"},
+             {"name": "block", "mesh": {"box": [0.12, 0.12, 0.12]}, "pose_in_world": pose([-0.4, 0.5, 1.3], 20),
+              "colour": [0.9, 0.2, 0.15]},
+             {"name": "ball", "mesh": {"sphere": 0.07}, "pose_in_world": pose([0.05, 0.65, 1.45]),
+              "colour": [0.95, 0.8, 0.1]},
+             {"name": "bottle", "mesh": {"box": [0.07, 0.07, 0.22]}, "pose_in_world": pose([0.45, 0.55, 1.2], 40),
+              "colour": [0.2, 0.7, 0.3]}],
+    landmarks=[{"name": f"table top corner {i + 1}", "world": c} for i, c in enumerate(corners)],
+    trajectories={"pointer": "../trajectories/pivot-calibration.json"}))
+
+write("doorway", scene(
+    "doorway", "Fig. 5.2", [0.4, -2.8, 1.5], 10,
+    real=[FLOOR, {"name": "wall with a doorway", "mesh": doorway_wall(0), "pose_in_world": pose([0, 1.2, 0]),
+                  "colour": [0.86, 0.84, 0.79], "material": "plaster"},
+          room_wall("far wall", 4.5)],
+    virtual=[{"name": "sofa", "mesh": sofa(), "pose_in_world": pose([0.1, 1.25, 0], 90),
+              "colour": [0.6, 0.25, 0.3], "material": "fabric"}],
+    landmarks=[{"name": "doorway bottom left", "world": [-0.5, 1.125, 0]},
+               {"name": "doorway bottom right", "world": [0.5, 1.125, 0]},
+               {"name": "doorway top left", "world": [-0.5, 1.125, 2.1]},
+               {"name": "doorway top right", "world": [0.5, 1.125, 2.1]}],
+    trajectories={"object": "../trajectories/carry-object.json"}))
+
+write("wall", scene(
+    "wall", "Fig. 6.1", [0.0, -2.2, 1.4], 12,
+    real=[FLOOR, room_wall("wall", 1.6)],
+    virtual=[{"name": "lamp", "mesh": lamp(), "pose_in_world": pose([0.3, 1.0, 0]), "colour": [0.85, 0.75, 0.5]}],
+    landmarks=[{"name": "wall mark left", "world": [-1.0, 1.55, 1.0]},
+               {"name": "wall mark right", "world": [1.0, 1.55, 1.0]},
+               {"name": "wall mark top", "world": [0.0, 1.55, 2.0]}],
+    trajectories={"object": "../trajectories/carry-object.json"}))

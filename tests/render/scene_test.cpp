@@ -1,0 +1,59 @@
+// Scene files: the paper's three scenes (hil/scenes) load, with their named objects,
+// materials, furniture built from parts, registration landmarks and trajectories; bad
+// entries are refused naming them.
+#include "arkiosk/render/scene.hpp"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+namespace arkiosk::render {
+namespace {
+
+const std::filesystem::path kScenes = ARKIOSK_SCENES_DIR;
+
+TEST(Scene, ThePapersScenesLoad) {
+  for (const char* name : {"table", "doorway", "wall"}) {
+    auto s = load_scene(kScenes / (std::string(name) + ".json"));
+    ASSERT_TRUE(s) << s.error().message;
+    EXPECT_EQ(s->size.width, 1280) << name;
+    EXPECT_GE(s->real.size(), 2u) << name;
+    EXPECT_FALSE(s->virtual_objects.empty()) << name;
+    EXPECT_GE(s->landmarks.size(), 3u) << name;
+    for (const auto& [what, file] : s->trajectories) EXPECT_TRUE(std::filesystem::exists(file)) << name << " " << what;
+    for (const auto& o : s->real) EXPECT_TRUE(o.mesh.closed) << name << " " << o.name;  // parts of closed boxes
+  }
+  auto table = load_scene(kScenes / "table.json");
+  ASSERT_TRUE(table);
+  const SceneObject& t = table->real.back();
+  EXPECT_EQ(t.name, "table");
+  EXPECT_EQ(t.material, Material::wood);
+  EXPECT_EQ(t.mesh.triangles(), 5u * 12);  // a top and four legs
+  // The landmarks are the table top's corners: on its top surface, at 0.75 m.
+  const Eigen::AlignedBox3f b = bounds(t.mesh);
+  for (const Landmark& l : table->landmarks) {
+    const Vec3 p_object = t.T_world_object.inverse() * l.p_world;
+    EXPECT_NEAR(p_object.z(), b.max().z(), 1e-6) << l.name;
+    EXPECT_NEAR(std::abs(p_object.x()), b.max().x(), 1e-6) << l.name;
+    EXPECT_NEAR(std::abs(p_object.y()), 0.45, 1e-6) << l.name;
+  }
+  EXPECT_EQ(table->virtual_objects.size(), 5u);  // two chairs and three objects to drop
+}
+
+TEST(Scene, BadEntriesAreNamed) {
+  const std::string head = R"({"arkiosk_scene": 1, "camera": {"fx": 100, "fy": 100, "cx": 32, "cy": 24, "width": 64, "height": 48}, )";
+  auto expect = [&](const std::string& body, const std::string& part) {
+    auto s = parse_scene(head + body + "}", "test.json", ".");
+    ASSERT_FALSE(s) << body;
+    EXPECT_NE(s.error().message.find(part), std::string::npos) << s.error().message;
+  };
+  const std::string pose = R"("pose_in_world": {"translation_m": [0, 0, 1], "quaternion_wxyz": [1, 0, 0, 0]})";
+  expect(R"("real": [{"mesh": {"box": [1, 1, 1]}, "material": "velvet", )" + pose + "}]", "real[0].material: material 'velvet'");
+  expect(R"("real": [{"mesh": {"parts": []}, )" + pose + "}]", "real[0].mesh.parts: expected a list");
+  expect(R"("real": [{"mesh": {"parts": [{"obj": "x.obj"}]}, )" + pose + "}]", "a part is a box or a sphere");
+  expect(R"("landmarks": [{"world": [0, 0, 0]}])", "landmarks[0]: needs a 'name'");
+  expect(R"("trajectories": {"pointer": 3})", "trajectories.pointer must be a file name");
+}
+
+}  // namespace
+}  // namespace arkiosk::render
