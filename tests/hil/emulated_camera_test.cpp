@@ -42,13 +42,18 @@ struct World {
                         render::Material::plain});
     return s;
   }
-  // The nearest box along pixel (u, v)'s ray, seen from T_world_camera: its Z and number.
-  std::pair<double, int> cast(double u, double v, const Transform& T_world_camera) const {
+  // The boxes as seen from T_world_camera.
+  std::vector<Box> seen_from(const Transform& T_world_camera) const {
+    std::vector<Box> out;
+    for (const Box& b : boxes) out.push_back({b.size, T_world_camera.inverse() * b.T_camera_box});
+    return out;
+  }
+  // The nearest of `seen` along pixel (u, v)'s ray: its Z and number.
+  static std::pair<double, int> cast(const std::vector<Box>& seen, const Intrinsics& k, double u, double v) {
     double best = 0;
     int id = 0;
-    for (std::size_t i = 0; i < boxes.size(); ++i) {
-      const Box in_camera{boxes[i].size, T_world_camera.inverse() * boxes[i].T_camera_box};
-      if (const auto z = hit(in_camera, intrinsics(), u, v); z && (id == 0 || *z < best)) {
+    for (std::size_t i = 0; i < seen.size(); ++i) {
+      if (const auto z = hit(seen[i], k, u, v); z && (id == 0 || *z < best)) {
         best = *z;
         id = static_cast<int>(i) + 1;
       }
@@ -71,16 +76,23 @@ void expect_truth(EmulatedCamera& camera, const World& world, const Transform& T
   auto frame = camera.next(1'000'000'000);
   ASSERT_TRUE(frame) << frame.error().message;
   const GroundTruth& t = camera.truth();
+  // The ray cast of every pixel once (it is the slow part under the sanitizers).
+  const std::vector<Box> seen = world.seen_from(T_world_camera);
+  const Intrinsics k = intrinsics();
+  std::vector<std::pair<double, int>> cast(static_cast<std::size_t>(kSize.width * kSize.height));
+  for (int v = 0; v < kSize.height; ++v)
+    for (int u = 0; u < kSize.width; ++u) cast[static_cast<std::size_t>(v * kSize.width + u)] = World::cast(seen, k, u, v);
   double worst = 0;
   std::size_t compared = 0, same_object = 0, lit = 0;
   for (int v = 1; v + 1 < kSize.height; ++v)
     for (int u = 1; u + 1 < kSize.width; ++u) {
-      const auto [z, id] = world.cast(u, v, T_world_camera);
+      const auto i = static_cast<std::size_t>(v * kSize.width + u);
+      const auto [z, id] = cast[i];
       bool edge = false;  // where the nearest object changes, the raster and the cast may differ
       for (int dv = -1; dv <= 1 && !edge; ++dv)
-        for (int du = -1; du <= 1 && !edge; ++du) edge = world.cast(u + du, v + dv, T_world_camera).second != id;
+        for (int du = -1; du <= 1 && !edge; ++du)
+          edge = cast[static_cast<std::size_t>((v + dv) * kSize.width + u + du)].second != id;
       if (edge) continue;
-      const auto i = static_cast<std::size_t>(v * kSize.width + u);
       ++compared;
       same_object += t.object[i] == id;
       if (id != 0) worst = std::max(worst, std::abs(t.depth.z_m[i] - z));
