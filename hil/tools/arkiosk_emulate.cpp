@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <sys/wait.h>
 #include <thread>
@@ -39,8 +40,12 @@ int main(int argc, char** argv) {
   app.add_option("--trajectory", trajectory_file,
                  "scripted motion (hil/trajectories/*.json); default: the pivot demo")
       ->check(CLI::ExistingFile);
-  app.add_option("--unplug-at", unplug_at, "unplug the tracker this many seconds in");
-  app.add_option("--replug-at", replug_at, "plug it back in this many seconds in");
+  // Timed from the first report the client reads, not from our start: a client that is
+  // slow to start (a sanitizer build, a loaded machine) must still see the unplug.
+  app.add_option("--unplug-at", unplug_at,
+                 "unplug the tracker this many seconds after the client's first report");
+  app.add_option("--replug-at", replug_at,
+                 "plug it back in this many seconds after the client's first report");
   app.add_option("command", command, "the program to run against the tracker")->required();
   try {
     app.parse(argc, argv);
@@ -85,22 +90,27 @@ int main(int argc, char** argv) {
     ::_exit(127);
   }
 
-  const auto start = std::chrono::steady_clock::now();
+  std::optional<std::chrono::steady_clock::time_point> first_report;
   bool unplugged = false, replugged = false;
   int status = 0;
   while (::waitpid(child, &status, WNOHANG) == 0) {
-    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    const auto now = std::chrono::steady_clock::now();
+    if (!first_report) {
+      if ((*emulator)->counters().delivered == 0) continue;
+      first_report = now;
+    }
+    const double t = std::chrono::duration<double>(now - *first_report).count();
     if (unplug_at >= 0 && !unplugged && t >= unplug_at) {
       (*emulator)->unplug();
       unplugged = true;
-      std::cerr << "arkiosk-emulate: unplugged at " << t << " s\n";
+      std::cerr << "arkiosk-emulate: unplugged " << t << " s after the first report\n";
     }
     if (replug_at >= 0 && unplugged && !replugged && t >= replug_at) {
       (*emulator)->replug();
       replugged = true;
-      std::cerr << "arkiosk-emulate: replugged at " << t << " s\n";
+      std::cerr << "arkiosk-emulate: replugged " << t << " s after the first report\n";
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }

@@ -32,7 +32,7 @@ json_true "$out.stats" "abs(j['rate_hz'] - 1000) < 10" "at the device's 1 kHz"
 rm -f "$out.stats"
 contains "$out" '"type":"stats"' "ends with the statistics"
 
-run 0 "stream survives an unplug and a replug" -- "$emulate" --unplug-at 0.6 --replug-at 1.2 -- "$arkiosk" tracker stream --seconds 2.5
+run 0 "stream survives an unplug and a replug" -- "$emulate" --unplug-at 0.6 --replug-at 1.2 -- "$arkiosk" tracker stream --seconds 4
 contains "$out" '"disconnects": 1' "the unplug is counted"
 contains "$out" '"connects": 2' "and the reconnect"
 contains "$err" "stopped answering" "the unplug is reported"

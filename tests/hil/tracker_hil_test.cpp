@@ -5,6 +5,7 @@
 #include <cmath>
 #include <mutex>
 #include <numbers>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -103,22 +104,45 @@ TEST(TrackerHil, StreamsAt1kHzForFiveSecondsWithNoLossAndExactPoses) {
                                   const std::lock_guard lock(mutex);
                                   received.push_back(r);
                                 });
-  ASSERT_TRUE(wait_for([&] { return stream.stats().reports > 0; }, 2000ms))
+  // Count by the device's clock, not the host's: a stall on the host (a loaded CI
+  // machine, a sanitizer build) delays reports in the queue without losing any, and a
+  // host-time window would miscount them. The window is the five seconds of device time
+  // after the first report; we wait until its last report has arrived.
+  const auto last_device_us = [&]() -> std::optional<std::uint64_t> {
+    const std::lock_guard lock(mutex);
+    if (received.empty()) return std::nullopt;
+    return received.back().device_time_us;
+  };
+  ASSERT_TRUE(wait_for([&] { return last_device_us().has_value(); }, 2000ms))
       << stream.stats().status;
-  const auto first = stream.stats().reports;
+  std::uint64_t window_start_us = 0;
+  {
+    const std::lock_guard lock(mutex);
+    window_start_us = received.front().device_time_us;
+  }
+  const std::uint64_t window_end_us = window_start_us + 5'000'000;
   std::this_thread::sleep_for(5s);
+  ASSERT_TRUE(wait_for([&] { return *last_device_us() >= window_end_us; }, 5000ms))
+      << "the device's 5 s never arrived: " << stream.stats().status;
   const auto stats = stream.stats();
   const auto emulated = emulator->counters();
-  const std::uint64_t in_five_seconds = stats.reports - first;
-  std::printf("5 s at 1 kHz: %llu reports, %llu lost, %llu overflowed in the emulated kernel "
-              "queue, %llu slots missed by the emulated firmware; latency p50 %.3f ms p99 "
-              "%.3f ms\n",
+  std::uint64_t in_five_seconds = 0;
+  {
+    const std::lock_guard lock(mutex);
+    in_five_seconds = std::count_if(received.begin(), received.end(), [&](const auto& r) {
+      return r.device_time_us >= window_start_us && r.device_time_us < window_end_us;
+    });
+  }
+  std::printf("5 s of device time at 1 kHz: %llu reports, %llu lost, %llu overflowed in the "
+              "emulated kernel queue, %llu slots missed by the emulated firmware; latency p50 "
+              "%.3f ms p99 %.3f ms\n",
               (unsigned long long)in_five_seconds, (unsigned long long)stats.lost,
               (unsigned long long)emulated.overflowed, (unsigned long long)emulated.missed_slots,
               stream.history(Receiver::pointer).stats().latency_p50_ms,
               stream.history(Receiver::pointer).stats().latency_p99_ms);
+  // 5000 slots; the emulated firmware may miss a few when its thread is starved.
   EXPECT_GE(in_five_seconds, 4950u);
-  EXPECT_LE(in_five_seconds, 5050u);
+  EXPECT_LE(in_five_seconds, 5000u);
   EXPECT_EQ(stats.lost, 0u);
   EXPECT_EQ(emulated.overflowed, 0u);
   for (auto f : stats.faults) EXPECT_EQ(f, 0u);
