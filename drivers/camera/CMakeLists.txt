@@ -1,4 +1,5 @@
-# The camera driver: the FrameSource interface and its file backend always build; the
+# The camera driver: the FrameSource interface, its file backend and the shared-memory
+# channel (POSIX shm, for the emulated camera in another process) always build; the
 # libcamera backend needs ARKIOSK_WITH_LIBCAMERA.
 set(device_sources "")
 set(device_libs "")
@@ -13,6 +14,10 @@ arkiosk_module(camera KIND driver
     src/camera_format.cpp
     src/file_source.cpp
     src/frame_pool.cpp
+    src/shared_frame_reader.cpp
+    src/shared_frame_writer.cpp
+    src/shared_frames_channel.cpp
+    src/shared_frames_header.cpp
     ${device_sources}
   MODULES core
   PRIVATE_LIBS opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio ${device_libs})

@@ -2,15 +2,22 @@
 # `arkiosk camera list|grab` as a user runs them. This machine has no camera, so list
 # says so and exits 0, and grabbing from libcamera fails clearly. A sequence recorded by
 # `render show` replays as a camera: grab --skip 3 gives back frame 3, pixel for pixel.
-# usage: camera_cli_test.sh ARKIOSK DATA_DIR [libcamera]   (whether the backend is built)
+# A shared camera written by another process (shared_camera_writer, standing in for
+# arkiosk-emulate) grabs as --source shm:NAME and as --source emulated; its writer
+# closing or dying, and the emulated source without an emulator, fail clearly.
+# usage: camera_cli_test.sh ARKIOSK DATA_DIR [libcamera] SHARED_CAMERA_WRITER
+#        (libcamera: whether the backend is built)
 set -u
 arkiosk=$1
 data=$2/render
 with_libcamera=${3:-}
+shm_writer=$4
 source "$(dirname "$0")/../lib/cli_assert.sh"
 lib="$(cd "$(dirname "$0")/../lib" && pwd)"
 work=$(mktemp -d)
-trap 'rm -rf "$out" "$err" "$work"' EXIT
+shm=/arkiosk-cli-test-$$
+writer_pid=
+trap 'rm -rf "$out" "$err" "$work"; [ -n "$writer_pid" ] && kill -9 "$writer_pid" 2>/dev/null; rm -f "/dev/shm$shm"' EXIT
 
 run 0 "camera --help" -- "$arkiosk" camera --help
 contains "$out" "grab" "lists grab"
@@ -44,5 +51,50 @@ run 1 "grab from a missing file" -- "$arkiosk" camera grab --source "file:$work/
 contains "$err" "none.mkv: no such file" "names the file"
 run 1 "an unknown source is refused" -- "$arkiosk" camera grab --source webcam --out "$work/x.png"
 contains "$err" "give libcamera, libcamera:ID, file" "naming the choices"
+contains "$err" "shm:NAME or emulated" "shm and emulated among them"
+
+# A shared camera in another process. The writer says "ready" once the channel exists.
+start_writer() {
+  "$shm_writer" "$shm" "$1" 32x24 100 >"$work/writer.out" 2>&1 &
+  writer_pid=$!
+  for _ in $(seq 100); do grep -q ready "$work/writer.out" && return; sleep 0.05; done
+  echo "FAIL: the shared camera writer did not start"; cat "$work/writer.out"; failures=$((failures + 1))
+}
+start_writer rgb24
+run 0 "grab from a shared camera" -- "$arkiosk" camera grab --source "shm:$shm" --skip 2 --out "$work/shm.png"
+json_true "$out" "j['format'] == 'RGB24' and j['width'] == 32 and j['height'] == 24 and j['sequence'] >= 2 and j['source'].startswith('shm $shm')" \
+  "reports an RGB24 32x24 frame from the shared camera"
+python3 - "$work/shm.png" "$lib" <<'PY' && echo "ok: the grabbed frame is the writer's picture, pixel for pixel" || { echo "FAIL: shared camera pixels"; failures=$((failures + 1)); }
+import sys
+sys.path.insert(0, sys.argv[2])
+from png_rows import rows
+got = rows(sys.argv[1])
+want = [[((8 * x) % 256, (8 * y) % 256, 200) for x in range(32)] for y in range(24)]
+assert [list(r) for r in got] == want, "differs from the written picture"
+PY
+run 0 "grab the emulated camera the emulator names" -- env ARKIOSK_EMULATED_CAMERA="$shm" "$arkiosk" camera grab --source emulated --out "$work/emulated.png"
+json_true "$out" "j['width'] == 32 and j['format'] == 'RGB24'" "reads the same shared camera"
+kill -TERM "$writer_pid"; wait "$writer_pid"; writer_pid=
+run 1 "grab after the writer closed" -- "$arkiosk" camera grab --source "shm:$shm" --out "$work/x.png"
+contains "$err" "no shared camera '$shm': is arkiosk-emulate --camera running?" "says there is none, and what would make one"
+
+start_writer nv12
+run 0 "grab NV12 from a shared camera" -- "$arkiosk" camera grab --source "shm:$shm" --out "$work/nv12.png"
+json_true "$out" "j['format'] == 'NV12' and j['width'] == 32" "reports an NV12 frame"
+kill -KILL "$writer_pid"; wait "$writer_pid" 2>/dev/null; writer_pid=
+run 1 "grab after the writer died" -- "$arkiosk" camera grab --source "shm:$shm" --out "$work/x.png"
+contains "$err" "is gone; start arkiosk-emulate --camera again" "says the writer is gone"
+rm -f "/dev/shm$shm"
+
+run 1 "the emulated camera outside the emulator" -- env -u ARKIOSK_EMULATED_CAMERA "$arkiosk" camera grab --source emulated --out "$work/x.png"
+contains "$err" "ARKIOSK_EMULATED_CAMERA is not set; run arkiosk under \`arkiosk-emulate --camera SCENE\`" "says to run under the emulator"
+run 1 "a shared camera name without its slash" -- "$arkiosk" camera grab --source shm:cam --out "$work/x.png"
+contains "$err" "shared camera name 'cam': give '/' then" "says what a name looks like"
+printf '[camera]\nsource = "shm"\n' >"$work/shm.toml"
+run 1 "camera.source shm without camera.shm" -- "$arkiosk" --config "$work/shm.toml" camera grab --out "$work/x.png"
+contains "$err" "camera.shm is empty" "names the key to set"
+printf '[camera]\nsource = "shm"\nshm = "%s"\n' "$shm" >"$work/shm.toml"
+run 1 "camera.shm naming no camera" -- "$arkiosk" --config "$work/shm.toml" camera grab --out "$work/x.png"
+contains "$err" "no shared camera '$shm'" "opens the configured name"
 
 finish

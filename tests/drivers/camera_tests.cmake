@@ -6,3 +6,8 @@ arkiosk_unit_test(drivers_camera_file_test SOURCES drivers/camera_file_test.cpp
 if(EXISTS "${CMAKE_CURRENT_LIST_DIR}/camera_libcamera_tests.cmake")
   include(drivers/camera_libcamera_tests.cmake)
 endif()
+# The shared-memory camera: writer and reader in one process, across a fork, flat out.
+arkiosk_unit_test(drivers_camera_shared_test SOURCES drivers/camera_shared_test.cpp LIBS arkiosk::camera)
+# A writer for the CLI test (tests/app/camera_cli_test.sh): a known picture in a shared camera.
+add_executable(shared_camera_writer drivers/shared_camera_writer.cpp)
+target_link_libraries(shared_camera_writer PRIVATE arkiosk::camera arkiosk_project_options)

@@ -11,6 +11,7 @@
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/camera/frame_source.hpp"
 #include "arkiosk/camera/libcamera_source.hpp"
+#include "arkiosk/camera/shared_frames.hpp"
 #include "arkiosk/core/log.hpp"
 
 namespace arkiosk::app {
@@ -40,27 +41,9 @@ int camera_list() {
 }
 
 struct GrabRequest {
-  std::string source, out;  // source: "libcamera[:ID]" or "file:PATH"; empty: camera.* settings
+  std::string source, out;  // source: "libcamera[:ID]", "file:PATH", "shm:NAME" or "emulated"; empty: camera.* settings
   int skip = 0;
 };
-
-// A source named on the command line, or the configured one.
-Result<std::unique_ptr<camera::FrameSource>> open_source(const std::string& name, const Settings& s) {
-  const std::string chosen = name.empty() ? s.camera_source : name;
-  if (chosen.rfind("file:", 0) == 0) return camera::open_file({chosen.substr(5), s.camera_loop, s.camera_fps});
-  if (chosen == "file") return camera::open_file({s.camera_file, s.camera_loop, s.camera_fps});
-  if (chosen == "libcamera" || chosen.rfind("libcamera:", 0) == 0) {
-    quiet_libcamera();
-    camera::LibcameraOptions o;
-    o.camera = chosen == "libcamera" ? s.camera_id : chosen.substr(10);
-    o.size = {s.camera_width, s.camera_height};
-    o.format = s.camera_format;
-    o.fps = s.camera_fps;
-    return camera::open_libcamera(o);
-  }
-  return fail(Errc::invalid_argument,
-              "camera source '" + chosen + "': give libcamera, libcamera:ID, file (camera.file) or file:PATH");
-}
 
 // The frame as 8-bit BGR for a PNG, whatever its layout.
 cv::Mat to_bgr(const VideoFrame& f) {
@@ -85,7 +68,7 @@ cv::Mat to_bgr(const VideoFrame& f) {
 }
 
 int camera_grab(const GrabRequest& r, const Settings& s) {
-  auto source = open_source(r.source, s);
+  auto source = open_camera_source(r.source, s);
   if (!source) return failed(source.error());
   Result<camera::CapturedFrame> frame = fail(Errc::timeout, "");
   for (int i = 0; i <= r.skip; ++i) {
@@ -110,14 +93,53 @@ int camera_grab(const GrabRequest& r, const Settings& s) {
 
 }  // namespace
 
+Result<std::unique_ptr<camera::FrameSource>> open_camera_source(const std::string& name, const Settings& s) {
+  const std::string chosen = name.empty() ? s.camera_source : name;
+  if (chosen.rfind("file:", 0) == 0) return camera::open_file({chosen.substr(5), s.camera_loop, s.camera_fps});
+  if (chosen == "file") return camera::open_file({s.camera_file, s.camera_loop, s.camera_fps});
+  if (chosen.rfind("shm:", 0) == 0) return camera::open_shared({chosen.substr(4)});
+  if (chosen == "shm") {
+    if (s.camera_shm.empty()) {
+      return fail(Errc::invalid_argument, "camera source 'shm': camera.shm is empty; give the shared camera's name, "
+                                          "such as /arkiosk-cam-1234, or --source shm:NAME");
+    }
+    return camera::open_shared({s.camera_shm});
+  }
+  if (chosen == "emulated") {
+    // The emulator names its shared camera to the child it starts; arkiosk links no hil code.
+    const char* emulated = std::getenv(camera::kEmulatedCameraEnv);
+    if (emulated == nullptr || *emulated == '\0') {
+      return fail(Errc::not_found, std::string("camera source 'emulated': ") + camera::kEmulatedCameraEnv +
+                                       " is not set; run arkiosk under `arkiosk-emulate --camera SCENE`, "
+                                       "or give --source shm:NAME");
+    }
+    return camera::open_shared({emulated});
+  }
+  if (chosen == "libcamera" || chosen.rfind("libcamera:", 0) == 0) {
+    quiet_libcamera();
+    camera::LibcameraOptions o;
+    o.camera = chosen == "libcamera" ? s.camera_id : chosen.substr(10);
+    o.size = {s.camera_width, s.camera_height};
+    o.format = s.camera_format;
+    o.fps = s.camera_fps;
+    return camera::open_libcamera(o);
+  }
+  return fail(Errc::invalid_argument,
+              "camera source '" + chosen +
+                  "': give libcamera, libcamera:ID, file (camera.file), file:PATH, shm (camera.shm), shm:NAME "
+                  "or emulated");
+}
+
+
 void add_camera_commands(CLI::App& camera, const std::function<void(CLI::App*, Action)>& set_action) {
   set_action(camera.add_subcommand("list", "list the cameras libcamera finds (JSON)"),
              [](const Settings&) { return camera_list(); });
   auto grab = std::make_shared<GrabRequest>();
   auto* g = camera.add_subcommand("grab", "write one frame of a camera source as a PNG");
   g->add_option("--source", grab->source,
-                "libcamera, libcamera:ID, file:PATH (a video, an image, a %d pattern or a folder); "
-                "default: camera.source");
+                "libcamera, libcamera:ID, file:PATH (a video, an image, a %d pattern or a folder), "
+                "shm:NAME (a shared-memory camera such as /arkiosk-cam-1234), or emulated (the shared camera "
+                "that arkiosk-emulate --camera names in ARKIOSK_EMULATED_CAMERA); default: camera.source");
   g->add_option("--skip", grab->skip, "frames to drop first (let exposure settle)")->check(CLI::Range(0, 1000));
   g->add_option("--out", grab->out, "the PNG to write")->required();
   set_action(g, [grab](const Settings& s) { return camera_grab(*grab, s); });

@@ -20,8 +20,9 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
                      "camera image height in pixels");
   schema.add_real("camera.hfov_deg", &s.camera_hfov_deg, 1.0, 170.0,
                   "nominal horizontal field of view before calibration, degrees");
-  schema.add_string("camera.source", &s.camera_source, {"libcamera", "file", "emulated"},
-                    "where frames come from: the libcamera camera, a file replayed as a camera, or the emulated world");
+  schema.add_string("camera.source", &s.camera_source, {"libcamera", "file", "shm", "emulated"},
+                    "where frames come from: the libcamera camera, a file replayed as a camera, a shared-memory "
+                    "camera (camera.shm), or the emulated world (the shared camera arkiosk-emulate names)");
   schema.add_string("camera.id", &s.camera_id, {}, "libcamera: the camera's id, or its index in 'arkiosk camera list'");
   schema.add_string("camera.format", &s.camera_format, {"NV12", "YUV420", "BGR888"},
                     "libcamera: the viewfinder's pixel format (BGR888 is R,G,B in memory; the renderer samples YUV itself)");
@@ -29,6 +30,8 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
   schema.add_string("camera.file", &s.camera_file, {},
                     "file: a video, an image, a printf pattern with %d, or a folder of images");
   schema.add_bool("camera.loop", &s.camera_loop, "file: start again at the end");
+  schema.add_string("camera.shm", &s.camera_shm, {},
+                    "shm: the shared-memory camera's name, such as /arkiosk-cam-1234");
   schema.add_real("render.near_m", &s.render_near_m, 0.001, 100.0, "near clip plane, metres");
   schema.add_real("render.far_m", &s.render_far_m, 0.01, 10000.0, "far clip plane, metres");
   schema.add_integer("render.depth_bits", &s.render_depth_bits, 16, 32,

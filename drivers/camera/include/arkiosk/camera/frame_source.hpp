@@ -1,7 +1,8 @@
 #pragma once
 // Where camera frames come from, behind one interface: libcamera on the box, a file (an
-// image sequence or a video) for replays, and in hil/ an emulated camera that renders a
-// known world. A frame is timestamped once, on CLOCK_MONOTONIC, when it is captured.
+// image sequence or a video) for replays, a shared-memory channel written by another
+// process (shared_frames.hpp), and in hil/ an emulated camera that renders a known world.
+// A frame is timestamped once, on CLOCK_MONOTONIC, when it is captured.
 //
 // Frames point into the source's own buffers; no pixel is copied on the way to the
 // renderer. A CapturedFrame keeps its buffer alive: when the last copy of it is dropped,
@@ -27,6 +28,8 @@ struct CapturedFrame {
 struct SourceStatus {
   std::uint64_t frames = 0;    // delivered
   std::uint64_t restarts = 0;  // after a stall (no frame within the timeout)
+  std::uint64_t skipped = 0;   // frames the source had but never delivered (shm: not the newest)
+  std::uint64_t retried = 0;   // copies thrown away because the frame changed under them (shm)
   std::string state;           // "running", "stalled, restarted", "ended", ...
 };
 

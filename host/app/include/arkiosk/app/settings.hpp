@@ -15,12 +15,13 @@ struct Settings {
   int camera_width = 640;
   int camera_height = 480;
   double camera_hfov_deg = 60.0;
-  std::string camera_source = "libcamera";  // libcamera, file (camera.file), or emulated (hil)
+  std::string camera_source = "libcamera";  // libcamera, file (camera.file), shm (camera.shm), or emulated (hil)
   std::string camera_id = "0";              // libcamera: the camera's id, or its index
   std::string camera_format = "NV12";       // libcamera: NV12, YUV420 or BGR888
   double camera_fps = 30.0;
   std::string camera_file;                  // file: a video, an image, a %d pattern or a folder
   bool camera_loop = true;                  // file: play it again at the end
+  std::string camera_shm;                   // shm: the shared camera's name, "/arkiosk-cam-1234"
 
   double render_near_m = 0.05;
   double render_far_m = 20.0;
