@@ -27,4 +27,4 @@ target_link_libraries(render_bench PRIVATE arkiosk::render benchmark::benchmark 
 # share of bad pixels against the ground truth.
 add_executable(world_bench world_bench.cpp bench_main.cpp)
 target_link_libraries(world_bench PRIVATE arkiosk::world benchmark::benchmark opencv_core opencv_calib3d
-                      opencv_imgcodecs arkiosk_project_options)
+                      opencv_imgcodecs opencv_imgproc arkiosk_project_options)

@@ -43,6 +43,19 @@ arkiosk_unit_test(hil_emulated_camera_test SOURCES hil/emulated_camera_test.cpp
 # Stereo depth on a synthetic pair and on Middlebury's Aloe pair (opencv-doc).
 arkiosk_unit_test(world_stereo_depth_test SOURCES world/stereo_depth_test.cpp
   LIBS arkiosk::world opencv_core opencv_imgcodecs TIMEOUT 300)
+# Rectification of an unrectified pair: a textured plane seen through two distorted,
+# turned cameras, with its analytic depth; and bad rigs named.
+arkiosk_unit_test(world_stereo_rig_test SOURCES world/stereo_rig_test.cpp
+  LIBS arkiosk::world opencv_core opencv_imgproc opencv_calib3d TIMEOUT 300)
+# Depth-map files and the depth sources behind world::DepthSource.
+arkiosk_unit_test(world_depth_map_io_test SOURCES world/depth_map_io_test.cpp LIBS arkiosk::world)
+arkiosk_unit_test(world_depth_source_test SOURCES world/depth_source_test.cpp LIBS arkiosk::world)
+# Rectified stereo depth of the table scene, rendered by the emulated camera from two
+# unrectified cameras, against its ground truth (llvmpipe).
+arkiosk_unit_test(hil_stereo_rig_test SOURCES hil/stereo_rig_test.cpp
+  LIBS arkiosk::hil_camera arkiosk::world TIMEOUT 300
+  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+target_compile_definitions(hil_stereo_rig_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 
 # The compositor on llvmpipe against ray-cast ground truth.
 arkiosk_unit_test(render_compositor_test SOURCES render/compositor_test.cpp LIBS arkiosk::render
@@ -54,7 +67,9 @@ arkiosk_unit_test(render_video_frame_test SOURCES render/video_frame_test.cpp
 arkiosk_unit_test(render_mesh_test SOURCES render/mesh_test.cpp LIBS arkiosk::render)
 arkiosk_unit_test(render_scene_test SOURCES render/scene_test.cpp LIBS arkiosk::render)
 target_compile_definitions(render_scene_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
-arkiosk_unit_test(render_depth_map_test SOURCES render/depth_map_test.cpp LIBS arkiosk::render)
+# The registered models' depth (world::DepthSource) against a ray cast (llvmpipe).
+arkiosk_unit_test(render_model_depth_source_test SOURCES render/model_depth_source_test.cpp
+  LIBS arkiosk::render ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
 # Every shader through Khronos' reference compiler, independent of the GL driver.
 find_program(ARKIOSK_GLSLANG glslangValidator)
@@ -94,7 +109,8 @@ set_tests_properties(app_render_cli PROPERTIES TIMEOUT 300 RESOURCE_LOCK xvfb
 
 add_test(NAME app_camera_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/camera_cli_test.sh" $<TARGET_FILE:arkiosk>
-          "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "$<IF:$<BOOL:${ARKIOSK_WITH_LIBCAMERA}>,libcamera,>")
+          "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "$<IF:$<BOOL:${ARKIOSK_WITH_LIBCAMERA}>,libcamera,>"
+          $<TARGET_FILE:shared_camera_writer>)
 set_tests_properties(app_camera_cli PROPERTIES TIMEOUT 120 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
 # docs/architecture.md must show the module graph CMake really built.
@@ -148,6 +164,10 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME hil_tracker_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/tracker_cli_test.sh"
             $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate> "${PROJECT_SOURCE_DIR}/hil/trajectories")
+  add_test(NAME hil_camera_cli
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/camera_cli_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>)
+  set_tests_properties(hil_camera_cli PROPERTIES TIMEOUT 180
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
   set_tests_properties(hil_tracker_cli PROPERTIES TIMEOUT 120
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
@@ -166,6 +186,8 @@ if(ARKIOSK_WITH_UMOCKDEV)
   arkiosk_unit_test(hil_trajectory_test SOURCES hil/trajectory_test.cpp LIBS arkiosk::hil)
   target_compile_definitions(hil_trajectory_test PRIVATE
     ARKIOSK_TRAJECTORY_DIR="${PROJECT_SOURCE_DIR}/hil/trajectories")
+  arkiosk_unit_test(hil_rig_test SOURCES hil/rig_test.cpp LIBS arkiosk::hil arkiosk::hil_camera)
+  target_compile_definitions(hil_rig_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 endif()
 
 # Calibration, against the real data in tests/data (copied from ../shared/data).

@@ -90,10 +90,73 @@ def doorway_wall(y, width=1.0, height=2.1):  # 6 m of wall with a doorway in the
                       box([width, 0.15, 3.0 - height], [0, 0, height + (3.0 - height) / 2])]}
 
 
+# --- the tracker rig: where the transmitter is bolted in the room, and where the camera
+# sits on its receiver. The emulated camera moves with the camera receiver of the
+# scene's trajectory; the transmitter is placed so that at t = 0 the camera is at the
+# scene's camera pose.
+
+def quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return [w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2]
+
+
+def quat_rotate(q, v):
+    w, x, y, z = quat_mul(quat_mul(q, [0.0] + list(v)), [q[0], -q[1], -q[2], -q[3]])
+    return [x, y, z]
+
+
+def normalised(q):
+    n = math.sqrt(sum(c * c for c in q))
+    return [c / n for c in q]
+
+
+def compose(a, b):
+    """(q, t) of a * b for poses given as (quaternion wxyz, translation)."""
+    qa, ta = a
+    qb, tb = b
+    return quat_mul(qa, qb), [p + r for p, r in zip(quat_rotate(qa, tb), ta)]
+
+
+def inverse(a):
+    q, t = a
+    qi = [q[0], -q[1], -q[2], -q[3]]
+    return qi, [-c for c in quat_rotate(qi, t)]
+
+
+def as_json(a):
+    q, t = a
+    return {"translation_m": [round(c, 6) for c in t], "quaternion_wxyz": [round(c, 6) for c in q]}
+
+
+# A camera 3 cm to the side of and 4 cm below its receiver, tilted 2 degrees: not the
+# identity, so that a wrong hand-eye transform shows.
+CAMERA_IN_RECEIVER = (normalised([math.cos(math.radians(1)), math.sin(math.radians(1)), 0, 0]),
+                      [0.03, 0.04, 0.01])
+
+
+def camera_receiver_at_start(trajectory_file):
+    with open(os.path.join(HERE, trajectory_file)) as f:
+        camera = json.load(f)["camera"]
+    key = camera["keys"][0] if camera["type"] == "keyframes" else camera
+    return normalised(key["quaternion"]), key["position"]
+
+
+def rig(camera_in_world, trajectory_file):
+    world_camera = (camera_in_world["quaternion_wxyz"], camera_in_world["translation_m"])
+    tracker_receiver = camera_receiver_at_start(trajectory_file)
+    world_tracker = compose(compose(world_camera, inverse(CAMERA_IN_RECEIVER)), inverse(tracker_receiver))
+    return {"tracker_in_world": as_json(world_tracker), "camera_in_receiver": as_json(CAMERA_IN_RECEIVER),
+            "trajectory": trajectory_file}
+
+
 def scene(name, figure, camera_at, tilt, real, virtual, landmarks, trajectories):
+    camera_in_world = camera_pose(camera_at, tilt)
     return {"arkiosk_scene": 1,
             "about": f"{name}: the paper's {figure}; written by hil/scenes/make_scenes.py",
-            "camera": dict(CAMERA, pose_in_world=camera_pose(camera_at, tilt)),
+            "camera": dict(CAMERA, pose_in_world=camera_in_world),
+            "rig": rig(camera_in_world, next(iter(trajectories.values()))),
             "clip": {"near_m": 0.1, "far_m": 20},
             "real": real, "virtual": virtual,
             "landmarks": landmarks, "trajectories": trajectories}

@@ -7,6 +7,7 @@
 // (LD_PRELOAD, UMOCKDEV_DIR), so its real hidapi finds the emulated device.
 #include <chrono>
 #include <cstdlib>
+#include <functional>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -17,9 +18,12 @@
 
 #include <CLI/CLI.hpp>
 
+#include "arkiosk/camera/shared_frames.hpp"
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/hil/trajectory.hpp"
+#include "arkiosk/hil_camera/camera_server.hpp"
+#include "arkiosk/render/scene.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Serve an emulated arkiosk tracker (USB HID through umockdev) to COMMAND",
@@ -27,7 +31,8 @@ int main(int argc, char** argv) {
   arkiosk::hil::EmulatorOptions options;
   options.in_process = false;
   double unplug_at = -1, replug_at = -1;
-  std::string trajectory_file;
+  std::string trajectory_file, camera_scene;
+  double camera_rate = 30.0;
   std::vector<std::string> command;
   app.add_option("--serial", options.serial, "the tracker's serial number");
   app.add_option("--rate", options.rate_hz, "initial report rate, Hz")->check(CLI::Range(1, 1000));
@@ -42,6 +47,10 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   // Timed from the first report the client reads, not from our start: a client that is
   // slow to start (a sanitizer build, a loaded machine) must still see the unplug.
+  app.add_option("--camera", camera_scene,
+                 "also serve an emulated camera that renders this scene (a file, or table, doorway, "
+                 "wall); COMMAND opens it as --source emulated");
+  app.add_option("--camera-rate", camera_rate, "the emulated camera's frame rate, Hz")->check(CLI::Range(1.0, 240.0));
   app.add_option("--unplug-at", unplug_at,
                  "unplug the tracker this many seconds after the client's first report");
   app.add_option("--replug-at", replug_at,
@@ -53,19 +62,54 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
 
-  arkiosk::hil::Motion motion = arkiosk::hil::motion_from(arkiosk::hil::pivot_demo);
+  // What the receivers do: the trajectory asked for, else the camera scene's rig
+  // trajectory, else the pivot demo. The camera, if any, rides on the same camera receiver.
+  std::optional<arkiosk::render::Scene> scene;
+  if (!camera_scene.empty()) {
+    auto loaded = arkiosk::render::load_named_scene(camera_scene);
+    if (!loaded) {
+      std::cerr << "arkiosk-emulate: --camera: " << loaded.error().message << "\n";
+      return 2;
+    }
+    scene = std::move(*loaded);
+    if (trajectory_file.empty() && scene->rig) trajectory_file = scene->rig->trajectory.string();
+  }
+  std::function<arkiosk::hil::ReceiverPoses(double)> poses = arkiosk::hil::pivot_demo;
   if (!trajectory_file.empty()) {
     auto trajectory = arkiosk::hil::load_trajectory(trajectory_file);
     if (!trajectory) {
       std::cerr << "arkiosk-emulate: " << trajectory.error().message << "\n";
       return 2;
     }
-    motion = arkiosk::hil::motion_from([t = *trajectory](double s) { return t.at(s); });
+    poses = [t = *trajectory](double s) { return t.at(s); };
   }
-  auto emulator = arkiosk::hil::TrackerEmulator::start(std::move(motion), options);
+  auto emulator = arkiosk::hil::TrackerEmulator::start(arkiosk::hil::motion_from(poses), options);
   if (!emulator) {
     std::cerr << "arkiosk-emulate: " << emulator.error().message << "\n";
     return 1;
+  }
+  std::unique_ptr<arkiosk::hil::CameraServer> camera;
+  if (scene) {
+    arkiosk::hil::CameraPath path;  // none: the camera stays at the scene's pose
+    if (scene->rig) {
+      // The camera's true pose at a host time: its receiver's pose at that device time.
+      const arkiosk::hil::TrackerEmulator* tracker = emulator->get();
+      path = [rig = *scene->rig, poses, tracker](arkiosk::TimeNs t_ns) -> std::optional<arkiosk::Transform> {
+        const double device_s = arkiosk::ns_to_s(t_ns - tracker->clock_origin_ns());
+        return arkiosk::hil::camera_on_rig(rig, poses(device_s).camera);
+      };
+    }
+    auto served = arkiosk::hil::CameraServer::start(*scene, std::move(path),
+                                                   {arkiosk::camera::default_shared_camera_name(), camera_rate});
+    if (!served) {
+      std::cerr << "arkiosk-emulate: " << served.error().message << "\n";
+      return 1;
+    }
+    camera = std::move(*served);
+    ::setenv(arkiosk::camera::kEmulatedCameraEnv, arkiosk::camera::default_shared_camera_name().c_str(), 1);
+    std::cerr << "arkiosk-emulate: camera " << scene->size.width << "x" << scene->size.height << " at "
+              << camera_rate << " Hz on " << arkiosk::camera::default_shared_camera_name()
+              << (scene->rig ? ", riding on the camera receiver" : ", standing still") << "\n";
   }
   const std::string root = (*emulator)->root_dir();
   std::cerr << "arkiosk-emulate: tracker " << options.serial << " at /dev/hidraw0 (testbed "
@@ -112,5 +156,6 @@ int main(int argc, char** argv) {
       std::cerr << "arkiosk-emulate: replugged " << t << " s after the first report\n";
     }
   }
+  if (camera && !camera->error().empty()) std::cerr << "arkiosk-emulate: camera: " << camera->error() << "\n";
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }

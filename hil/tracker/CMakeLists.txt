@@ -5,4 +5,4 @@ arkiosk_module(hil KIND hil
   PRIVATE_LIBS PkgConfig::UMOCKDEV nlohmann_json::nlohmann_json)
 
 add_executable(arkiosk-emulate ../tools/arkiosk_emulate.cpp)
-target_link_libraries(arkiosk-emulate PRIVATE arkiosk::hil CLI11::CLI11 arkiosk_project_options)
+target_link_libraries(arkiosk-emulate PRIVATE arkiosk::hil arkiosk::hil_camera CLI11::CLI11 arkiosk_project_options)

@@ -7,10 +7,9 @@ arkiosk_module(app KIND app
     src/self_check.cpp
     src/settings.cpp
     src/tracker_commands.cpp
-  MODULES core calib render tracker display camera
+  MODULES core calib world render tracker display camera
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
-target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}"
-                           ARKIOSK_SOURCE_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
+target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
 
 add_executable(arkiosk src/main.cpp)
 target_link_libraries(arkiosk PRIVATE arkiosk::app arkiosk_project_options)

@@ -16,16 +16,19 @@ file(CONFIGURE OUTPUT "${_shader_header}" CONTENT "${_text}" @ONLY)
 arkiosk_module(render KIND render
   SOURCES
     src/compositor.cpp
-    src/depth_map_io.cpp
     src/gl_context.cpp
     src/gl_program.cpp
     src/gl_util.cpp
     src/mesh.cpp
+    src/model_depth_source.cpp
     src/scene.cpp
     src/video_frame.cpp
     src/video_textures.cpp
     src/world_view.cpp
-  MODULES core
-  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs)
+  MODULES core world
+  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader)
 target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 set(ARKIOSK_SHADER_DIR "${CMAKE_CURRENT_SOURCE_DIR}/shaders" PARENT_SCOPE)
+# load_named_scene() finds the paper's scenes in the source tree too (a build that is not installed).
+set_source_files_properties(src/scene.cpp PROPERTIES
+  COMPILE_DEFINITIONS ARKIOSK_SOURCE_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")

@@ -7,7 +7,7 @@
 
 #include "fuzz_require.hpp"
 
-#include "arkiosk/render/depth_map_io.hpp"
+#include "arkiosk/world/depth_map_io.hpp"
 #include "arkiosk/render/scene.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -25,7 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                  "a scene error names the input");
   }
   for (const char* name : {"fuzz.akd", "fuzz.png"}) {
-    const auto d = render::decode_depth_map(bytes, name);
+    const auto d = world::decode_depth_map(bytes, name);
     if (d) {
       fuzz_require(d->z_m.size() == static_cast<std::size_t>(d->size.width) * static_cast<std::size_t>(d->size.height),
                    "values match the size");

@@ -119,6 +119,37 @@ TEST_F(EmulatedCameraTest, GroundTruthDepthAndMasksMatchARayCastAt720p) {
   EXPECT_EQ((*camera)->status().frames, 2u);
 }
 
+TEST_F(EmulatedCameraTest, FollowsAPathAtEachFramesCaptureTime) {
+  // The camera walks toward the wall at 1 m/s from now, as a receiver carries it; each
+  // frame must be rendered at the pose of its own timestamp.
+  const World world;
+  auto camera = EmulatedCamera::create(world.scene(), 30.0);
+  ASSERT_TRUE(camera) << camera.error().message;
+  const TimeNs start_ns = monotonic_ns();
+  const auto path = [start_ns](TimeNs t_ns) -> std::optional<Transform> {
+    const double s = ns_to_s(t_ns - start_ns);
+    return make_transform(rotation_from_rotvec(Vec3(0.0, 0.05, 0.0)), Vec3(0.0, 0.0, s));
+  };
+  (*camera)->follow(path);
+  const Intrinsics k = intrinsics();
+  std::vector<double> wall_z;
+  for (int f = 0; f < 3; ++f) {
+    auto frame = (*camera)->next(1'000'000'000);
+    ASSERT_TRUE(frame) << frame.error().message;
+    const GroundTruth& t = (*camera)->truth();
+    const Transform expected = *path(frame->t_ns);
+    EXPECT_TRUE(t.T_world_camera.isApprox(expected, 1e-12)) << "frame " << f;
+    // The wall straight ahead, at the pixel above the box: its depth from the ray cast.
+    const int u = 900, v = 200;
+    const auto [z, id] = World::cast(world.seen_from(expected), k, u, v);
+    ASSERT_EQ(id, 2) << "the pixel should see the wall";
+    EXPECT_NEAR(t.depth.z_m[static_cast<std::size_t>(v * kSize.width + u)], z, 0.001) << "frame " << f;
+    wall_z.push_back(z);
+  }
+  // Frames are ~33 ms apart, so the wall is ~3 cm nearer each time.
+  EXPECT_LT(wall_z[2], wall_z[0] - 0.03);
+}
+
 TEST_F(EmulatedCameraTest, ASceneWithNothingRealIsRefused) {
   render::Scene empty;
   empty.intrinsics = intrinsics();

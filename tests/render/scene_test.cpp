@@ -22,6 +22,9 @@ TEST(Scene, ThePapersScenesLoad) {
     EXPECT_GE(s->landmarks.size(), 3u) << name;
     for (const auto& [what, file] : s->trajectories) EXPECT_TRUE(std::filesystem::exists(file)) << name << " " << what;
     for (const auto& o : s->real) EXPECT_TRUE(o.mesh.closed) << name << " " << o.name;  // parts of closed boxes
+    ASSERT_TRUE(s->rig) << name;
+    EXPECT_TRUE(std::filesystem::exists(s->rig->trajectory)) << name;
+    EXPECT_FALSE(s->rig->T_rcv_camera.isApprox(Transform::Identity(), 1e-3)) << name << ": a hand-eye offset to find";
   }
   auto table = load_scene(kScenes / "table.json");
   ASSERT_TRUE(table);
@@ -53,6 +56,9 @@ TEST(Scene, BadEntriesAreNamed) {
   expect(R"("real": [{"mesh": {"parts": [{"obj": "x.obj"}]}, )" + pose + "}]", "a part is a box or a sphere");
   expect(R"("landmarks": [{"world": [0, 0, 0]}])", "landmarks[0]: needs a 'name'");
   expect(R"("trajectories": {"pointer": 3})", "trajectories.pointer must be a file name");
+  expect(R"("rig": {"camera_in_receiver": {}})", "rig: needs 'tracker_in_world', 'camera_in_receiver' and a 'trajectory'");
+  expect(R"("rig": {"tracker_in_world": {"translation_m": [0, 0]}, "camera_in_receiver": {}, "trajectory": "t.json"})",
+         "rig.tracker_in_world");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@ struct EmulatedCamera::State {
   double rate_hz = 0;
   std::unique_ptr<render::WorldRenderer> world;
   Transform T_world_camera = Transform::Identity();
+  CameraPath path;
   GroundTruth truth;
   std::uint64_t sequence = 0;
   TimeNs start_ns = 0;
@@ -35,7 +36,16 @@ Result<std::unique_ptr<EmulatedCamera>> EmulatedCamera::create(const render::Sce
 
 EmulatedCamera::~EmulatedCamera() = default;
 
-void EmulatedCamera::set_pose(const Transform& T_world_camera) { state_->T_world_camera = T_world_camera; }
+Transform camera_on_rig(const render::TrackerRig& rig, const Transform& T_tracker_rcv_camera) {
+  return rig.T_world_tracker * T_tracker_rcv_camera * rig.T_rcv_camera;
+}
+
+void EmulatedCamera::set_pose(const Transform& T_world_camera) {
+  state_->T_world_camera = T_world_camera;
+  state_->path = nullptr;
+}
+
+void EmulatedCamera::follow(CameraPath path) { state_->path = std::move(path); }
 
 Result<camera::CapturedFrame> EmulatedCamera::next(TimeNs timeout_ns) {
   State& s = *state_;
@@ -48,15 +58,20 @@ Result<camera::CapturedFrame> EmulatedCamera::next(TimeNs timeout_ns) {
     }
     if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
   }
+  // The capture instant: the pose is the one at this time, and so is the timestamp.
+  const TimeNs captured_ns = monotonic_ns();
+  if (s.path) {
+    if (auto pose = s.path(captured_ns)) s.T_world_camera = *pose;
+  }
   auto view = s.world->render(s.T_world_camera);
   if (!view) return tl::unexpected(view.error());
-  s.truth = {std::move(view->depth), std::move(view->object)};
+  s.truth = {std::move(view->depth), std::move(view->object), s.T_world_camera};
   auto rgb = std::make_shared<std::vector<std::uint8_t>>(std::move(view->colour.rgb));
   camera::CapturedFrame out;
   out.image.format = PixelFormat::rgb24;
   out.image.size = s.scene.size;
   out.image.planes[0] = {rgb->data(), 3 * s.scene.size.width};
-  out.t_ns = monotonic_ns();
+  out.t_ns = captured_ns;
   out.sequence = s.sequence++;
   out.buffer = std::move(rgb);
   ++s.status.frames;

@@ -1,7 +1,9 @@
 #include "arkiosk/app/cli.hpp"
 
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -13,6 +15,7 @@
 #include "arkiosk/app/self_check.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/tracker_commands.hpp"
+#include "arkiosk/camera/shared_frames.hpp"
 #include "arkiosk/core/log.hpp"
 
 namespace arkiosk::app {
@@ -60,10 +63,17 @@ std::string millimetres(const nlohmann::json& value) {
   return value.is_number() ? fmt::format("{:.3g} mm", value.get<double>()) : "n/a";
 }
 
-int command_demo(const Settings& settings) {
+struct DemoRequest {
+  std::string scene = "table";  // Fig. 5.1: two virtual chairs behind the real table
+  std::string frames_out;       // a PNG pattern for the composited frames; empty: none
+  int frames = 90;
+};
+
+int command_demo(const Settings& settings, const DemoRequest& demo) {
   auto log = logger("app");
-  log->info("the emulated kiosk's camera and renderer are not built yet; running the core "
-            "self-check and streaming the tracker");
+  log->info("running the core self-check and streaming the tracker; then the {} scene over the emulated "
+            "camera (the real-time loop arrives with issue #7)",
+            demo.scene);
   char scratch_template[] = "/tmp/arkiosk-demo-XXXXXX";
   const char* scratch = ::mkdtemp(scratch_template);
   if (scratch == nullptr) {
@@ -77,7 +87,6 @@ int command_demo(const Settings& settings) {
     log->error("self-check could not run: {}", report.error().message);
     return kFailed;
   }
-  std::cout << report->dump(2) << "\n";
   const auto& checks = report->at("checks");
   log->info("Eq. 1 vs GL projection: max {:.2e} px over {} points, row down: {}",
             checks["projection"]["max_error_px"].get<double>(),
@@ -98,8 +107,29 @@ int command_demo(const Settings& settings) {
               tracker["seconds"].get<double>(), tracker["rate_hz"].get<double>(),
               tracker["lost"].get<std::uint64_t>(), tracker["rejected"].get<std::uint64_t>());
   }
-  const bool ok = report->at("ok").get<bool>();
+  bool ok = report->at("ok").get<bool>();
   (ok ? log->info("self-check passed") : log->error("self-check FAILED"));
+
+  // The camera half: the emulated camera's frames (served by arkiosk-emulate --camera)
+  // with the scene's virtual objects, occluded by its registered real models.
+  if (std::getenv(camera::kEmulatedCameraEnv) == nullptr) {
+    log->info("no emulated camera ({} is not set; scripts/demo runs arkiosk-emulate --camera {}): skipping the "
+              "composite",
+              camera::kEmulatedCameraEnv, demo.scene);
+  } else {
+    auto shown = show_over_camera(demo.scene, "emulated", demo.frames, demo.frames_out, settings);
+    if (!shown) {
+      log->error("composite over the emulated camera failed: {}", shown.error().message);
+      ok = false;
+      (*report)["ok"] = false;
+    } else {
+      (*report)["composite"] = *shown;
+      log->info("{} frames of the {} scene over the emulated camera: render + present median {:.1f} ms{}",
+                (*shown)["frames"].get<std::uint64_t>(), demo.scene, (*shown)["frame_ms_median"].get<double>(),
+                demo.frames_out.empty() ? std::string() : ", written to " + demo.frames_out);
+    }
+  }
+  std::cout << report->dump(2) << "\n";
   return ok ? kOk : kFailed;
 }
 
@@ -130,8 +160,15 @@ int run_cli(int argc, char** argv) {
     cmd->callback([&action, fn] { action = fn; });
   };
 
-  set_action(app.add_subcommand("demo", "run the appliance's main job on its emulated devices"),
-             command_demo);
+  auto demo = std::make_shared<DemoRequest>();
+  auto* demo_cmd = app.add_subcommand("demo", "run the appliance's main job on its emulated devices");
+  demo_cmd->add_option("--scene", demo->scene, "the scene composited over the emulated camera")
+      ->capture_default_str();
+  demo_cmd->add_option("--frames", demo->frames, "how many frames to composite")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  demo_cmd->add_option("--frames-out", demo->frames_out, "write the composited frames as PNGs (a pattern with %d)");
+  set_action(demo_cmd, [demo](const Settings& s) { return command_demo(s, *demo); });
   set_action(app.add_subcommand("run", "run the kiosk on the configured devices"),
              [](const Settings&) { return not_yet("run", "the real-time loop (issue #7)"); });
 

@@ -16,14 +16,16 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "arkiosk/app/camera_commands.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/display/display.hpp"
 #include "arkiosk/render/compositor.hpp"
-#include "arkiosk/render/depth_map_io.hpp"
 #include "arkiosk/render/gl_context.hpp"
+#include "arkiosk/render/model_depth_source.hpp"
 #include "arkiosk/render/scene.hpp"
 #include "arkiosk/render/world_view.hpp"
+#include "arkiosk/world/depth_map_io.hpp"
 
 namespace arkiosk::app {
 namespace {
@@ -37,6 +39,7 @@ struct RenderRequest {
   bool wireframe = false, bounds = false;
   // render show
   std::string display, device, connector, display_mode, frames_pattern, video;
+  std::string camera;  // a camera source for the background (see open_camera_source)
   int frames = 300;
   double spin_deg = 0.0;
 };
@@ -74,25 +77,8 @@ Result<Loaded> load(render::Scene scene, std::unique_ptr<render::HeadlessGl> gl)
 }
 
 // The scene file, on a headless context of its own.
-// A scene file, or the name of one of the paper's scenes (table, doorway, wall): looked
-// for in $ARKIOSK_SCENES, the installed /usr/share/arkiosk/scenes, then the source tree.
-Result<render::Scene> load_named_scene(const std::string& name) {
-  namespace fs = std::filesystem;
-  if (fs::exists(name) || name.find('/') != std::string::npos || fs::path(name).has_extension()) {
-    return render::load_scene(name);
-  }
-  std::vector<fs::path> dirs;
-  if (const char* env = std::getenv("ARKIOSK_SCENES")) dirs.emplace_back(env);
-  dirs.emplace_back("/usr/share/arkiosk/scenes");
-  dirs.emplace_back(ARKIOSK_SOURCE_SCENES);
-  for (const fs::path& dir : dirs)
-    if (fs::exists(dir / (name + ".json"))) return render::load_scene(dir / (name + ".json"));
-  return fail(Errc::not_found, "no scene '" + name + "': not a file, and not a scene name (table, doorway, wall) in " +
-                                   "$ARKIOSK_SCENES, /usr/share/arkiosk/scenes or " + ARKIOSK_SOURCE_SCENES);
-}
-
 Result<Loaded> load(const std::string& path) {
-  auto scene = load_named_scene(path);
+  auto scene = render::load_named_scene(path);
   if (!scene) return tl::unexpected(scene.error());
   auto gl = render::HeadlessGl::create();
   if (!gl) return tl::unexpected(gl.error());
@@ -171,7 +157,7 @@ Result<std::unique_ptr<PreparedFrame>> prepare_frame(Loaded& l, const RenderRequ
   }
   if (f.occlusion == render::Occlusion::depth) {
     if (l.scene.depth_map) {
-      auto d = render::read_depth_map(*l.scene.depth_map);
+      auto d = world::read_depth_map(*l.scene.depth_map);
       if (!d) return tl::unexpected(d.error());
       p->depth = std::move(*d);
     } else {
@@ -219,7 +205,7 @@ int render_depth(const RenderRequest& r) {
   if (loaded->real.empty()) return failed({Errc::invalid_argument, r.scene + ": no real objects to take depth from"});
   auto d = render::artificial_depth_map(*loaded->compositor, loaded->real);
   if (!d) return failed(d.error());
-  if (auto ok = render::write_depth_map(*d, r.out); !ok) return failed(ok.error());
+  if (auto ok = world::write_depth_map(*d, r.out); !ok) return failed(ok.error());
   std::size_t with_data = 0;
   for (float z : d->z_m) with_data += z > 0;
   log()->info("{}x{} depth map of {} real object(s), {} pixels with data: {}", d->size.width, d->size.height,
@@ -242,21 +228,18 @@ void add_frame_options(CLI::App& cmd, RenderRequest& r) {
 std::atomic<bool> stop_requested{false};
 extern "C" void request_stop(int) { stop_requested = true; }
 
-int render_show(const RenderRequest& r, const Settings& s) {
+// Shows the scene for r.frames frames and returns the timing as JSON.
+Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
   const std::string backend = pick(r.display, s.display_backend);
-  if (r.frames == 0 && backend != "window") {
-    log()->error("--frames 0 (until the window closes) needs --display window; give a number of frames");
-    return 2;
-  }
-  auto scene = load_named_scene(r.scene);
-  if (!scene) return failed(scene.error());
+  auto scene = render::load_named_scene(r.scene);
+  if (!scene) return tl::unexpected(scene.error());
   const ImageSize size = scene->size;
   // A window or KMS output makes its own GL context current; files use a headless one.
   std::unique_ptr<render::HeadlessGl> headless;
   Result<std::unique_ptr<display::Display>> out = fail(Errc::invalid_argument, "");
   if (backend == "headless") {
     auto gl = render::HeadlessGl::create();
-    if (!gl) return failed(gl.error());
+    if (!gl) return tl::unexpected(gl.error());
     headless = std::move(*gl);
     out = display::open_headless({size, pick(r.frames_pattern, s.display_frames), pick(r.video, s.display_video),
                                   s.display_fps});
@@ -268,16 +251,29 @@ int render_show(const RenderRequest& r, const Settings& s) {
     out = display::open_kms({pick(r.device, s.display_device), pick(r.connector, s.display_connector),
                              pick(r.display_mode, s.display_mode), 1000});
   } else {
-    return failed({Errc::invalid_argument, "--display must be kms, window or headless, not '" + backend + "'"});
+    return tl::unexpected(Error{Errc::invalid_argument, "--display must be kms, window or headless, not '" + backend + "'"});
   }
-  if (!out) return failed(out.error());
+  if (!out) return tl::unexpected(out.error());
   display::Display& screen = **out;
   auto loaded = load(std::move(*scene), nullptr);
-  if (!loaded) return failed(loaded.error());
+  if (!loaded) return tl::unexpected(loaded.error());
   Loaded& l = *loaded;
   auto prepared = prepare_frame(l, r, s);
-  if (!prepared) return failed(prepared.error());
+  if (!prepared) return tl::unexpected(prepared.error());
   render::Frame& f = (*prepared)->frame;
+  // A camera gives the background instead of the scene's still image: its frames go to
+  // the compositor as they are (no copy), one new frame per displayed frame.
+  std::unique_ptr<camera::FrameSource> camera;
+  if (!r.camera.empty()) {
+    auto opened = open_camera_source(r.camera, s);
+    if (!opened) return tl::unexpected(opened.error());
+    camera = std::move(*opened);
+    if (camera->size().width != size.width || camera->size().height != size.height) {
+      return tl::unexpected(Error{Errc::invalid_argument, fmt::format("the camera ({}) gives {}x{} frames; scene {} is {}x{}",
+                                                         camera->describe(), camera->size().width,
+                                                         camera->size().height, r.scene, size.width, size.height)});
+    }
+  }
   log()->info("showing {} on {} for {} frame(s)", r.scene, screen.describe(),
               r.frames > 0 ? std::to_string(r.frames) : std::string("ever (until the window closes)"));
 
@@ -296,9 +292,16 @@ int render_show(const RenderRequest& r, const Settings& s) {
   for (int i = 0; r.frames == 0 || i < r.frames; ++i) {
     if (screen.close_requested() || stop_requested) break;
     turn(i);
+    camera::CapturedFrame captured;  // held until the frame is presented
+    if (camera) {
+      auto next = camera->next(2'000'000'000);
+      if (!next) return tl::unexpected(Error{next.error().code, camera->describe() + ": " + next.error().message});
+      captured = std::move(*next);
+      f.video = captured.image;
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    if (auto ok = l.compositor->render(f); !ok) return failed(ok.error());
-    if (auto ok = screen.present(l.compositor->framebuffer(), size); !ok) return failed(ok.error());
+    if (auto ok = l.compositor->render(f); !ok) return tl::unexpected(ok.error());
+    if (auto ok = screen.present(l.compositor->framebuffer(), size); !ok) return tl::unexpected(ok.error());
     if (frame_ms.size() == 100000) frame_ms.erase(frame_ms.begin(), frame_ms.begin() + 50000);  // an endless run
     frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
@@ -309,16 +312,38 @@ int render_show(const RenderRequest& r, const Settings& s) {
   const double median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
   const display::PresentStats st = screen.stats();
   nlohmann::json j = {{"display", screen.describe()},       {"frames", st.frames},
+                      {"camera", camera ? camera->describe() : std::string("none (the scene's own image)")},
                       {"frame_ms_median", median},          {"interval_ms_mean", st.interval_ms_mean},
                       {"interval_ms_max", st.interval_ms_max}, {"wait_ms_max", st.wait_ms_max},
                       {"late", st.late}};
-  std::cout << j.dump(2) << "\n";
   log()->info("{} frames on {}: render + present median {:.2f} ms, interval mean {:.2f} ms, max {:.2f} ms, {} late",
               st.frames, screen.describe(), median, st.interval_ms_mean, st.interval_ms_max, st.late);
+  return j;
+}
+
+int render_show(const RenderRequest& r, const Settings& s) {
+  if (r.frames == 0 && pick(r.display, s.display_backend) != "window") {
+    log()->error("--frames 0 (until the window closes) needs --display window; give a number of frames");
+    return 2;
+  }
+  auto shown = show(r, s);
+  if (!shown) return failed(shown.error());
+  std::cout << shown->dump(2) << "\n";
   return 0;
 }
 
 }  // namespace
+
+Result<nlohmann::json> show_over_camera(const std::string& scene, const std::string& camera, int frames,
+                                        const std::string& frames_pattern, const Settings& s) {
+  RenderRequest r;
+  r.scene = scene;
+  r.camera = camera;
+  r.frames = frames;
+  r.display = "headless";
+  r.frames_pattern = frames_pattern;
+  return show(r, s);
+}
 
 void add_render_commands(CLI::App& render, const std::function<void(CLI::App*, Action)>& set_action) {
   auto frame = std::make_shared<RenderRequest>();
@@ -339,6 +364,9 @@ void add_render_commands(CLI::App& render, const std::function<void(CLI::App*, A
   sh->add_option("--scene", show->scene, "the scene file (JSON), or table, doorway or wall")->required();
   add_frame_options(*sh, *show);
   sh->add_option("--display", show->display, "kms, window or headless (default: display.backend)");
+  sh->add_option("--camera", show->camera,
+                 "the background from a camera: libcamera[:ID], file:PATH, shm:NAME or emulated (default: the "
+                 "scene's own image)");
   sh->add_option("--frames", show->frames, "how many frames; 0 runs until the window closes")
       ->check(CLI::Range(0, 1000000))->capture_default_str();
   sh->add_option("--spin", show->spin_deg, "turn the virtual objects this many degrees a frame")

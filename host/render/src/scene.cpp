@@ -1,6 +1,7 @@
 #include "arkiosk/render/scene.hpp"
 
 #include <cmath>
+#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
@@ -180,6 +181,19 @@ Result<Scene> parse_scene(std::string_view text, std::string_view source_name,
       scene.trajectories.emplace_back(name, base / file.get<std::string>());
     }
   }
+  if (doc.contains("rig")) {
+    const json& r = doc["rig"];
+    const std::string at = source + ": rig";
+    if (!r.is_object() || !r.contains("tracker_in_world") || !r.contains("camera_in_receiver") ||
+        !r.contains("trajectory") || !r["trajectory"].is_string()) {
+      return fail(Errc::parse, at + ": needs 'tracker_in_world', 'camera_in_receiver' and a 'trajectory' file");
+    }
+    auto world_tracker = transform_from_json(r["tracker_in_world"], at + ".tracker_in_world");
+    if (!world_tracker) return tl::unexpected(world_tracker.error());
+    auto rcv_camera = transform_from_json(r["camera_in_receiver"], at + ".camera_in_receiver");
+    if (!rcv_camera) return tl::unexpected(rcv_camera.error());
+    scene.rig = TrackerRig{*world_tracker, *rcv_camera, base / r["trajectory"].get<std::string>()};
+  }
   return scene;
 }
 
@@ -187,6 +201,21 @@ Result<Scene> load_scene(const std::filesystem::path& path) {
   auto text = read_file(path);
   if (!text) return tl::unexpected(text.error());
   return parse_scene(*text, path.string(), path.parent_path());
+}
+
+Result<Scene> load_named_scene(const std::string& name) {
+  namespace fs = std::filesystem;
+  if (fs::exists(name) || name.find('/') != std::string::npos || fs::path(name).has_extension()) {
+    return load_scene(name);
+  }
+  std::vector<fs::path> dirs;
+  if (const char* env = std::getenv("ARKIOSK_SCENES")) dirs.emplace_back(env);
+  dirs.emplace_back("/usr/share/arkiosk/scenes");
+  dirs.emplace_back(ARKIOSK_SOURCE_SCENES);
+  for (const fs::path& dir : dirs)
+    if (fs::exists(dir / (name + ".json"))) return load_scene(dir / (name + ".json"));
+  return fail(Errc::not_found, "no scene '" + name + "': not a file, and not a scene name (table, doorway, wall) in " +
+                                   "$ARKIOSK_SCENES, /usr/share/arkiosk/scenes or " + ARKIOSK_SOURCE_SCENES);
 }
 
 }  // namespace arkiosk::render

@@ -9,6 +9,19 @@
 
 namespace arkiosk::world {
 
+Status check_stereo_options(const StereoOptions& o, ImageSize size) {
+  const int range = o.max_disparity - o.min_disparity;
+  if (o.min_disparity < 0 || range <= 0 || range % 16 != 0 || o.max_disparity >= size.width) {
+    return fail(Errc::invalid_argument, "stereo: disparities " + std::to_string(o.min_disparity) + " to " +
+                                            std::to_string(o.max_disparity) +
+                                            ": the range must be a positive multiple of 16, within the image width");
+  }
+  if (o.block_size < 3 || o.block_size > 11 || o.block_size % 2 == 0) {
+    return fail(Errc::invalid_argument, "stereo: block_size " + std::to_string(o.block_size) + " must be odd, 3 to 11");
+  }
+  return {};
+}
+
 Result<Disparity> stereo_disparity(const GreyImage& left, const GreyImage& right, const StereoOptions& o) {
   const auto bad = [](const std::string& what) { return fail(Errc::invalid_argument, "stereo: " + what); };
   for (const GreyImage* g : {&left, &right})
@@ -20,14 +33,8 @@ Result<Disparity> stereo_disparity(const GreyImage& left, const GreyImage& right
     return bad("the left image is " + std::to_string(left.size.width) + "x" + std::to_string(left.size.height) +
                " but the right is " + std::to_string(right.size.width) + "x" + std::to_string(right.size.height));
   }
+  if (auto ok = check_stereo_options(o, left.size); !ok) return tl::unexpected(ok.error());
   const int range = o.max_disparity - o.min_disparity;
-  if (o.min_disparity < 0 || range <= 0 || range % 16 != 0 || o.max_disparity >= left.size.width) {
-    return bad("disparities " + std::to_string(o.min_disparity) + " to " + std::to_string(o.max_disparity) +
-               ": the range must be a positive multiple of 16, within the image width");
-  }
-  if (o.block_size < 3 || o.block_size > 11 || o.block_size % 2 == 0) {
-    return bad("block_size " + std::to_string(o.block_size) + " must be odd, 3 to 11");
-  }
   const cv::Mat l(left.size.height, left.size.width, CV_8UC1, const_cast<std::uint8_t*>(left.px.data()));
   const cv::Mat r(right.size.height, right.size.width, CV_8UC1, const_cast<std::uint8_t*>(right.px.data()));
   // P1, P2: the smoothness penalties OpenCV's own sample uses for a grey image.

@@ -6,7 +6,9 @@
 //
 // It draws with the GL context current on the calling thread (render::HeadlessGl in
 // tests and the demo) and must be called from that thread.
+#include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "arkiosk/camera/frame_source.hpp"
@@ -18,7 +20,14 @@ namespace arkiosk::hil {
 struct GroundTruth {
   DepthMap depth;                   // camera Z in metres; 0 where no real object is
   std::vector<std::uint8_t> object;  // per pixel: 1 + the index in scene.real, 0 for none
+  Transform T_world_camera = Transform::Identity();  // where the camera was
 };
+
+// The camera's true pose at a CLOCK_MONOTONIC time; nullopt keeps the last one.
+using CameraPath = std::function<std::optional<Transform>(TimeNs t_ns)>;
+
+// The camera riding on the rig's camera receiver, at that receiver's pose in the tracker.
+Transform camera_on_rig(const render::TrackerRig& rig, const Transform& T_tracker_rcv_camera);
 
 class EmulatedCamera final : public camera::FrameSource {
  public:
@@ -26,8 +35,11 @@ class EmulatedCamera final : public camera::FrameSource {
   static Result<std::unique_ptr<EmulatedCamera>> create(const render::Scene& scene, double rate_hz);
   ~EmulatedCamera() override;
 
-  // The camera's pose for the next frames (it can follow the tracker's camera receiver).
+  // The camera's pose for the next frames.
   void set_pose(const Transform& T_world_camera);
+  // Or a path it follows, asked at each frame's capture time: the emulated tracker's
+  // camera receiver carries it (camera_on_rig), as the real camera is carried.
+  void follow(CameraPath path);
 
   Result<camera::CapturedFrame> next(TimeNs timeout_ns) override;
   ImageSize size() const override;

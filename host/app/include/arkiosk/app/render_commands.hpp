@@ -3,12 +3,22 @@
 // depth map, rendered headless from a scene file (render/scene.hpp); or the scene shown
 // on a display (drivers/display: KMS, window or files) with its frame timing.
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "arkiosk/app/calibration_commands.hpp"  // Action
 
 namespace arkiosk::app {
+
+struct Settings;
+
+// The scene composited over `frames` frames of a camera source (as `render show
+// --camera`), written headless to the PNG pattern (none if empty): the demo's picture.
+// Returns the timing that `render show` prints.
+Result<nlohmann::json> show_over_camera(const std::string& scene, const std::string& camera, int frames,
+                                        const std::string& frames_pattern, const Settings& s);
 
 void add_render_commands(CLI::App& render, const std::function<void(CLI::App*, Action)>& set_action);
 

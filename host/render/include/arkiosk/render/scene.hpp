@@ -42,6 +42,15 @@ struct Landmark {
   Vec3 p_world;
 };
 
+// How the tracker sees this world: its transmitter bolted in the room and the camera on
+// its receiver. The emulated camera rides on the camera receiver of `trajectory`;
+// calibration (the paper's Eq. 3 and the hand-eye step) has to find these two again.
+struct TrackerRig {
+  Transform T_world_tracker = Transform::Identity();
+  Transform T_rcv_camera = Transform::Identity();
+  std::filesystem::path trajectory;  // resolved against the scene's folder
+};
+
 struct Scene {
   static constexpr int kVersion = 1;
   Intrinsics intrinsics;
@@ -52,11 +61,15 @@ struct Scene {
   std::vector<SceneObject> real, virtual_objects;
   std::vector<Landmark> landmarks;
   std::vector<std::pair<std::string, std::filesystem::path>> trajectories;  // resolved against the folder
+  std::optional<TrackerRig> rig;
 };
 
 // `source` names the input in messages; relative paths resolve against `base_dir`.
 Result<Scene> parse_scene(std::string_view text, std::string_view source,
                           const std::filesystem::path& base_dir);
 Result<Scene> load_scene(const std::filesystem::path& path);
+// A scene file, or the name of one of the paper's scenes (table, doorway, wall): looked
+// for in $ARKIOSK_SCENES, the installed /usr/share/arkiosk/scenes, then the source tree.
+Result<Scene> load_named_scene(const std::string& name_or_path);
 
 }  // namespace arkiosk::render

@@ -30,6 +30,10 @@ struct StereoOptions {
   int speckle_range = 2;     // ... when their disparity varies by less than this
 };
 
+// Fails naming a bad option: a search range that is not a positive multiple of 16 or
+// reaches past the image width, a block size that is even or outside 3 to 11.
+Status check_stereo_options(const StereoOptions& options, ImageSize size);
+
 // Fails naming what is wrong: sizes that differ, an empty image, a bad option.
 Result<Disparity> stereo_disparity(const GreyImage& left, const GreyImage& right, const StereoOptions& options);
 

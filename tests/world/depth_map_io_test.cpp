@@ -1,6 +1,6 @@
 // Depth-map files: both formats round-trip (PNG to the millimetre, .akd exactly, no-data
 // pixels staying no-data), and damaged or foreign files are refused naming the file.
-#include "arkiosk/render/depth_map_io.hpp"
+#include "arkiosk/world/depth_map_io.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-namespace arkiosk::render {
+namespace arkiosk::world {
 namespace {
 
 class DepthFiles : public ::testing::Test {
@@ -74,4 +74,4 @@ TEST_F(DepthFiles, DamagedAndForeignFilesAreRefused) {
 }
 
 }  // namespace
-}  // namespace arkiosk::render
+}  // namespace arkiosk::world

@@ -1,6 +1,7 @@
 #pragma once
 // Depth maps on disk, two formats (the paper's "artificially generated" depth maps are
-// written with these and read back by depth-based occlusion):
+// written with these and read back by depth-based occlusion; world::FileDepthSource
+// serves one):
 //   *.png  16-bit greyscale, millimetres of camera Z, 0 = no data (at most 65.535 m)
 //   *.akd  "AKDEPTH" + version byte 1, then width and height as uint32 little-endian,
 //          then width*height float32 little-endian metres of camera Z, row 0 at the top;
@@ -8,10 +9,10 @@
 #include <filesystem>
 #include <string_view>
 
+#include "arkiosk/core/depth.hpp"
 #include "arkiosk/core/error.hpp"
-#include "arkiosk/render/compositor.hpp"
 
-namespace arkiosk::render {
+namespace arkiosk::world {
 
 // The format comes from the extension (.png or .akd). Writing is atomic (a temporary
 // file renamed into place), so a power cut leaves the old file or the new one.
@@ -20,8 +21,4 @@ Result<DepthMap> read_depth_map(const std::filesystem::path& path);
 // The parser behind read_depth_map(): `path` names the input and its extension the format.
 Result<DepthMap> decode_depth_map(std::string_view bytes, const std::filesystem::path& path);
 
-// Renders `real` objects into the depth buffer alone and reads it back as camera Z: the
-// paper's artificial depth map (section 4.2). Pixels no object covers have no data (0).
-Result<DepthMap> artificial_depth_map(Compositor& compositor, const std::vector<Instance>& real);
-
-}  // namespace arkiosk::render
+}  // namespace arkiosk::world

@@ -1,4 +1,4 @@
-#include "arkiosk/render/depth_map_io.hpp"
+#include "arkiosk/world/depth_map_io.hpp"
 
 #include <unistd.h>
 
@@ -10,7 +10,7 @@
 
 #include "arkiosk/core/file.hpp"
 
-namespace arkiosk::render {
+namespace arkiosk::world {
 namespace {
 
 constexpr char kMagic[7] = {'A', 'K', 'D', 'E', 'P', 'T', 'H'};
@@ -135,13 +135,4 @@ Result<DepthMap> decode_depth_map(std::string_view b, const std::filesystem::pat
   return fail(Errc::invalid_argument, path.string() + ": a depth map is .png (16-bit mm) or .akd (float32 m)");
 }
 
-Result<DepthMap> artificial_depth_map(Compositor& compositor, const std::vector<Instance>& real) {
-  Frame f;
-  f.mode = OutputMode::luma_key;
-  f.occlusion = Occlusion::none;
-  f.virtual_objects = real;
-  if (auto ok = compositor.render(f); !ok) return tl::unexpected(ok.error());
-  return DepthMap{compositor.size(), compositor.read_camera_z()};
-}
-
-}  // namespace arkiosk::render
+}  // namespace arkiosk::world
