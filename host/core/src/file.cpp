@@ -42,4 +42,53 @@ Result<std::string> read_file(const std::filesystem::path& path) {
   return text;
 }
 
+namespace {
+
+Error os_failure(const std::string& what, const std::filesystem::path& path) {
+  return {Errc::io, what + " " + path.string() + ": " + std::strerror(errno)};
+}
+
+Status write_all(int fd, std::string_view bytes, const std::filesystem::path& path) {
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return tl::unexpected(os_failure("cannot write", path));
+    done += static_cast<std::size_t>(n);
+  }
+  return {};
+}
+
+Status fsync_directory(const std::filesystem::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return tl::unexpected(os_failure("cannot open directory", dir));
+  const int rc = ::fsync(fd);
+  const int saved = errno;
+  ::close(fd);
+  errno = saved;
+  if (rc != 0) return tl::unexpected(os_failure("cannot fsync directory", dir));
+  return {};
+}
+
+}  // namespace
+
+Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes,
+                             const std::filesystem::path& temp_asked) {
+  const std::filesystem::path temp =
+      temp_asked.empty() ? std::filesystem::path(path.string() + ".tmp-" + std::to_string(::getpid())) : temp_asked;
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) return tl::unexpected(os_failure("cannot create", temp));
+  Status written = write_all(fd, bytes, temp);
+  if (written && ::fsync(fd) != 0) written = tl::unexpected(os_failure("cannot fsync", temp));
+  if (::close(fd) != 0 && written) written = tl::unexpected(os_failure("cannot close", temp));
+  if (written && ::rename(temp.c_str(), path.c_str()) != 0)
+    written = tl::unexpected(os_failure("cannot rename into place", path));
+  if (!written) {
+    ::unlink(temp.c_str());  // the old file is untouched
+    return written;
+  }
+  const std::filesystem::path dir = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  return fsync_directory(dir);
+}
+
 }  // namespace arkiosk

@@ -19,10 +19,6 @@ namespace fs = std::filesystem;
 
 constexpr std::string_view kTempMarker = ".tmp-";
 
-std::string errno_text(const std::string& what, const fs::path& path) {
-  return what + " " + path.string() + ": " + std::strerror(errno);
-}
-
 Status validate_name(std::string_view name) {
   const bool ok = !name.empty() && name.size() <= 64 &&
                   name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") ==
@@ -30,28 +26,6 @@ Status validate_name(std::string_view name) {
   if (ok) return {};
   return fail(Errc::invalid_argument, "state name '" + std::string(name) +
                                           "' must be 1-64 characters of a-z, 0-9, '_' or '-'");
-}
-
-Status write_all(int fd, const std::string& bytes, const fs::path& path) {
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) return fail(Errc::io, errno_text("cannot write", path));
-    done += static_cast<std::size_t>(n);
-  }
-  return {};
-}
-
-Status fsync_directory(const fs::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) return fail(Errc::io, errno_text("cannot open directory", dir));
-  const int rc = ::fsync(fd);
-  const int saved = errno;
-  ::close(fd);
-  errno = saved;
-  if (rc != 0) return fail(Errc::io, errno_text("cannot fsync directory", dir));
-  return {};
 }
 
 // Temporary files are ".<name>.json.tmp-<pid>-<n>"; one whose writer is gone is debris.
@@ -109,18 +83,7 @@ Status StateStore::save(std::string_view name, const StateDocument& doc) const {
   const fs::path temp = dir_ / ("." + std::string(name) + ".json" + std::string(kTempMarker) +
                                 std::to_string(::getpid()) + "-" + std::to_string(counter++));
 
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) return fail(Errc::io, errno_text("cannot create", temp));
-  Status written = write_all(fd, bytes, temp);
-  if (written && ::fsync(fd) != 0) written = fail(Errc::io, errno_text("cannot fsync", temp));
-  if (::close(fd) != 0 && written) written = fail(Errc::io, errno_text("cannot close", temp));
-  if (written && ::rename(temp.c_str(), final_path.c_str()) != 0)
-    written = fail(Errc::io, errno_text("cannot rename into place", final_path));
-  if (!written) {
-    ::unlink(temp.c_str());  // the old document is untouched
-    return written;
-  }
-  return fsync_directory(dir_);
+  return write_file_atomically(final_path, bytes, temp);
 }
 
 Result<StateDocument> parse_state_document(std::string_view text, std::string_view source,

@@ -1,10 +1,7 @@
 #include "arkiosk/world/depth_map_io.hpp"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <cstring>
-#include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -29,26 +26,6 @@ std::uint32_t get_u32(const char* p) {
   return v;
 }
 
-Status write_atomically(const std::filesystem::path& path, const std::string& bytes) {
-  const auto tmp = path.string() + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    f.flush();
-    if (!f) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      return fail(Errc::io, path.string() + ": cannot write the depth map");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    return fail(Errc::io, path.string() + ": cannot put the depth map in place: " + ec.message());
-  }
-  return {};
-}
 
 }  // namespace
 
@@ -82,7 +59,10 @@ Status write_depth_map(const DepthMap& d, const std::filesystem::path& path) {
   } else {
     return fail(Errc::invalid_argument, path.string() + ": a depth map is written as .png (16-bit mm) or .akd (float32 m)");
   }
-  return write_atomically(path, bytes);
+  if (auto ok = write_file_atomically(path, bytes); !ok) {
+    return fail(ok.error().code, path.string() + ": cannot write the depth map: " + ok.error().message);
+  }
+  return {};
 }
 
 Result<DepthMap> read_depth_map(const std::filesystem::path& path) {

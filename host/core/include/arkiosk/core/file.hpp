@@ -4,6 +4,7 @@
 // or truncated document.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "arkiosk/core/error.hpp"
 
@@ -11,5 +12,12 @@ namespace arkiosk {
 
 // Errors: not_found; invalid_argument when the path is not a regular file; io otherwise.
 Result<std::string> read_file(const std::filesystem::path& path);
+
+// Writes `bytes` so that a power cut leaves the old file or the new one, never a part:
+// into `temp` (same directory; created exclusively), fsync, rename over `path`, fsync the
+// directory. On failure `temp` is removed and the old file is untouched. An empty `temp`
+// is "<path>.tmp-<pid>".
+Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes,
+                             const std::filesystem::path& temp = {});
 
 }  // namespace arkiosk
