@@ -58,7 +58,13 @@ contains "$out" '"step_mm_at_1m": null' "no step is reported for a depth outside
 expect 0 "demo runs the self-check" -- --config "$data/good.toml" demo
 contains "$out" "\"ok\": true" "the demo's JSON reports success"
 
-expect 1 "a verb not built yet fails honestly" -- run
-contains "$err" "not available in this build yet" "and says so"
+expect 1 "run with the libcamera source and no camera fails" -- run
+contains "$err" 'camera (camera.source = "libcamera"): no camera is attached (libcamera found none)' "saying so"
+frames=$(mktemp -d)
+"$arkiosk" render show --scene "$data/render/scene.json" --display headless --frames 1 --frames-out "$frames/f-%d.png" >/dev/null 2>&1
+printf '[camera]\nsource = "file"\nfile = "%s/f-0.png"\n' "$frames" >"$frames/file.toml"
+expect 1 "run with a working camera: the loop is not built yet and says so" -- --config "$frames/file.toml" run
+contains "$err" "not available in this build yet" "honestly"
+rm -rf "$frames"
 
 finish

@@ -45,6 +45,26 @@ TEST(CameraLibcameraFormat, AnUnknownNameIsNamedWithTheChoices) {
   EXPECT_FALSE(parse_camera_format(""));
 }
 
+// The camera a configuration names, among those libcamera lists: by id first, then by
+// index; an unknown one is refused naming those attached.
+TEST(CameraChoice, ByIdThenByIndexAndAnUnknownOneNamesThoseAttached) {
+  const std::vector<std::string> ids = {"/base/soc/i2c0mux/i2c@1/imx219@10", "\\_SB_.PCI0-2:1.0-0c45:6366", "7"};
+  EXPECT_EQ(choose_camera(ids, "/base/soc/i2c0mux/i2c@1/imx219@10").value(), 0u);
+  EXPECT_EQ(choose_camera(ids, "1").value(), 1u);
+  EXPECT_EQ(choose_camera(ids, "7").value(), 2u) << "an id that looks like an index is the id";
+  for (const char* bad : {"3", "-1", "1x", "", "imx477"}) {
+    auto r = choose_camera(ids, bad);
+    ASSERT_FALSE(r) << bad;
+    EXPECT_EQ(r.error().code, Errc::not_found);
+    EXPECT_NE(r.error().message.find(std::string("no camera '") + bad + "'"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("0: /base/soc/i2c0mux/i2c@1/imx219@10, 1: "), std::string::npos)
+        << r.error().message;
+  }
+  auto none = choose_camera({}, "0");
+  ASSERT_FALSE(none);
+  EXPECT_EQ(none.error().message, "no camera is attached (libcamera found none)");
+}
+
 #ifdef ARKIOSK_TEST_WITH_LIBCAMERA
 
 // The options are checked before libcamera is asked for a camera, so their errors show

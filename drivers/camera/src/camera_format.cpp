@@ -2,6 +2,7 @@
 // libcamera entry points of a build without libcamera.
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 
 #include "arkiosk/camera/libcamera_source.hpp"
 
@@ -59,5 +60,17 @@ Result<std::unique_ptr<FrameSource>> open_libcamera(const LibcameraOptions&) {
   return fail(Errc::not_found, kNoLibcamera);
 }
 #endif
+
+Result<std::size_t> choose_camera(const std::vector<std::string>& ids, const std::string& wanted) {
+  if (ids.empty()) return fail(Errc::not_found, "no camera is attached (libcamera found none)");
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (ids[i] == wanted) return i;
+  std::size_t index = 0;
+  const char* end = wanted.data() + wanted.size();
+  if (!wanted.empty() && std::from_chars(wanted.data(), end, index).ptr == end && index < ids.size()) return index;
+  std::string present;
+  for (std::size_t i = 0; i < ids.size(); ++i) present += (i ? ", " : "") + std::to_string(i) + ": " + ids[i];
+  return fail(Errc::not_found, "no camera '" + wanted + "'; give an id or an index of those attached (" + present + ")");
+}
 
 }  // namespace arkiosk::camera

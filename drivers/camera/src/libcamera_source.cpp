@@ -16,7 +16,6 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -589,20 +588,11 @@ Result<std::unique_ptr<FrameSource>> open_libcamera(const LibcameraOptions& opti
   auto manager = ManagerRegistry::get();
   if (!manager) return tl::unexpected(manager.error());
   const auto cameras = (*manager)->cameras();
-  if (cameras.empty()) return fail(Errc::not_found, "no camera is attached (libcamera found none)");
-  std::shared_ptr<lc::Camera> camera;
-  for (const auto& c : cameras)
-    if (c->id() == options.camera) camera = c;
-  std::size_t index = 0;
-  const char* end = options.camera.data() + options.camera.size();
-  if (camera == nullptr && !options.camera.empty() &&
-      std::from_chars(options.camera.data(), end, index).ptr == end && index < cameras.size())
-    camera = cameras[index];
-  if (camera == nullptr) {
-    std::string ids;
-    for (const auto& c : cameras) ids += (ids.empty() ? "" : ", ") + c->id();
-    return fail(Errc::not_found, "no camera '" + options.camera + "'; cameras: " + ids);
-  }
+  std::vector<std::string> ids;
+  for (const auto& c : cameras) ids.push_back(c->id());
+  auto chosen = choose_camera(ids, options.camera);
+  if (!chosen) return tl::unexpected(chosen.error());
+  const std::shared_ptr<lc::Camera> camera = cameras[*chosen];
 
   auto source = std::make_unique<LibcameraSource>(*manager, camera);
   if (auto ok = source->open(options, *format); !ok) return tl::unexpected(ok.error());

@@ -139,6 +139,17 @@ int not_yet(const std::string& verb, const std::string& issue) {
   return kFailed;
 }
 
+// The devices come first: a kiosk whose camera is missing says so before anything else.
+int command_run(const Settings& settings) {
+  auto camera = open_camera_source("", settings);
+  if (!camera) {
+    logger("app")->error("camera (camera.source = \"{}\"): {}", settings.camera_source, camera.error().message);
+    return kFailed;
+  }
+  logger("app")->info("camera: {}", (*camera)->describe());
+  return not_yet("run", "the real-time loop (issue #7)");
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv) {
@@ -169,8 +180,7 @@ int run_cli(int argc, char** argv) {
       ->capture_default_str();
   demo_cmd->add_option("--frames-out", demo->frames_out, "write the composited frames as PNGs (a pattern with %d)");
   set_action(demo_cmd, [demo](const Settings& s) { return command_demo(s, *demo); });
-  set_action(app.add_subcommand("run", "run the kiosk on the configured devices"),
-             [](const Settings&) { return not_yet("run", "the real-time loop (issue #7)"); });
+  set_action(app.add_subcommand("run", "run the kiosk on the configured devices"), command_run);
 
   auto* calibrate = app.add_subcommand("calibrate", "calibrate the camera and the pointer");
   calibrate->require_subcommand(1);

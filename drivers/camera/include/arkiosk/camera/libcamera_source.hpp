@@ -35,6 +35,11 @@ struct LibcameraOptions {
 // naming the format and listing the supported ones.
 Result<PixelFormat> parse_camera_format(const std::string& name);
 
+// Which of the cameras present (their ids, in libcamera's order) `wanted` names: its id,
+// or else its index. Pure, so the choice is tested without a camera; fails saying none
+// is attached, or naming the ones that are.
+Result<std::size_t> choose_camera(const std::vector<std::string>& ids, const std::string& wanted);
+
 // Opens and starts the camera. Fails with a clear message when there is no camera, when
 // the id or index names none (listing those present), or when the camera cannot deliver
 // the size or format asked for (naming what it offers instead).
