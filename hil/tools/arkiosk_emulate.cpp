@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
   // trajectory, else the pivot demo. The camera, if any, rides on the same camera receiver.
   std::optional<arkiosk::render::Scene> scene;
   if (!camera_scene.empty()) {
-    auto loaded = arkiosk::render::load_named_scene(camera_scene);
+    auto loaded = arkiosk::render::load_named_scene(camera_scene, ARKIOSK_SOURCE_SCENES);
     if (!loaded) {
       std::cerr << "arkiosk-emulate: --camera: " << loaded.error().message << "\n";
       return 2;
@@ -94,8 +94,10 @@ int main(int argc, char** argv) {
     if (scene->rig) {
       // The camera's true pose at a host time: its receiver's pose at that device time.
       const arkiosk::hil::TrackerEmulator* tracker = emulator->get();
-      path = [rig = *scene->rig, poses, tracker](arkiosk::TimeNs t_ns) -> std::optional<arkiosk::Transform> {
-        const double device_s = arkiosk::ns_to_s(t_ns - tracker->clock_origin_ns());
+      // `camera` is declared after `emulator`, so its thread stops before the tracker goes.
+      const double drift = 1.0 + 1e-6 * options.drift_ppm;  // the device clock runs this much fast
+      path = [rig = *scene->rig, poses, tracker, drift](arkiosk::TimeNs t_ns) -> std::optional<arkiosk::Transform> {
+        const double device_s = drift * arkiosk::ns_to_s(t_ns - tracker->clock_origin_ns());
         return arkiosk::hil::camera_on_rig(rig, poses(device_s).camera);
       };
     }

@@ -6,3 +6,4 @@ arkiosk_module(hil KIND hil
 
 add_executable(arkiosk-emulate ../tools/arkiosk_emulate.cpp)
 target_link_libraries(arkiosk-emulate PRIVATE arkiosk::hil arkiosk::hil_camera CLI11::CLI11 arkiosk_project_options)
+target_compile_definitions(arkiosk-emulate PRIVATE ARKIOSK_SOURCE_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")

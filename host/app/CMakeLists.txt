@@ -9,7 +9,8 @@ arkiosk_module(app KIND app
     src/tracker_commands.cpp
   MODULES core calib world render tracker display camera
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
-target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}"
+                           ARKIOSK_SOURCE_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 
 add_executable(arkiosk src/main.cpp)
 target_link_libraries(arkiosk PRIVATE arkiosk::app arkiosk_project_options)

@@ -29,6 +29,3 @@ arkiosk_module(render KIND render
   PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader)
 target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 set(ARKIOSK_SHADER_DIR "${CMAKE_CURRENT_SOURCE_DIR}/shaders" PARENT_SCOPE)
-# load_named_scene() finds the paper's scenes in the source tree too (a build that is not installed).
-set_source_files_properties(src/scene.cpp PROPERTIES
-  COMPILE_DEFINITIONS ARKIOSK_SOURCE_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")

@@ -131,7 +131,7 @@ TEST(SharedFramesHeader, EachBadFieldIsNamedWithWhatWouldBeRight) {
   EXPECT_NE(refusal(with<std::uint32_t>(l, 24, 0x56595559), size).find("\"YUYV\" is none of BG24 (RGB24), NV12"),
             std::string::npos);
   EXPECT_NE(refusal(with<std::uint32_t>(l, 16, 63), size).find("needs an even width and height"), std::string::npos);
-  EXPECT_NE(refusal(with<std::uint32_t>(l, 20, 0), size).find("must be 1 to 16384"), std::string::npos);
+  EXPECT_NE(refusal(with<std::uint32_t>(l, 20, 0), size).find("must be 1 to 8192"), std::string::npos);
   EXPECT_NE(refusal(with<std::uint32_t>(l, 28, 0), size).find("0 slots: give 1 to 64"), std::string::npos);
   EXPECT_NE(refusal(with<std::uint64_t>(l, 32, 64 * 48 * 3), size).find("but a 64x48 NV12 frame is 4608"),
             std::string::npos);
@@ -501,7 +501,7 @@ TEST(SharedCameraProcesses, AChildWritesAt100HzAndTheParentReads50FramesInOrder)
 TEST(SharedCameraProcesses, ASlowReaderNeverSeesATornFrameWhileTheWriterRunsFlatOut) {
   const std::string name = test_name("flat-out");
   const ImageSize size{320, 240};
-  auto writer = SharedFrameWriter::create(name, size, PixelFormat::rgb24, 2);
+  auto writer = SharedFrameWriter::create(name, size, PixelFormat::rgb24, 4);
   ASSERT_TRUE(writer) << writer.error().message;
   auto reader = open_shared({name});
   ASSERT_TRUE(reader) << reader.error().message;

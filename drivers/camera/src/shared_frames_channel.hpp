@@ -36,6 +36,11 @@ inline std::size_t frame_words(const SharedFramesLayout& layout) { return (layou
 // The packed pixels at `pixels` as a frame.
 VideoFrame packed_frame(const SharedFramesLayout& layout, const std::uint8_t* pixels);
 
+// Two processes share these atomics through the mapping, which only works where they
+// are lock-free (no lock lives in the mapping).
+static_assert(std::atomic_ref<std::uint64_t>::is_always_lock_free &&
+              std::atomic_ref<std::uint32_t>::is_always_lock_free);
+
 // A field of the mapping as an atomic. The reader's mapping is read-only: it only loads.
 template <class T>
 std::atomic_ref<T> field(std::byte* base, std::size_t offset) {

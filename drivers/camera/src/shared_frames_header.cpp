@@ -9,7 +9,9 @@
 namespace arkiosk::camera {
 namespace {
 
-constexpr std::uint32_t kMaxSide = 16384;
+// As a scene allows: a reader allocates its buffers up front, so a hostile header must not
+// be able to ask for gigabytes (8192 x 8192 RGB is 201 MB a frame).
+constexpr std::uint32_t kMaxSide = 8192;
 
 template <class T>
 T read_at(std::span<const std::byte> bytes, std::size_t offset) {  // native order: the object stays on the machine

@@ -78,7 +78,7 @@ Result<Loaded> load(render::Scene scene, std::unique_ptr<render::HeadlessGl> gl)
 
 // The scene file, on a headless context of its own.
 Result<Loaded> load(const std::string& path) {
-  auto scene = render::load_named_scene(path);
+  auto scene = render::load_named_scene(path, ARKIOSK_SOURCE_SCENES);
   if (!scene) return tl::unexpected(scene.error());
   auto gl = render::HeadlessGl::create();
   if (!gl) return tl::unexpected(gl.error());
@@ -231,7 +231,7 @@ extern "C" void request_stop(int) { stop_requested = true; }
 // Shows the scene for r.frames frames and returns the timing as JSON.
 Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
   const std::string backend = pick(r.display, s.display_backend);
-  auto scene = render::load_named_scene(r.scene);
+  auto scene = render::load_named_scene(r.scene, ARKIOSK_SOURCE_SCENES);
   if (!scene) return tl::unexpected(scene.error());
   const ImageSize size = scene->size;
   // A window or KMS output makes its own GL context current; files use a headless one.

@@ -203,7 +203,7 @@ Result<Scene> load_scene(const std::filesystem::path& path) {
   return parse_scene(*text, path.string(), path.parent_path());
 }
 
-Result<Scene> load_named_scene(const std::string& name) {
+Result<Scene> load_named_scene(const std::string& name, const std::filesystem::path& fallback_dir) {
   namespace fs = std::filesystem;
   if (fs::exists(name) || name.find('/') != std::string::npos || fs::path(name).has_extension()) {
     return load_scene(name);
@@ -211,11 +211,14 @@ Result<Scene> load_named_scene(const std::string& name) {
   std::vector<fs::path> dirs;
   if (const char* env = std::getenv("ARKIOSK_SCENES")) dirs.emplace_back(env);
   dirs.emplace_back("/usr/share/arkiosk/scenes");
-  dirs.emplace_back(ARKIOSK_SOURCE_SCENES);
-  for (const fs::path& dir : dirs)
+  if (!fallback_dir.empty()) dirs.push_back(fallback_dir);
+  std::string searched;
+  for (const fs::path& dir : dirs) {
     if (fs::exists(dir / (name + ".json"))) return load_scene(dir / (name + ".json"));
-  return fail(Errc::not_found, "no scene '" + name + "': not a file, and not a scene name (table, doorway, wall) in " +
-                                   "$ARKIOSK_SCENES, /usr/share/arkiosk/scenes or " + ARKIOSK_SOURCE_SCENES);
+    searched += (searched.empty() ? "" : ", ") + dir.string();
+  }
+  return fail(Errc::not_found,
+              "no scene '" + name + "': not a file, and not a scene name (table, doorway, wall) in " + searched);
 }
 
 }  // namespace arkiosk::render

@@ -15,7 +15,9 @@ namespace arkiosk::app {
 struct Settings;
 
 // The scene composited over `frames` frames of a camera source (as `render show
-// --camera`), written headless to the PNG pattern (none if empty): the demo's picture.
+// --camera`), written headless to the PNG pattern (empty: display.frames and
+// display.video, as configured): the demo's picture. The virtual objects are drawn from
+// the scene's camera pose; following the tracked camera is the real-time loop's job.
 // Returns the timing that `render show` prints.
 Result<nlohmann::json> show_over_camera(const std::string& scene, const std::string& camera, int frames,
                                         const std::string& frames_pattern, const Settings& s);
