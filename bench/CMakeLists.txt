@@ -28,3 +28,7 @@ target_link_libraries(render_bench PRIVATE arkiosk::render benchmark::benchmark 
 add_executable(world_bench world_bench.cpp bench_main.cpp)
 target_link_libraries(world_bench PRIVATE arkiosk::world benchmark::benchmark opencv_core opencv_calib3d
                       opencv_imgcodecs opencv_imgproc arkiosk_project_options)
+
+# The real-time loop's period jitter at 1 kHz, idle and with a core loaded by stress-ng.
+add_executable(rt_bench rt_bench.cpp)
+target_link_libraries(rt_bench PRIVATE arkiosk::core arkiosk_project_options)

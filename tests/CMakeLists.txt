@@ -31,6 +31,9 @@ arkiosk_unit_test(core_transform_test SOURCES core/transform_test.cpp LIBS arkio
 arkiosk_unit_test(core_config_test SOURCES core/config_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_state_store_test SOURCES core/state_store_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_time_test SOURCES core/time_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_latest_value_test SOURCES core/latest_value_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_spsc_queue_test SOURCES core/spsc_queue_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_periodic_thread_test SOURCES core/periodic_thread_test.cpp LIBS arkiosk::core)
 
 # The real GPU path: Mesa's llvmpipe rasterises through the projection (EGL surfaceless).
 arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp

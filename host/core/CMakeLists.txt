@@ -7,6 +7,7 @@ arkiosk_module(core KIND core
     src/file.cpp
     src/gl_projection.cpp
     src/log.cpp
+    src/periodic_thread.cpp
     src/state_store.cpp
     src/time.cpp
     src/transform.cpp
