@@ -32,3 +32,9 @@ target_link_libraries(world_bench PRIVATE arkiosk::world benchmark::benchmark op
 # The real-time loop's period jitter at 1 kHz, idle and with a core loaded by stress-ng.
 add_executable(rt_bench rt_bench.cpp)
 target_link_libraries(rt_bench PRIVATE arkiosk::core arkiosk_project_options)
+
+# Depth collision: vertex tests per second per core (bounding box, vertices, hierarchy)
+# and the time to settle a 10k-vertex object on a 1280x720 depth map.
+add_executable(physics_bench physics_bench.cpp bench_main.cpp)
+target_link_libraries(physics_bench PRIVATE arkiosk::physics benchmark::benchmark arkiosk_project_options)
+target_include_directories(physics_bench PRIVATE "${PROJECT_SOURCE_DIR}/tests/physics")

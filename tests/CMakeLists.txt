@@ -202,3 +202,9 @@ arkiosk_unit_test(calib_camera_test SOURCES calib/camera_calibration_test.cpp
   TIMEOUT 400)
 arkiosk_unit_test(calib_registration_test SOURCES calib/registration_test.cpp LIBS arkiosk::calib)
 arkiosk_unit_test(calib_input_files_test SOURCES calib/input_files_test.cpp LIBS arkiosk::calib)
+
+# Depth-based collision and gravity settling against analytic worlds (planes, boxes).
+arkiosk_unit_test(physics_depth_collision_test SOURCES physics/depth_collision_test.cpp LIBS arkiosk::physics)
+arkiosk_unit_test(physics_gravity_test SOURCES physics/gravity_test.cpp physics/allocation_counter.cpp
+  LIBS arkiosk::physics)
+arkiosk_unit_test(physics_model_world_test SOURCES physics/model_world_test.cpp LIBS arkiosk::physics)
