@@ -141,7 +141,9 @@ Result<std::unique_ptr<PreparedFrame>> prepare_frame(Loaded& l, const RenderRequ
   f.real = l.real;
   f.virtual_objects = l.virtual_objects;
   if (auto ok = choose_options(r, s, f); !ok) return tl::unexpected(ok.error());
-  if (l.scene.video) {
+  if (!r.camera.empty()) {
+    // The camera gives every frame's background (render show --camera): no still image.
+  } else if (l.scene.video) {
     auto v = load_video(*l.scene.video, l.scene.size);
     if (!v) return tl::unexpected(v.error());
     p->video = std::move(*v);
