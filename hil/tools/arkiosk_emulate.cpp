@@ -45,12 +45,12 @@ int main(int argc, char** argv) {
   app.add_option("--trajectory", trajectory_file,
                  "scripted motion (hil/trajectories/*.json); default: the pivot demo")
       ->check(CLI::ExistingFile);
-  // Timed from the first report the client reads, not from our start: a client that is
-  // slow to start (a sanitizer build, a loaded machine) must still see the unplug.
   app.add_option("--camera", camera_scene,
                  "also serve an emulated camera that renders this scene (a file, or table, doorway, "
                  "wall); COMMAND opens it as --source emulated");
   app.add_option("--camera-rate", camera_rate, "the emulated camera's frame rate, Hz")->check(CLI::Range(1.0, 240.0));
+  // Timed from the first report the client reads, not from our start: a client that is
+  // slow to start (a sanitizer build, a loaded machine) must still see the unplug.
   app.add_option("--unplug-at", unplug_at,
                  "unplug the tracker this many seconds after the client's first report");
   app.add_option("--replug-at", replug_at,
@@ -101,16 +101,16 @@ int main(int argc, char** argv) {
         return arkiosk::hil::camera_on_rig(rig, poses(device_s).camera);
       };
     }
-    auto served = arkiosk::hil::CameraServer::start(*scene, std::move(path),
-                                                   {arkiosk::camera::default_shared_camera_name(), camera_rate});
+    const std::string shm_name = arkiosk::camera::default_shared_camera_name();
+    auto served = arkiosk::hil::CameraServer::start(*scene, std::move(path), {shm_name, camera_rate});
     if (!served) {
       std::cerr << "arkiosk-emulate: " << served.error().message << "\n";
       return 1;
     }
     camera = std::move(*served);
-    ::setenv(arkiosk::camera::kEmulatedCameraEnv, arkiosk::camera::default_shared_camera_name().c_str(), 1);
+    ::setenv(arkiosk::camera::kEmulatedCameraEnv, shm_name.c_str(), 1);
     std::cerr << "arkiosk-emulate: camera " << scene->size.width << "x" << scene->size.height << " at "
-              << camera_rate << " Hz on " << arkiosk::camera::default_shared_camera_name()
+              << camera_rate << " Hz on " << shm_name
               << (scene->rig ? ", riding on the camera receiver" : ", standing still") << "\n";
   }
   const std::string root = (*emulator)->root_dir();
