@@ -136,5 +136,36 @@ TEST(ModelCollisionWorld, ADroppedBoxRestsOnTheTableModelAsOnItsDepthMap) {
   }
 }
 
+
+// A box dropped with its centre beyond the table's edge must not rest there: FCL's point
+// for two crossing triangles can be a corner of the box's face hanging in the air, so
+// every contact the world reports has to lie on the table. Settling has no sliding, so it
+// ends by its step limit (or stuck) rather than resting, and never on air.
+TEST(ModelCollisionWorld, ContactsLieOnTheRealSurfaceSoABoxOverAnEdgeDoesNotRestOnAir) {
+  Intrinsics k;
+  k.fx = k.fy = 1000.0;
+  k.cx = 639.5;
+  k.cy = 120.0;
+  const Vec3 half(0.35, 0.05, 0.5);  // x in [-0.35, 0.35]; the top at y = 0.40
+  const RealModel table{"table", box(2 * half), at(0, 0.45, 1.4)};
+  const Vec3 size_box(0.12, 0.12, 0.12);
+  auto model = ModelCollisionWorld::create(std::span(&table, 1), box(size_box), Transform::Identity());
+  ASSERT_TRUE(model) << model.error().message;
+  const auto vertices = test::box_vertices(size_box, 2);
+  const Body body = Body::of(*bounds_of(vertices));
+  GravityOptions options;
+  options.max_steps = 3000;
+  // Centre 3 cm beyond the edge, turned 20 degrees about the vertical (y).
+  const Transform start = make_transform(Quat(rotation_from_rotvec(Vec3(0, test::deg(20), 0))), Vec3(0.38, 0.25, 1.4));
+  auto r = settle(**model, body, start, k, options);
+  ASSERT_TRUE(r) << r.error().message;
+  std::printf("over the edge: %s, %d contacts, %lld steps, %d releases\n", to_string(r->stop), r->contact_count,
+              static_cast<long long>(r->steps), r->releases);
+  EXPECT_FALSE(r->stop == SettleStop::resting && r->stable) << "rested with its centre over the air";
+  for (int i = 0; i < r->contact_count; ++i) {
+    EXPECT_LE(r->contacts_camera[i].x(), 0.35 + 1e-3) << "contact " << i << " beyond the table's edge";
+  }
+}
+
 }  // namespace
 }  // namespace arkiosk::physics

@@ -1,5 +1,6 @@
 #include "arkiosk/physics/model_world.hpp"
 
+#include <cmath>
 #include <limits>
 
 #include <fcl/narrowphase/collision.h>
@@ -38,6 +39,29 @@ Result<std::shared_ptr<Bvh>> bvh_of(const TriangleMesh& mesh, const std::string&
   return bvh;
 }
 
+// The point of triangle (a, b, c) nearest to p (Ericson, Real-Time Collision Detection,
+// 5.1.5: by the Voronoi region of p).
+Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double denom = va + vb + vc;
+  if (!(std::abs(denom) > 0.0)) return a;  // a degenerate triangle
+  return a + ab * (vb / denom) + ac * (vc / denom);
+}
+
 fcl::Transform3d to_fcl(const Transform& T) {
   fcl::Transform3d out = fcl::Transform3d::Identity();
   out.linear() = T.linear();
@@ -52,6 +76,7 @@ struct ModelWorld::Impl {
     std::string name;
     std::shared_ptr<Bvh> bvh;
     fcl::Transform3d T_world_object;
+    TriangleMesh world;  // the mesh in the world frame, to place contacts on its triangles
   };
   std::vector<Real> real;
   struct Object {
@@ -68,9 +93,17 @@ struct ModelWorld::Impl {
       fcl::CollisionRequestd request(/*num_max_contacts=*/256, /*enable_contact=*/true);
       fcl::CollisionResultd result;
       fcl::collide(o.bvh.get(), pose, r.bvh.get(), r.T_world_object, request, result);
+      // FCL's point for two crossing triangles may lie off the real one (a corner of the
+      // object's triangle hanging over a table's edge): the contact is taken as the
+      // nearest point of the real triangle (o2's primitive b2), which is on its surface.
       for (std::size_t i = 0; i < result.numContacts(); ++i) {
         const auto& c = result.getContact(i);
-        contacts.emplace_back(Vec3(c.pos.x(), c.pos.y(), c.pos.z()), c.penetration_depth);
+        Vec3 p(c.pos.x(), c.pos.y(), c.pos.z());
+        if (c.b2 >= 0 && static_cast<std::size_t>(c.b2) < r.world.triangles.size()) {
+          const auto& t = r.world.triangles[static_cast<std::size_t>(c.b2)];
+          p = closest_on_triangle(p, r.world.vertices[t[0]], r.world.vertices[t[1]], r.world.vertices[t[2]]);
+        }
+        contacts.emplace_back(p, c.penetration_depth);
       }
     }
   }
@@ -82,7 +115,9 @@ Result<std::unique_ptr<ModelWorld>> ModelWorld::create(std::span<const RealModel
   for (const RealModel& m : real) {
     auto bvh = bvh_of(m.mesh, m.name);
     if (!bvh) return tl::unexpected(bvh.error());
-    world->impl_->real.push_back({m.name, std::move(*bvh), to_fcl(m.T_world_object)});
+    TriangleMesh in_world = m.mesh;
+    for (Vec3& v : in_world.vertices) v = m.T_world_object * v;
+    world->impl_->real.push_back({m.name, std::move(*bvh), to_fcl(m.T_world_object), std::move(in_world)});
   }
   return world;
 }
