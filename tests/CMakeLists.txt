@@ -94,6 +94,15 @@ foreach(_variant "ARKIOSK_FORMAT=0;fullscreen.vert;background.frag" "ARKIOSK_FOR
 endforeach()
 
 # The arkiosk command, run as a user would.
+# host/app's physics: Fig. 6.1 (manipulation, the real-time loop) and Fig. 6.2 (drops)
+# on the paper's scenes, their depth maps rendered with llvmpipe.
+arkiosk_unit_test(app_manipulation_test SOURCES app/manipulation_test.cpp physics/allocation_counter.cpp
+  LIBS arkiosk::app TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+arkiosk_unit_test(app_drop_test SOURCES app/drop_test.cpp LIBS arkiosk::app TIMEOUT 300
+  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+target_compile_definitions(app_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
+target_compile_definitions(app_drop_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
+
 add_test(NAME app_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
@@ -110,6 +119,8 @@ add_test(NAME app_render_cli
 set_tests_properties(app_render_cli PROPERTIES TIMEOUT 300 RESOURCE_LOCK xvfb
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN};ARKIOSK_ARTIFACTS=${CMAKE_BINARY_DIR}/artifacts/scenes")
 
+add_test(NAME app_drop_cli COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/drop_cli_test.sh" $<TARGET_FILE:arkiosk>)
+set_tests_properties(app_drop_cli PROPERTIES TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 add_test(NAME app_camera_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/camera_cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "$<IF:$<BOOL:${ARKIOSK_WITH_LIBCAMERA}>,libcamera,>"

@@ -11,6 +11,7 @@
 
 #include "arkiosk/app/calibration_commands.hpp"
 #include "arkiosk/app/camera_commands.hpp"
+#include "arkiosk/app/drop_command.hpp"
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/self_check.hpp"
 #include "arkiosk/app/settings.hpp"
@@ -147,7 +148,7 @@ int command_run(const Settings& settings) {
     return kFailed;
   }
   logger("app")->info("camera: {}", (*camera)->describe());
-  return not_yet("run", "the real-time loop (issue #7)");
+  return not_yet("run", "the appliance (issue #9)");
 }
 
 }  // namespace
@@ -220,6 +221,8 @@ int run_cli(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "render a scene headless: a frame or a depth map");
   render->require_subcommand(1);
   add_render_commands(*render, set_action);
+
+  add_drop_command(app, set_action);
 
   auto* config = app.add_subcommand("config", "the configuration");
   config->require_subcommand(1);

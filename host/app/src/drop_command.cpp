@@ -1,0 +1,199 @@
+#include "arkiosk/app/drop_command.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <numbers>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/core/log.hpp"
+#include "arkiosk/core/transform_json.hpp"
+#include "arkiosk/physics/model_world.hpp"
+
+namespace arkiosk::app {
+namespace {
+
+auto log() { return logger("drop"); }
+
+nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+}  // namespace
+
+Result<DropOutcome> drop_object(const render::Scene& scene, const DropRequest& request, const DepthMap* depth) {
+  auto object = find_virtual(scene, request.object);
+  if (!object) return tl::unexpected(object.error());
+  const render::Mesh& mesh = (*object)->mesh;
+  auto bounds = physics::bounds_of(vertices_of(mesh));
+  if (!bounds) return tl::unexpected(Error{bounds.error().code, request.object + ": " + bounds.error().message});
+  const physics::Body body{*bounds, centroid_of(mesh)};
+
+  DropOutcome out;
+  out.T_world_start = request.T_world_start.value_or((*object)->T_world_object);
+  const Transform T_camera_world = scene.T_world_camera.inverse();
+  const Transform T_camera_start = T_camera_world * out.T_world_start;
+
+  Result<physics::SettleResult> settled = fail(Errc::invalid_argument, "");
+  if (request.world == DropWorld::depth) {
+    if (!depth) return fail(Errc::invalid_argument, "drop: the depth world needs a depth map");
+    auto collider = physics::DepthCollider::create(scene.intrinsics, *depth);
+    if (!collider) return tl::unexpected(collider.error());
+    auto points = point_set_of(mesh, request.points);
+    if (!points) return tl::unexpected(points.error());
+    auto world = physics::DepthWorld::create(*collider, *points, {});
+    if (!world) return tl::unexpected(world.error());
+    out.points = points->size();
+    out.world = world->describe();
+    settled = physics::settle(*world, body, T_camera_start, scene.intrinsics, request.gravity);
+  } else {
+    const auto real = real_models_of(scene);
+    if (real.empty()) return fail(Errc::invalid_argument, "drop: the model world needs registered real objects");
+    auto world = physics::ModelCollisionWorld::create(real, triangle_mesh_of(mesh), scene.T_world_camera);
+    if (!world) return tl::unexpected(world.error());
+    out.points = mesh.triangles();
+    out.world = (*world)->describe();
+    settled = physics::settle(**world, body, T_camera_start, scene.intrinsics, request.gravity);
+  }
+  if (!settled) return tl::unexpected(settled.error());
+  out.result = *settled;
+  out.T_world_rest = scene.T_world_camera * settled->T_camera_object;
+  for (int i = 0; i < settled->contact_count; ++i) out.contacts_world[i] = scene.T_world_camera * settled->contacts_camera[i];
+  out.gravity_world = scene.T_world_camera.linear() * settled->gravity_camera;
+  return out;
+}
+
+nlohmann::json drop_json(const DropOutcome& o, const DropRequest& r) {
+  nlohmann::json contacts = nlohmann::json::array();
+  for (int i = 0; i < o.result.contact_count; ++i)
+    contacts.push_back({{"world", vec_json(o.contacts_world[i])}, {"object", vec_json(o.result.contacts_object[i])}});
+  return {{"object", r.object},
+          {"world", r.world == DropWorld::depth ? "depth" : "model"},
+          {"against", o.world},
+          {"points", r.world == DropWorld::depth ? physics::to_string(r.points) : "mesh"},
+          {"test_points", o.points},
+          {"stop", physics::to_string(o.result.stop)},
+          {"reason", physics::describe(o.result.stop)},
+          {"stable", o.result.stable},
+          {"steps", o.result.steps},
+          {"queries", o.result.queries},
+          {"releases", o.result.releases},
+          {"seconds", o.result.seconds},
+          {"gravity_screen", vec_json(r.gravity.gravity_screen)},
+          {"gravity_world", vec_json(o.gravity_world)},
+          {"start_pose_in_world", transform_json(o.T_world_start)},
+          {"pose_in_world", transform_json(o.T_world_rest)},
+          {"contacts", contacts}};
+}
+
+namespace {
+
+struct DropArgs {
+  std::string scene, object, world = "depth", points = "hierarchy", depth_map;
+  std::vector<double> gravity, gravity_world, at, turn_deg;
+  int max_steps = 20000;
+  bool json = false;
+};
+
+Result<Vec3> three(const std::vector<double>& v, const char* option) {
+  if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
+    return fail(Errc::invalid_argument, fmt::format("{} takes three finite numbers: x,y,z", option));
+  return Vec3(v[0], v[1], v[2]);
+}
+
+int command_drop(const DropArgs& a, const std::string& fallback_scenes) {
+  const auto failed = [](const Error& e) {
+    log()->error("{}", e.message);
+    return 1;
+  };
+  DropRequest r;
+  r.object = a.object;
+  if (a.world == "model") r.world = DropWorld::model;
+  else if (a.world != "depth") return failed({Errc::invalid_argument, "--world must be depth or model, not '" + a.world + "'"});
+  auto kind = point_set_kind(a.points);
+  if (!kind) return failed(kind.error());
+  r.points = *kind;
+  if (!a.gravity.empty()) {
+    auto g = three(a.gravity, "--gravity");
+    if (!g) return failed(g.error());
+    r.gravity.gravity_screen = *g;
+  }
+  r.gravity.max_steps = a.max_steps;
+
+  auto scene = render::load_named_scene(a.scene, fallback_scenes);
+  if (!scene) return failed(scene.error());
+  if (!a.gravity_world.empty()) {  // the world's down, carried into screen space (the camera's axes)
+    auto g = three(a.gravity_world, "--gravity-world");
+    if (!g) return failed(g.error());
+    r.gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *g;
+  }
+  if (auto ok = physics::check_options(r.gravity); !ok) return failed(ok.error());
+  auto object = find_virtual(*scene, a.object);
+  if (!object) return failed({object.error().code, a.scene + ": " + object.error().message});
+  Transform start = (*object)->T_world_object;
+  if (!a.at.empty()) {
+    auto at = three(a.at, "--at");
+    if (!at) return failed(at.error());
+    start.translation() = *at;
+  }
+  if (!a.turn_deg.empty()) {
+    auto turn = three(a.turn_deg, "--turn");
+    if (!turn) return failed(turn.error());
+    start.linear() = rotation_from_rotvec(*turn * (std::numbers::pi / 180.0)) * start.linear();
+  }
+  r.T_world_start = start;
+
+  std::optional<DepthMap> depth;
+  if (r.world == DropWorld::depth) {
+    std::string how;
+    auto d = scene_depth_map(*scene, a.depth_map.empty() ? std::nullopt : std::optional<std::filesystem::path>(a.depth_map), &how);
+    if (!d) return failed(d.error());
+    log()->info("depth: {}", how);
+    depth = std::move(*d);
+  }
+  auto o = drop_object(*scene, r, depth ? &*depth : nullptr);
+  if (!o) return failed({o.error().code, a.scene + ": " + o.error().message});
+  const auto& res = o->result;
+  const Vec3& p = o->T_world_rest.translation();
+  log()->info("{}: {} after {} steps ({} queries, {:.1f} ms): {}", a.object, physics::to_string(res.stop), res.steps,
+              res.queries, res.seconds * 1e3, physics::describe(res.stop));
+  log()->info("{}: at ({:.4f}, {:.4f}, {:.4f}) m in the world, {} contact(s){}", a.object, p.x(), p.y(), p.z(),
+              res.contact_count, res.stable ? ", stable" : "");
+  for (int i = 0; i < res.contact_count; ++i) {
+    const Vec3& c = o->contacts_world[i];
+    log()->info("  contact {}: ({:.4f}, {:.4f}, {:.4f}) m", i + 1, c.x(), c.y(), c.z());
+  }
+  if (a.json) std::cout << drop_json(*o, r).dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action) {
+  auto a = std::make_shared<DropArgs>();
+  auto* d = app.add_subcommand("drop", "let a virtual object fall under gravity until it rests on real surfaces");
+  d->add_option("--scene", a->scene, "the scene file (JSON), or table, doorway or wall")->required();
+  d->add_option("--object", a->object, "the virtual object to drop, by name")->required();
+  auto* g = d->add_option("--gravity", a->gravity,
+                           "gravity in screen space: x right, y down, z into the screen (default 0,1,0)")
+                ->delimiter(',')
+                ->expected(3);
+  d->add_option("--gravity-world", a->gravity_world, "gravity in the scene's world frame instead, e.g. 0,0,-1")
+      ->delimiter(',')
+      ->expected(3)
+      ->excludes(g);
+  d->add_option("--world", a->world, "depth (the depth map) or model (the registered real models, FCL)");
+  d->add_option("--points", a->points, "depth world: bbox, vertices or hierarchy (default)");
+  d->add_option("--depth-map", a->depth_map,
+                "depth world: this map (default: the scene's, else rendered from its real objects)");
+  d->add_option("--at", a->at, "start here (world, metres) instead of the scene's position")->delimiter(',')->expected(3);
+  d->add_option("--turn", a->turn_deg, "turn the start by this rotation vector (world, degrees)")
+      ->delimiter(',')
+      ->expected(3);
+  d->add_option("--max-steps", a->max_steps, "stop after this many steps")->check(CLI::Range(1, 10000000));
+  d->add_flag("--json", a->json, "print the result as JSON on stdout");
+  set_action(d, [a](const Settings&) { return command_drop(*a, ARKIOSK_SOURCE_SCENES); });
+}
+
+}  // namespace arkiosk::app

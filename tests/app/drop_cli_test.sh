@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# `arkiosk drop` as a user runs it on the table scene (paper, Fig. 6.2): the block
+# dropped with the world's down as gravity rests on the tabletop (z = 0.75 m in the
+# scene) with three contacts, by the depth map and by the registered models, and prints
+# its resting pose, contacts, steps and time as JSON. Dropped past the floor's edge
+# (the floor spans x in [-4, 4]) it stops for want of support; out of the camera's view,
+# because the depth map cannot see it. Bad options are named.
+# usage: drop_cli_test.sh ARKIOSK
+set -u
+arkiosk=$1
+source "$(dirname "$0")/../lib/cli_assert.sh"
+
+for world in depth model; do
+  run 0 "drop the block on the table ($world world)" -- "$arkiosk" drop --scene table --object block \
+    --world "$world" --gravity-world 0,0,-1 --turn 20,10,0 --at -0.4,0.5,1.1 --json
+  json_true "$out" "j['stop'] == 'resting' and j['stable'] and len(j['contacts']) == 3" "rests on three contacts"
+  json_true "$out" "all(abs(c['world'][2] - 0.75) < 0.002 for c in j['contacts'])" "every contact on the top, within 2 mm"
+  json_true "$out" "abs(j['pose_in_world']['translation_m'][2] - 0.81) < 0.002" "its centre 6 cm (half the block) above the top"
+  json_true "$out" "j['steps'] > 0 and j['seconds'] > 0 and j['queries'] >= j['steps']" "with its steps, queries and time"
+  json_true "$out" "abs(j['gravity_world'][2] + 1) < 1e-9" "gravity carried to the world is straight down"
+  contains "$err" "resting after" "and says so"
+done
+
+run 0 "drop the block past the floor's edge (model world)" -- "$arkiosk" drop --scene table --object block \
+  --world model --gravity-world 0,0,-1 --at 5,1,1 --json
+json_true "$out" "j['stop'] == 'no_support' and j['contacts'] == []" "stops: no support"
+contains "$err" "nothing can stop it" "saying why"
+run 0 "drop the block out of the camera's view (depth world)" -- "$arkiosk" drop --scene table --object block \
+  --at 5,1,1 --json
+json_true "$out" "j['stop'] == 'out_of_view'" "stops: out of view"
+contains "$err" "out of the camera's view" "saying why"
+run 0 "a step limit stops it too" -- "$arkiosk" drop --scene table --object block --max-steps 5 --json
+json_true "$out" "j['stop'] == 'step_limit' and j['steps'] == 5" "after five steps"
+
+run 1 "an unknown object" -- "$arkiosk" drop --scene table --object teapot
+contains "$err" "no virtual object 'teapot'" "is named"
+contains "$err" "'block', 'ball', 'bottle'" "with those there are"
+run 1 "an unknown scene" -- "$arkiosk" drop --scene nosuch --object block
+contains "$err" "no scene 'nosuch'" "is named"
+run 1 "zero gravity" -- "$arkiosk" drop --scene table --object block --gravity 0,0,0
+contains "$err" "must be finite and non-zero" "is refused"
+run 2 "gravity with two numbers" -- "$arkiosk" drop --scene table --object block --gravity 1,2
+run 2 "gravity given both ways" -- "$arkiosk" drop --scene table --object block --gravity 0,1,0 --gravity-world 0,0,-1
+run 1 "an unknown point set" -- "$arkiosk" drop --scene table --object block --points octree
+contains "$err" "bbox, vertices or hierarchy, not 'octree'" "names the choices"
+run 1 "an unknown world" -- "$arkiosk" drop --scene table --object block --world octree
+contains "$err" "depth or model" "names the choices"
+run 1 "a missing depth map" -- "$arkiosk" drop --scene table --object block --depth-map /nonexistent/depth.png
+contains "$err" "/nonexistent/depth.png" "names the file"
+finish
