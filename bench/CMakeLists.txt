@@ -38,3 +38,9 @@ target_link_libraries(rt_bench PRIVATE arkiosk::core arkiosk_project_options)
 add_executable(physics_bench physics_bench.cpp bench_main.cpp)
 target_link_libraries(physics_bench PRIVATE arkiosk::physics benchmark::benchmark arkiosk_project_options)
 target_include_directories(physics_bench PRIVATE "${PROJECT_SOURCE_DIR}/tests/physics")
+
+# One pointer sample of manipulation on the wall scene (Fig. 6.1), free and blocked,
+# beside the paper's single test of the new pose.
+add_executable(manipulation_bench manipulation_bench.cpp bench_main.cpp)
+target_link_libraries(manipulation_bench PRIVATE arkiosk::app benchmark::benchmark arkiosk_project_options)
+target_compile_definitions(manipulation_bench PRIVATE ARKIOSK_BENCH_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")

@@ -174,6 +174,18 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   set_tests_properties(hil_tracker PROPERTIES TIMEOUT 180
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
+# Fig. 6.1 through the real tracker path: emulated tracker -> hidapi -> TrackerStream ->
+# the real-time loop, against the wall scene's rendered depth map.
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+  add_executable(hil_manipulation_test hil/manipulation_hil_test.cpp)
+  target_link_libraries(hil_manipulation_test PRIVATE arkiosk::hil arkiosk::app arkiosk::tracker
+                        GTest::gtest_main arkiosk_project_options)
+  target_include_directories(hil_manipulation_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/app")
+  target_compile_definitions(hil_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
+  add_test(NAME hil_manipulation COMMAND umockdev-wrapper $<TARGET_FILE:hil_manipulation_test>)
+  set_tests_properties(hil_manipulation PROPERTIES TIMEOUT 180
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME hil_tracker_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/tracker_cli_test.sh"

@@ -21,110 +21,12 @@
 #include <gtest/gtest.h>
 
 #include "arkiosk/app/realtime_loop.hpp"
-#include "arkiosk/app/scene_physics.hpp"
+#include "wall_fixture.hpp"
 
 long allocations();  // tests/physics/allocation_counter.cpp
 
 namespace arkiosk::app {
 namespace {
-
-constexpr double kTolerance = 0.002;     // the collision tolerance, metres of camera Z
-constexpr double kDepthSlack = 0.0005;   // the rendered depth map's own error (24-bit depth, a pixel's slope)
-
-struct Wall {
-  render::Scene scene;
-  DepthMap depth;
-  std::unique_ptr<physics::DepthCollider> collider;
-  double face_y = 0.0;                  // the wall's front plane, world y
-  double x_min = 0, x_max = 0, z_min = 0, z_max = 0;  // its extent on that plane
-  const render::SceneObject* lamp = nullptr;
-};
-
-const Wall& wall() {
-  static const Wall w = [] {
-    Wall out;
-    auto scene = render::load_named_scene(ARKIOSK_TEST_SCENES "/wall.json");
-    EXPECT_TRUE(scene) << scene.error().message;
-    out.scene = std::move(*scene);
-    auto depth = scene_depth_map(out.scene, std::nullopt);
-    EXPECT_TRUE(depth) << depth.error().message;
-    out.depth = std::move(*depth);
-    out.collider = std::make_unique<physics::DepthCollider>(*physics::DepthCollider::create(out.scene.intrinsics, out.depth));
-    for (const auto& o : out.scene.real) {
-      if (o.name != "wall") continue;
-      out.face_y = 1e9;
-      out.x_min = out.z_min = 1e9;
-      out.x_max = out.z_max = -1e9;
-      for (const auto& p : o.mesh.positions) {
-        const Vec3 v = o.T_world_object * p.cast<double>();
-        out.face_y = std::min(out.face_y, v.y());
-        out.x_min = std::min(out.x_min, v.x());
-        out.x_max = std::max(out.x_max, v.x());
-        out.z_min = std::min(out.z_min, v.z());
-        out.z_max = std::max(out.z_max, v.z());
-      }
-    }
-    auto lamp = find_virtual(out.scene, "lamp");
-    EXPECT_TRUE(lamp);
-    out.lamp = *lamp;
-    return out;
-  }();
-  return w;
-}
-
-// How far a world point lies beyond the wall's front face, as camera depth: positive
-// when the camera ray through it crosses the face first (Z_point - Z_face on that ray),
-// negative (in front) otherwise.
-double beyond_wall(const Wall& w, const Vec3& p_world) {
-  const Vec3 c = w.scene.T_world_camera.translation();
-  const double z = (w.scene.T_world_camera.inverse() * p_world).z();
-  if (!(p_world.y() > c.y())) return -1.0;
-  const double s = (w.face_y - c.y()) / (p_world.y() - c.y());  // the face's crossing along the ray
-  const Vec3 hit = c + s * (p_world - c);
-  if (hit.x() < w.x_min || hit.x() > w.x_max || hit.z() < w.z_min || hit.z() > w.z_max) return -1.0;
-  return z * (1.0 - s);
-}
-
-// The lamp's mesh vertex (or test point) deepest beyond the wall.
-double worst_beyond(const Wall& w, std::span<const physics::Vec3f> points, const Transform& T_world_object) {
-  double worst = -1e9;
-  for (const auto& p : points) worst = std::max(worst, beyond_wall(w, T_world_object * p.cast<double>()));
-  return worst;
-}
-
-// The scripted pointer: the tip's path in the world, held by a receiver turned 30 degrees
-// about x, its calibrated tip 12 cm along the receiver's z.
-const Vec3 kTip(0.0, 0.0, 0.12);
-
-ManipulationSetup setup_for(const Wall& w) {
-  ManipulationSetup s;
-  s.tip_in_receiver = kTip;
-  s.T_world_tracker = w.scene.rig ? w.scene.rig->T_world_tracker : Transform::Identity();
-  s.T_world_camera = w.scene.T_world_camera;
-  s.collision.tolerance_m = kTolerance;
-  return s;
-}
-
-PointerSample sample_at(const ManipulationSetup& s, TimeNs t, const Vec3& tip_world, bool button) {
-  const Mat3 R = rotation_from_rotvec(Vec3(30.0 * M_PI / 180.0, 0, 0));
-  const Transform T_world_rcv = make_transform(R, tip_world - R * s.tip_in_receiver);
-  return pointer_sample(t, true, button, s.T_world_tracker.inverse() * T_world_rcv);
-}
-
-// Grab the lamp by its pole, lift it 5 cm in 0.2 s, carry it 1 m toward (and, if nothing
-// stopped it, through) the wall in 2 s, then let go: one sample a millisecond.
-std::vector<PointerSample> carry_script(const ManipulationSetup& s, const Transform& T_world_lamp) {
-  std::vector<PointerSample> out;
-  const Vec3 grab = T_world_lamp * Vec3(0, 0, 0.8);
-  const TimeNs ms = 1'000'000;
-  for (int i = 0; i < 10; ++i) out.push_back(sample_at(s, i * ms, grab, i >= 5));
-  for (int i = 0; i <= 200; ++i) out.push_back(sample_at(s, (10 + i) * ms, grab + Vec3(0, 0, 0.05 * i / 200.0), true));
-  const Vec3 lifted = grab + Vec3(0, 0, 0.05);
-  for (int i = 1; i <= 2000; ++i)
-    out.push_back(sample_at(s, (210 + i) * ms, lifted + Vec3(0, 1.0 * i / 2000.0, 0), true));
-  out.push_back(sample_at(s, 2211 * ms, lifted + Vec3(0, 1.0, 0), false));
-  return out;
-}
 
 class WallCarry : public ::testing::TestWithParam<physics::PointSet::Kind> {};
 
