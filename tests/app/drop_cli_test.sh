@@ -32,6 +32,21 @@ contains "$err" "out of the camera's view" "saying why"
 run 0 "a step limit stops it too" -- "$arkiosk" drop --scene table --object block --max-steps 5 --json
 json_true "$out" "j['stop'] == 'step_limit' and j['steps'] == 5" "after five steps"
 
+work=$(mktemp -d)
+trap 'rm -rf "$out" "$err" "$work"' EXIT
+printf '[gravity]\nframe = "world"\nx = 0\ny = 0\nz = -1\n[physics]\ntolerance_m = 0.001\npoints = "bbox"\n' >"$work/down.toml"
+run 0 "gravity, tolerance and points from the configuration" -- "$arkiosk" --config "$work/down.toml" drop \
+  --scene table --object block --turn 20,10,0 --at -0.4,0.5,1.1 --json
+json_true "$out" "abs(j['gravity_world'][2] + 1) < 1e-9 and j['tolerance_m'] == 0.001 and j['points'] == 'bounding box'" \
+  "the world's down, 1 mm, the bounding box"
+json_true "$out" "j['stop'] == 'resting' and abs(j['pose_in_world']['translation_m'][2] - 0.81) < 0.002" "and it rests on the top"
+run 0 "--tolerance overrides it" -- "$arkiosk" --config "$work/down.toml" drop --scene table --object block \
+  --tolerance 0.004 --json
+json_true "$out" "j['tolerance_m'] == 0.004" "4 mm"
+printf '[gravity]\ny = 0\n' >"$work/none.toml"
+run 2 "a configured gravity of zero" -- "$arkiosk" --config "$work/none.toml" drop --scene table --object block
+contains "$err" "gravity needs a direction" "is refused"
+
 run 1 "an unknown object" -- "$arkiosk" drop --scene table --object teapot
 contains "$err" "no virtual object 'teapot'" "is named"
 contains "$err" "'block', 'ball', 'bottle'" "with those there are"

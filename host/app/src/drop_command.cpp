@@ -42,7 +42,7 @@ Result<DropOutcome> drop_object(const render::Scene& scene, const DropRequest& r
     if (!collider) return tl::unexpected(collider.error());
     auto points = point_set_of(mesh, request.points);
     if (!points) return tl::unexpected(points.error());
-    auto world = physics::DepthWorld::create(*collider, *points, {});
+    auto world = physics::DepthWorld::create(*collider, *points, request.collision);
     if (!world) return tl::unexpected(world.error());
     out.points = points->size();
     out.world = world->describe();
@@ -73,6 +73,7 @@ nlohmann::json drop_json(const DropOutcome& o, const DropRequest& r) {
           {"against", o.world},
           {"points", r.world == DropWorld::depth ? physics::to_string(r.points) : "mesh"},
           {"test_points", o.points},
+          {"tolerance_m", r.world == DropWorld::depth ? nlohmann::json(r.collision.tolerance_m) : nlohmann::json()},
           {"stop", physics::to_string(o.result.stop)},
           {"reason", physics::describe(o.result.stop)},
           {"stable", o.result.stable},
@@ -90,7 +91,8 @@ nlohmann::json drop_json(const DropOutcome& o, const DropRequest& r) {
 namespace {
 
 struct DropArgs {
-  std::string scene, object, world = "depth", points = "hierarchy", depth_map;
+  std::string scene, object, world = "depth", points, depth_map;
+  std::optional<double> tolerance_m;
   std::vector<double> gravity, gravity_world, at, turn_deg;
   int max_steps = 20000;
   bool json = false;
@@ -102,7 +104,7 @@ Result<Vec3> three(const std::vector<double>& v, const char* option) {
   return Vec3(v[0], v[1], v[2]);
 }
 
-int command_drop(const DropArgs& a, const std::string& fallback_scenes) {
+int command_drop(const DropArgs& a, const Settings& settings, const std::string& fallback_scenes) {
   const auto failed = [](const Error& e) {
     log()->error("{}", e.message);
     return 1;
@@ -111,9 +113,14 @@ int command_drop(const DropArgs& a, const std::string& fallback_scenes) {
   r.object = a.object;
   if (a.world == "model") r.world = DropWorld::model;
   else if (a.world != "depth") return failed({Errc::invalid_argument, "--world must be depth or model, not '" + a.world + "'"});
-  auto kind = point_set_kind(a.points);
+  auto kind = point_set_kind(a.points.empty() ? settings.physics_points : a.points);
   if (!kind) return failed(kind.error());
   r.points = *kind;
+  r.collision.tolerance_m = a.tolerance_m.value_or(settings.physics_tolerance_m);
+  r.collision.vote_fraction = settings.physics_vote_fraction;
+  r.collision.out_of_view =
+      settings.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
+  if (auto ok = physics::check_options(r.collision); !ok) return failed(ok.error());
   if (!a.gravity.empty()) {
     auto g = three(a.gravity, "--gravity");
     if (!g) return failed(g.error());
@@ -123,11 +130,16 @@ int command_drop(const DropArgs& a, const std::string& fallback_scenes) {
 
   auto scene = render::load_named_scene(a.scene, fallback_scenes);
   if (!scene) return failed(scene.error());
-  if (!a.gravity_world.empty()) {  // the world's down, carried into screen space (the camera's axes)
+  const Vec3 configured(settings.gravity_x, settings.gravity_y, settings.gravity_z);
+  if (a.gravity.empty() && a.gravity_world.empty()) r.gravity.gravity_screen = configured;
+  const bool in_world = !a.gravity_world.empty() || (a.gravity.empty() && settings.gravity_frame == "world");
+  if (!a.gravity_world.empty()) {
     auto g = three(a.gravity_world, "--gravity-world");
     if (!g) return failed(g.error());
-    r.gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *g;
+    r.gravity.gravity_screen = *g;
   }
+  // The world's down carried into screen space (the camera's axes).
+  if (in_world) r.gravity.gravity_screen = scene->T_world_camera.linear().transpose() * r.gravity.gravity_screen;
   if (auto ok = physics::check_options(r.gravity); !ok) return failed(ok.error());
   auto object = find_virtual(*scene, a.object);
   if (!object) return failed({object.error().code, a.scene + ": " + object.error().message});
@@ -176,7 +188,7 @@ void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)
   d->add_option("--scene", a->scene, "the scene file (JSON), or table, doorway or wall")->required();
   d->add_option("--object", a->object, "the virtual object to drop, by name")->required();
   auto* g = d->add_option("--gravity", a->gravity,
-                           "gravity in screen space: x right, y down, z into the screen (default 0,1,0)")
+                           "gravity in screen space: x right, y down, z into the screen (default: gravity.*)")
                 ->delimiter(',')
                 ->expected(3);
   d->add_option("--gravity-world", a->gravity_world, "gravity in the scene's world frame instead, e.g. 0,0,-1")
@@ -184,7 +196,9 @@ void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)
       ->expected(3)
       ->excludes(g);
   d->add_option("--world", a->world, "depth (the depth map) or model (the registered real models, FCL)");
-  d->add_option("--points", a->points, "depth world: bbox, vertices or hierarchy (default)");
+  d->add_option("--points", a->points, "depth world: bbox, vertices or hierarchy (default: physics.points)");
+  d->add_option("--tolerance", a->tolerance_m, "depth world: the collision tolerance, metres (default: physics.tolerance_m)")
+      ->check(CLI::Range(0.0, 1.0));
   d->add_option("--depth-map", a->depth_map,
                 "depth world: this map (default: the scene's, else rendered from its real objects)");
   d->add_option("--at", a->at, "start here (world, metres) instead of the scene's position")->delimiter(',')->expected(3);
@@ -193,7 +207,7 @@ void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)
       ->expected(3);
   d->add_option("--max-steps", a->max_steps, "stop after this many steps")->check(CLI::Range(1, 10000000));
   d->add_flag("--json", a->json, "print the result as JSON on stdout");
-  set_action(d, [a](const Settings&) { return command_drop(*a, ARKIOSK_SOURCE_SCENES); });
+  set_action(d, [a](const Settings& s) { return command_drop(*a, s, ARKIOSK_SOURCE_SCENES); });
 }
 
 }  // namespace arkiosk::app

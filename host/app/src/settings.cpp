@@ -62,6 +62,21 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
   schema.add_string("display.video", &s.display_video, {},
                     "headless: a video file (.mp4, .mkv or .avi) to write; empty writes none");
   schema.add_real("display.fps", &s.display_fps, 1.0, 240.0, "headless video: frames per second");
+  schema.add_real("physics.tolerance_m", &s.physics_tolerance_m, 0.0, 1.0,
+                  "depth collision: a point collides when its Z lies more than this behind the depth map, metres");
+  schema.add_real("physics.vote_fraction", &s.physics_vote_fraction, 0.0, 0.99,
+                  "depth collision: the object collides when more than this share of its points does (0: any one)");
+  schema.add_string("physics.out_of_view", &s.physics_out_of_view, {"free", "collides"},
+                    "depth collision: points outside the image never collide, or count as colliding (keeps "
+                    "objects in view)");
+  schema.add_string("physics.points", &s.physics_points, {"bbox", "vertices", "hierarchy"},
+                    "depth collision: test the bounding box's corners (the paper), every mesh vertex, or the "
+                    "vertices through a hierarchy of boxes");
+  schema.add_string("gravity.frame", &s.gravity_frame, {"screen", "world"},
+                    "gravity's frame: screen (x right, y down, z into the screen; the paper's) or the world's");
+  schema.add_real("gravity.x", &s.gravity_x, -1e3, 1e3, "gravity's direction, x (any length but zero)");
+  schema.add_real("gravity.y", &s.gravity_y, -1e3, 1e3, "gravity's direction, y");
+  schema.add_real("gravity.z", &s.gravity_z, -1e3, 1e3, "gravity's direction, z");
 }
 
 Status validate_settings(const Settings& s, std::string_view source) {
@@ -73,6 +88,10 @@ Status validate_settings(const Settings& s, std::string_view source) {
   if (auto bits = depth_bits(s.render_depth_bits); !bits) {
     return fail(Errc::invalid_argument,
                 std::string(source) + ": render.depth_bits: " + bits.error().message);
+  }
+  if (s.gravity_x == 0.0 && s.gravity_y == 0.0 && s.gravity_z == 0.0) {
+    return fail(Errc::invalid_argument, std::string(source) + ": gravity.x, gravity.y and gravity.z are all 0: "
+                                                              "gravity needs a direction, such as 0, 1, 0 on the screen");
   }
   return {};
 }

@@ -27,6 +27,7 @@ struct DropRequest {
   std::string object;
   DropWorld world = DropWorld::depth;
   physics::PointSet::Kind points = physics::PointSet::Kind::hierarchy;  // the depth world's test points
+  physics::DepthCollisionOptions collision;                             // the depth world's test
   physics::GravityOptions gravity;                                      // gravity_screen, steps, limits
   std::optional<Transform> T_world_start;  // default: the object's pose in the scene
 };

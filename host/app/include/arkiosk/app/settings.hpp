@@ -41,6 +41,14 @@ struct Settings {
   std::string display_frames;              // headless: PNG pattern such as "out/frame-%06d.png"
   std::string display_video;               // headless: an .mp4 / .mkv / .avi to write
   double display_fps = 30.0;               // headless video: frames per second
+
+  // Depth-based collision (paper, 6.1) and gravity (6.2): `arkiosk drop` and the loops.
+  double physics_tolerance_m = 0.002;       // a point is behind when Z > depth + this
+  double physics_vote_fraction = 0.0;       // collides when this share of points is behind (0: any)
+  std::string physics_out_of_view = "free"; // free, collides
+  std::string physics_points = "hierarchy"; // bbox, vertices, hierarchy
+  std::string gravity_frame = "screen";     // screen (the paper's), world (the scene's frame)
+  double gravity_x = 0.0, gravity_y = 1.0, gravity_z = 0.0;
 };
 
 inline constexpr const char* kDefaultConfigPath = "/etc/arkiosk/arkiosk.toml";
