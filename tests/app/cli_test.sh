@@ -57,6 +57,13 @@ contains "$out" '"step_mm_at_1m": null' "no step is reported for a depth outside
 
 expect 0 "demo runs the self-check" -- --config "$data/good.toml" demo
 contains "$out" "\"ok\": true" "the demo's JSON reports success"
+python3 -c "
+import json, sys
+j = json.load(open(sys.argv[1]))['gravity']
+assert all(j[o]['stop'] == 'resting' and len(j[o]['contacts']) == 3 for o in ('block', 'ball', 'bottle')), j
+assert all(abs(c['world'][2] - 0.75) < 0.002 for o in ('block', 'ball', 'bottle') for c in j[o]['contacts'])
+" "$out" && echo "ok: the demo drops the block, the ball and the bottle onto the table top (z = 0.75 m)" \
+  || { echo "FAIL: the demo's drops"; failures=$((failures + 1)); }
 
 expect 1 "run with the libcamera source and no camera fails" -- run
 contains "$err" 'camera (camera.source = "libcamera"): no camera is attached (libcamera found none)' "saying so"
@@ -65,6 +72,7 @@ frames=$(mktemp -d)
 printf '[camera]\nsource = "file"\nfile = "%s/f-0.png"\n' "$frames" >"$frames/file.toml"
 expect 1 "run with a working camera: the loop is not built yet and says so" -- --config "$frames/file.toml" run
 contains "$err" "not available in this build yet" "honestly"
+contains "$err" "issue #9" "naming the issue that brings it"
 rm -rf "$frames"
 
 finish

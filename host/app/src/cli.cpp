@@ -73,7 +73,7 @@ struct DemoRequest {
 int command_demo(const Settings& settings, const DemoRequest& demo) {
   auto log = logger("app");
   log->info("running the core self-check and streaming the tracker; then the {} scene over the emulated "
-            "camera (the real-time loop arrives with issue #7)",
+            "camera, and its virtual objects dropped under gravity",
             demo.scene);
   char scratch_template[] = "/tmp/arkiosk-demo-XXXXXX";
   const char* scratch = ::mkdtemp(scratch_template);
@@ -129,6 +129,17 @@ int command_demo(const Settings& settings, const DemoRequest& demo) {
                 (*shown)["frames"].get<std::uint64_t>(), demo.scene, (*shown)["frame_ms_median"].get<double>(),
                 demo.frames_out.empty() ? std::string() : ", written to " + demo.frames_out);
     }
+  }
+  // Gravity (paper, 6.2): each virtual object let go where the scene puts it, on the
+  // registered models' depth map, as `arkiosk drop` does, with the scene's own down (its
+  // camera looks down at the table, so the screen's down would be a slope).
+  auto dropped = drop_all(demo.scene, settings, Vec3(0, 0, -1));
+  if (!dropped) {
+    log->error("gravity: {}", dropped.error().message);
+    ok = false;
+    (*report)["ok"] = false;
+  } else {
+    (*report)["gravity"] = *dropped;
   }
   std::cout << report->dump(2) << "\n";
   return ok ? kOk : kFailed;

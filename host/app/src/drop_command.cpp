@@ -90,6 +90,69 @@ nlohmann::json drop_json(const DropOutcome& o, const DropRequest& r) {
 
 namespace {
 
+// The configured collision test and gravity (settings' [physics] and [gravity]).
+Result<DropRequest> configured_request(const render::Scene& scene, const Settings& settings) {
+  DropRequest r;
+  auto kind = point_set_kind(settings.physics_points);
+  if (!kind) return tl::unexpected(kind.error());
+  r.points = *kind;
+  r.collision.tolerance_m = settings.physics_tolerance_m;
+  r.collision.vote_fraction = settings.physics_vote_fraction;
+  r.collision.out_of_view =
+      settings.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
+  const Vec3 g(settings.gravity_x, settings.gravity_y, settings.gravity_z);
+  // The world's down carried into screen space (the camera's axes).
+  r.gravity.gravity_screen = settings.gravity_frame == "world" ? Vec3(scene.T_world_camera.linear().transpose() * g) : g;
+  return r;
+}
+
+void log_outcome(const std::string& object, const DropOutcome& o) {
+  const auto& res = o.result;
+  const Vec3& p = o.T_world_rest.translation();
+  log()->info("{}: {} after {} steps ({} queries, {:.1f} ms): {}", object, physics::to_string(res.stop), res.steps,
+              res.queries, res.seconds * 1e3, physics::describe(res.stop));
+  log()->info("{}: at ({:.4f}, {:.4f}, {:.4f}) m in the world, {} contact(s){}", object, p.x(), p.y(), p.z(),
+              res.contact_count, res.stable ? ", stable" : "");
+  for (int i = 0; i < res.contact_count; ++i) {
+    const Vec3& c = o.contacts_world[i];
+    log()->info("  contact {}: ({:.4f}, {:.4f}, {:.4f}) m", i + 1, c.x(), c.y(), c.z());
+  }
+}
+
+}  // namespace
+
+Result<nlohmann::json> drop_all(const std::string& name, const Settings& settings,
+                                const std::optional<Vec3>& gravity_world) {
+  auto scene = render::load_named_scene(name, ARKIOSK_SOURCE_SCENES);
+  if (!scene) return tl::unexpected(scene.error());
+  auto r = configured_request(*scene, settings);
+  if (!r) return tl::unexpected(r.error());
+  if (gravity_world) r->gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *gravity_world;
+  r->gravity.max_steps = 5000;
+  std::string how;
+  auto depth = scene_depth_map(*scene, std::nullopt, &how);
+  if (!depth) return tl::unexpected(depth.error());
+  log()->info("depth: {}", how);
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& object : scene->virtual_objects) {
+    r->object = object.name;
+    r->T_world_start.reset();
+    auto o = drop_object(*scene, *r, &*depth);
+    if (!o) return tl::unexpected(Error{o.error().code, name + ": " + object.name + ": " + o.error().message});
+    if (o->result.stop == physics::SettleStop::starts_in_collision) {
+      log()->info("{}: not dropped: where it stands, the depth map already has a real surface in front of it (the "
+                  "space a real object hides counts as solid)",
+                  object.name);
+    } else {
+      log_outcome(object.name, *o);
+    }
+    out[object.name] = drop_json(*o, *r);
+  }
+  return out;
+}
+
+namespace {
+
 struct DropArgs {
   std::string scene, object, world = "depth", points, depth_map;
   std::optional<double> tolerance_m;
@@ -109,37 +172,32 @@ int command_drop(const DropArgs& a, const Settings& settings, const std::string&
     log()->error("{}", e.message);
     return 1;
   };
-  DropRequest r;
+  auto scene = render::load_named_scene(a.scene, fallback_scenes);
+  if (!scene) return failed(scene.error());
+  auto configured = configured_request(*scene, settings);
+  if (!configured) return failed(configured.error());
+  DropRequest r = *configured;
   r.object = a.object;
   if (a.world == "model") r.world = DropWorld::model;
   else if (a.world != "depth") return failed({Errc::invalid_argument, "--world must be depth or model, not '" + a.world + "'"});
-  auto kind = point_set_kind(a.points.empty() ? settings.physics_points : a.points);
-  if (!kind) return failed(kind.error());
-  r.points = *kind;
-  r.collision.tolerance_m = a.tolerance_m.value_or(settings.physics_tolerance_m);
-  r.collision.vote_fraction = settings.physics_vote_fraction;
-  r.collision.out_of_view =
-      settings.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
+  if (!a.points.empty()) {
+    auto kind = point_set_kind(a.points);
+    if (!kind) return failed(kind.error());
+    r.points = *kind;
+  }
+  if (a.tolerance_m) r.collision.tolerance_m = *a.tolerance_m;
   if (auto ok = physics::check_options(r.collision); !ok) return failed(ok.error());
   if (!a.gravity.empty()) {
     auto g = three(a.gravity, "--gravity");
     if (!g) return failed(g.error());
     r.gravity.gravity_screen = *g;
   }
-  r.gravity.max_steps = a.max_steps;
-
-  auto scene = render::load_named_scene(a.scene, fallback_scenes);
-  if (!scene) return failed(scene.error());
-  const Vec3 configured(settings.gravity_x, settings.gravity_y, settings.gravity_z);
-  if (a.gravity.empty() && a.gravity_world.empty()) r.gravity.gravity_screen = configured;
-  const bool in_world = !a.gravity_world.empty() || (a.gravity.empty() && settings.gravity_frame == "world");
-  if (!a.gravity_world.empty()) {
+  if (!a.gravity_world.empty()) {  // the world's down carried into screen space
     auto g = three(a.gravity_world, "--gravity-world");
     if (!g) return failed(g.error());
-    r.gravity.gravity_screen = *g;
+    r.gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *g;
   }
-  // The world's down carried into screen space (the camera's axes).
-  if (in_world) r.gravity.gravity_screen = scene->T_world_camera.linear().transpose() * r.gravity.gravity_screen;
+  r.gravity.max_steps = a.max_steps;
   if (auto ok = physics::check_options(r.gravity); !ok) return failed(ok.error());
   auto object = find_virtual(*scene, a.object);
   if (!object) return failed({object.error().code, a.scene + ": " + object.error().message});
@@ -166,16 +224,7 @@ int command_drop(const DropArgs& a, const Settings& settings, const std::string&
   }
   auto o = drop_object(*scene, r, depth ? &*depth : nullptr);
   if (!o) return failed({o.error().code, a.scene + ": " + o.error().message});
-  const auto& res = o->result;
-  const Vec3& p = o->T_world_rest.translation();
-  log()->info("{}: {} after {} steps ({} queries, {:.1f} ms): {}", a.object, physics::to_string(res.stop), res.steps,
-              res.queries, res.seconds * 1e3, physics::describe(res.stop));
-  log()->info("{}: at ({:.4f}, {:.4f}, {:.4f}) m in the world, {} contact(s){}", a.object, p.x(), p.y(), p.z(),
-              res.contact_count, res.stable ? ", stable" : "");
-  for (int i = 0; i < res.contact_count; ++i) {
-    const Vec3& c = o->contacts_world[i];
-    log()->info("  contact {}: ({:.4f}, {:.4f}, {:.4f}) m", i + 1, c.x(), c.y(), c.z());
-  }
+  log_outcome(a.object, *o);
   if (a.json) std::cout << drop_json(*o, r).dump(2) << "\n";
   return 0;
 }

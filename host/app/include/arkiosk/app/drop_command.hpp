@@ -47,6 +47,13 @@ Result<DropOutcome> drop_object(const render::Scene& scene, const DropRequest& r
 
 nlohmann::json drop_json(const DropOutcome& outcome, const DropRequest& request);
 
+// Every virtual object of a scene (a file or a scene's name) dropped from where the
+// scene puts it, on its depth map, with the configured collision test and gravity (or
+// `gravity_world`, in the scene's world frame), at most 5000 steps each, each logged;
+// the outcomes as JSON, by object.
+Result<nlohmann::json> drop_all(const std::string& scene, const Settings& settings,
+                                const std::optional<Vec3>& gravity_world = std::nullopt);
+
 void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action);
 
 }  // namespace arkiosk::app
