@@ -53,13 +53,21 @@ contains "$err" "'block', 'ball', 'bottle'" "with those there are"
 run 1 "an unknown scene" -- "$arkiosk" drop --scene nosuch --object block
 contains "$err" "no scene 'nosuch'" "is named"
 run 1 "zero gravity" -- "$arkiosk" drop --scene table --object block --gravity 0,0,0
-contains "$err" "must be finite and non-zero" "is refused"
+contains "$err" "--gravity must be a direction" "is refused, naming the option"
+run 1 "gravity of an infinite length" -- "$arkiosk" drop --scene table --object block --gravity-world 1e308,1e308,0
+contains "$err" "--gravity-world must be a direction" "is refused, naming the option"
+run 1 "a tolerance that is not a number" -- "$arkiosk" drop --scene table --object block --tolerance nan
+contains "$err" "--tolerance must be a finite number" "is refused"
+for opt in "--points bbox" "--tolerance 0.01" "--depth-map x.png"; do
+  run 1 "$opt with the model world" -- "$arkiosk" drop --scene table --object block --world model $opt
+  contains "$err" "${opt%% *} is for the depth world" "is refused, not ignored"
+done
 run 2 "gravity with two numbers" -- "$arkiosk" drop --scene table --object block --gravity 1,2
 run 2 "gravity given both ways" -- "$arkiosk" drop --scene table --object block --gravity 0,1,0 --gravity-world 0,0,-1
-run 1 "an unknown point set" -- "$arkiosk" drop --scene table --object block --points octree
-contains "$err" "bbox, vertices or hierarchy, not 'octree'" "names the choices"
-run 1 "an unknown world" -- "$arkiosk" drop --scene table --object block --world octree
-contains "$err" "depth or model" "names the choices"
+run 2 "an unknown point set" -- "$arkiosk" drop --scene table --object block --points octree
+contains "$err" "octree not in {bbox,vertices,hierarchy}" "names the choices"
+run 2 "an unknown world" -- "$arkiosk" drop --scene table --object block --world octree
+contains "$err" "octree not in {depth,model}" "names the choices"
 run 1 "a missing depth map" -- "$arkiosk" drop --scene table --object block --depth-map /nonexistent/depth.png
 contains "$err" "/nonexistent/depth.png" "names the file"
 finish

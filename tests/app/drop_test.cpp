@@ -1,6 +1,6 @@
-// The paper's Fig. 6.2 on the `table` scene: its three small virtual objects (the block,
-// the ball and the bottle) dropped from different heights and tilts come to rest on the
-// tabletop with three contacts, against the depth map rendered from the registered
+// The paper's Fig. 6.2 on the `table` scene: three of its virtual objects (the block,
+// the bottle and a chair, lifted from the floor) dropped from different heights and
+// tilts come to rest on the tabletop with three contacts, against the depth map rendered from the registered
 // models and against the registered table model itself (FCL), with the same result. The
 // tabletop plane comes from the scene's table mesh, not from the depth map; gravity is
 // the world's down, given in screen space as the paper does.
@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -23,14 +25,19 @@ struct Table {
   double top_z = 0.0;  // the tabletop plane, world z (z is up in the scene)
 };
 
+[[noreturn]] void die(const std::string& why) {
+  std::fprintf(stderr, "the table scene: %s\n", why.c_str());
+  std::abort();
+}
+
 const Table& table() {
   static const Table t = [] {
     Table out;
     auto scene = render::load_named_scene(ARKIOSK_TEST_SCENES "/table.json");
-    EXPECT_TRUE(scene) << scene.error().message;
+    if (!scene) die(scene.error().message);
     out.scene = std::move(*scene);
     auto depth = scene_depth_map(out.scene, std::nullopt);
-    EXPECT_TRUE(depth) << depth.error().message;
+    if (!depth) die(depth.error().message);
     out.depth = std::move(*depth);
     out.top_z = -1e9;
     for (const auto& o : out.scene.real)
@@ -57,7 +64,9 @@ struct Rest {
 
 Rest drop(const Drop& d, DropWorld world) {
   const Table& t = table();
-  const auto* object = *find_virtual(t.scene, d.object);
+  auto found = find_virtual(t.scene, d.object);
+  if (!found) die(found.error().message);
+  const auto* object = *found;
   DropRequest r;
   r.object = d.object;
   r.world = world;
@@ -71,7 +80,7 @@ Rest drop(const Drop& d, DropWorld world) {
   if (std::isfinite(d.y)) start.translation().y() = d.y;
   r.T_world_start = start;
   auto o = drop_object(t.scene, r, &t.depth);
-  EXPECT_TRUE(o) << o.error().message;
+  if (!o) die(o.error().message);
   Rest rest{*o};
   lowest = 1e9;
   for (const auto& p : object->mesh.positions) lowest = std::min(lowest, (o->T_world_rest * p.cast<double>()).z());
@@ -114,7 +123,7 @@ TEST(Fig62, ThreeObjectsDroppedOntoTheTableRestOnThreeContactsTheSameByDepthMapA
     const double apart_deg = angle_between(Quat(by_depth.o.T_world_rest.linear()), Quat(by_model.o.T_world_rest.linear())) *
                              180.0 / M_PI;
     std::printf("%-6s depth map and model rests %.2f mm and %.2f deg apart\n", d.object, apart_mm, apart_deg);
-    EXPECT_LE(apart_mm, 5.0);
+    EXPECT_LE(apart_mm, 3.0);
     EXPECT_LE(apart_deg, 2.0);
   }
 }

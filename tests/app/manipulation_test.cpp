@@ -143,8 +143,16 @@ TEST(Manipulation, APressAwayFromTheObjectGrabsNothingAndBadSetupsAreRefused) {
   EXPECT_TRUE(m->update(sample_at(s, 4, grab, true)).grabbed);
   PointerSample lost = sample_at(s, 5, grab + Vec3(0.2, 0, 0), true);
   lost.valid = false;
-  EXPECT_TRUE(m->update(lost).held);
+  const ManipulationStep step = m->update(lost);
+  EXPECT_TRUE(step.held);
+  EXPECT_FALSE(step.checked);
   EXPECT_TRUE(m->T_world_object().isApprox(w.lamp->T_world_object));
+  // A press that comes on a sample without a fix grabs on the next one with a fix.
+  m->update(sample_at(s, 6, grab, false));
+  lost = sample_at(s, 7, grab, true);
+  lost.valid = false;
+  EXPECT_FALSE(m->update(lost).grabbed);
+  EXPECT_TRUE(m->update(sample_at(s, 8, grab, true)).grabbed);
 
   ManipulationSetup bad = s;
   bad.collision.vote_fraction = 1.5;
@@ -157,29 +165,43 @@ TEST(Manipulation, APressAwayFromTheObjectGrabsNothingAndBadSetupsAreRefused) {
   EXPECT_FALSE(Manipulator::create(*w.collider, *points, bad, w.lamp->T_world_object));
 }
 
-// The same carry through the real-time loop: a producer thread offers the samples at
-// 1 kHz as the tracker's listener would, the loop checks each on its own thread, and
-// this thread reads the published poses as the render loop would. Let go, the lamp
-// falls under gravity (world down, given in screen space) onto the floor.
-TEST(RealtimeLoop, CarriesTheLampToTheWallAt1kHzThenLetsItFallToTheFloor) {
-  const Wall& w = wall();
+// A script through the real-time loop: a producer thread offers the samples at 1 kHz as
+// the tracker's listener would, the loop checks each on its own thread, and this thread
+// reads the published poses as the render loop would, until `finished` says so. Heap
+// allocations are counted from just before the first sample to the end: none of the
+// three threads may make any (the loop's tick, offer, latest).
+struct LoopRun {
+  LoopStats stats;
+  ObjectPose last;
+  double worst = -1e9;  // the published pose deepest beyond the wall
+  int reads = 0, held_reads = 0;
+  long allocations = 0;
+  double lowest_m = 0;  // the last pose's lowest mesh vertex, world z
+};
+
+template <class Finished>
+LoopRun run_through_loop(const Wall& w, const std::vector<PointerSample>& script, Finished finished) {
+  LoopRun run;
   auto points = point_set_of(w.lamp->mesh, physics::PointSet::Kind::vertices);
-  ASSERT_TRUE(points);
   const ManipulationSetup s = setup_for(w);
   auto m = Manipulator::create(*w.collider, *points, s, w.lamp->T_world_object);
-  ASSERT_TRUE(m);
   auto world = physics::DepthWorld::create(*w.collider, *points, s.collision);  // what the carry allowed
-  ASSERT_TRUE(world);
   auto bounds = physics::bounds_of(vertices_of(w.lamp->mesh));
-  ASSERT_TRUE(bounds);
+  if (!points || !m || !world || !bounds) {
+    ADD_FAILURE() << "the lamp's set-up failed";
+    return run;
+  }
   LoopOptions options;
   options.gravity.gravity_screen = w.scene.T_world_camera.linear().transpose() * Vec3(0, 0, -1);
-  auto loop = RealtimeLoop::start(*m, &*world, {*bounds, centroid_of(w.lamp->mesh)}, w.scene.intrinsics, options);
-  ASSERT_TRUE(loop) << loop.error().message;
-
-  const auto script = carry_script(s, w.lamp->T_world_object);
-  std::atomic<bool> done{false};
+  auto loop = RealtimeLoop::start(*m, &*world, {*bounds, centroid_of(w.lamp->mesh)}, options);
+  if (!loop) {
+    ADD_FAILURE() << loop.error().message;
+    return run;
+  }
+  const auto mesh_vertices = vertices_of(w.lamp->mesh);
+  std::atomic<bool> go{false}, done{false};
   std::thread producer([&] {
+    while (!go) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     auto next = std::chrono::steady_clock::now();
     for (const auto& sample : script) {
       (*loop)->offer(sample);
@@ -188,47 +210,91 @@ TEST(RealtimeLoop, CarriesTheLampToTheWallAt1kHzThenLetsItFallToTheFloor) {
     }
     done = true;
   });
-  const auto mesh_vertices = vertices_of(w.lamp->mesh);
-  double worst = -1e9;
-  int reads = 0, held_reads = 0;
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the loop thread's start-up (and its warning) is over
+  const long before = allocations();
+  go = true;
   ObjectPose pose;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (std::chrono::steady_clock::now() < deadline) {
     if ((*loop)->latest(pose)) {
-      ++reads;
-      held_reads += pose.held;
-      worst = std::max(worst, worst_beyond(w, mesh_vertices, pose.T_world_object.transform()));
+      ++run.reads;
+      run.held_reads += pose.held;
+      run.worst = std::max(run.worst, worst_beyond(w, mesh_vertices, pose.T_world_object.transform()));
     }
-    if (done && (*loop)->stats().settles > 0) break;
+    if (done && pose.samples == script.size() && finished(pose)) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+  run.allocations = allocations() - before;
   producer.join();
   (*loop)->latest(pose);
-  const LoopStats st = (*loop)->stats();
+  run.last = pose;
+  run.stats = (*loop)->stats();
   (*loop)->stop();
-  double lowest = 1e9;
-  for (const auto& v : mesh_vertices) lowest = std::min(lowest, (pose.T_world_object.transform() * v.cast<double>()).z());
-  std::printf("real-time loop (%s): %llu ticks, %llu samples (%llu dropped), %llu checked, %llu blocked; jitter p50 "
-              "%.1f us, p99 %.1f us, max %.1f us, %llu overruns; %d poses read (%d held), worst %+.2f mm beyond the "
-              "wall; let go: %s after %llu steps, lowest vertex %+.2f mm above the floor\n",
+  run.lowest_m = 1e9;
+  for (const auto& v : mesh_vertices)
+    run.lowest_m = std::min(run.lowest_m, (pose.T_world_object.transform() * v.cast<double>()).z());
+  const LoopStats& st = run.stats;
+  std::printf("real-time loop (%s): %llu ticks, %llu samples (%llu dropped), %llu checked, %llu blocked, %llu grabs; "
+              "jitter p50 %.1f us, p99 %.1f us, max %.1f us, %llu overruns; %d poses read (%d held), worst %+.2f mm "
+              "beyond the wall; last fall: %s after %llu steps, lowest vertex %+.2f mm above the floor; %ld "
+              "allocations\n",
               st.scheduling.c_str(), static_cast<unsigned long long>(st.ticks),
               static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.dropped),
               static_cast<unsigned long long>(st.checked), static_cast<unsigned long long>(st.blocked),
-              st.jitter.p50_us, st.jitter.p99_us, st.jitter.max_us, static_cast<unsigned long long>(st.jitter.overruns),
-              reads, held_reads, worst * 1e3, physics::to_string(st.last_settle),
-              static_cast<unsigned long long>(st.settle_steps), lowest * 1e3);
+              static_cast<unsigned long long>(st.grabs), st.jitter.p50_us, st.jitter.p99_us, st.jitter.max_us,
+              static_cast<unsigned long long>(st.jitter.overruns), run.reads, run.held_reads, run.worst * 1e3,
+              physics::to_string(st.last_settle), static_cast<unsigned long long>(st.settle_steps),
+              run.lowest_m * 1e3, run.allocations);
+  return run;
+}
+
+// The carry of Fig. 6.1; let go, the lamp falls under gravity (the world's down, given
+// in screen space) onto the floor.
+TEST(RealtimeLoop, CarriesTheLampToTheWallAt1kHzThenLetsItFallToTheFloor) {
+  const Wall& w = wall();
+  const auto script = carry_script(setup_for(w), w.lamp->T_world_object);
+  const LoopRun run = run_through_loop(w, script, [](const ObjectPose& p) { return p.settled != physics::SettleStop::running; });
+  const LoopStats& st = run.stats;
   EXPECT_EQ(st.samples + st.dropped, script.size());
   EXPECT_EQ(st.dropped, 0u);
   EXPECT_EQ(st.grabs, 1u);
   EXPECT_EQ(st.releases, 1u);
+  EXPECT_GE(st.checked, 2000u);
   EXPECT_GT(st.blocked, 100u);
   EXPECT_GT(st.jitter.periods, 1000u);
-  EXPECT_GT(held_reads, 10);
-  EXPECT_LE(worst, kTolerance + kDepthSlack);
+  EXPECT_GT(run.held_reads, 10);
+  EXPECT_LE(run.worst, kTolerance + kDepthSlack);
   EXPECT_EQ(st.last_settle, physics::SettleStop::resting) << physics::describe(st.last_settle);
-  EXPECT_EQ(pose.settled, physics::SettleStop::resting);
-  EXPECT_FALSE(pose.held);
-  EXPECT_NEAR(lowest, 0.0, 0.002) << "it did not come to rest on the floor (z = 0)";
+  EXPECT_EQ(st.settle_failures, 0u);
+  EXPECT_EQ(run.last.settled, physics::SettleStop::resting);
+  EXPECT_FALSE(run.last.held);
+  EXPECT_NEAR(run.lowest_m, 0.0, 0.002) << "it did not come to rest on the floor (z = 0)";
+  EXPECT_EQ(run.allocations, 0) << "the real-time path allocated";
+}
+
+// Lifted 40 cm and let go, the lamp falls; pressed again 60 ms later it is caught in
+// mid-air and held there, and nothing settles.
+TEST(RealtimeLoop, AGrabDuringTheFallCatchesTheObject) {
+  const Wall& w = wall();
+  const ManipulationSetup s = setup_for(w);
+  const Vec3 grab = w.lamp->T_world_object * Vec3(0, 0, 0.8);
+  std::vector<PointerSample> script;
+  const TimeNs ms = 1'000'000;
+  for (int i = 0; i < 5; ++i) script.push_back(sample_at(s, i * ms, grab, false));
+  for (int i = 0; i <= 100; ++i) script.push_back(sample_at(s, (5 + i) * ms, grab + Vec3(0, 0, 0.4 * i / 100.0), true));
+  const Vec3 high = grab + Vec3(0, 0, 0.4);
+  for (int i = 0; i < 60; ++i) script.push_back(sample_at(s, (106 + i) * ms, high, false));  // let go: it falls
+  for (int i = 0; i < 100; ++i) script.push_back(sample_at(s, (166 + i) * ms, high, true));  // caught
+  const LoopRun run = run_through_loop(w, script, [](const ObjectPose& p) { return p.held && !p.settling; });
+  EXPECT_EQ(run.stats.grabs, 2u);
+  EXPECT_EQ(run.stats.releases, 1u);
+  EXPECT_EQ(run.stats.settles, 0u) << "the fall ended by itself instead of being caught";
+  EXPECT_GT(run.stats.settle_steps, 0u) << "it never fell";
+  EXPECT_TRUE(run.last.held);
+  EXPECT_FALSE(run.last.settling);
+  EXPECT_GT(run.lowest_m, 0.1) << "caught in mid-air, not on the floor";
+  EXPECT_LT(run.lowest_m, 0.4 + 0.05) << "it did fall a little before the catch";
+  EXPECT_EQ(run.allocations, 0);
 }
 
 TEST(RealtimeLoop, TakesThePointerReceiverOfATrackerReportAndRefusesBadOptions) {
@@ -252,13 +318,24 @@ TEST(RealtimeLoop, TakesThePointerReceiverOfATrackerReportAndRefusesBadOptions) 
   auto m = Manipulator::create(*w.collider, *points, setup_for(w), w.lamp->T_world_object);
   ASSERT_TRUE(m);
   const physics::Body body = physics::Body::of(points->bounds());
-  auto no_world = RealtimeLoop::start(*m, nullptr, body, w.scene.intrinsics);
+  auto no_world = RealtimeLoop::start(*m, nullptr, body);
   ASSERT_FALSE(no_world);
   EXPECT_NE(no_world.error().message.find("needs a world"), std::string::npos);
   LoopOptions options;
   options.settle_on_release = false;
   options.queue_capacity = 0;
-  EXPECT_FALSE(RealtimeLoop::start(*m, nullptr, body, w.scene.intrinsics, options));
+  EXPECT_FALSE(RealtimeLoop::start(*m, nullptr, body, options));
+  // What a release would meet is checked at the start: a body with no size, or no gravity.
+  auto world = physics::DepthWorld::create(*w.collider, *points, {});
+  ASSERT_TRUE(world);
+  physics::Body flat = body;
+  flat.bounds.max = flat.bounds.min;
+  auto bad_body = RealtimeLoop::start(*m, &*world, flat);
+  ASSERT_FALSE(bad_body);
+  EXPECT_NE(bad_body.error().message.find("body"), std::string::npos) << bad_body.error().message;
+  LoopOptions no_gravity;
+  no_gravity.gravity.gravity_screen = Vec3::Zero();
+  EXPECT_FALSE(RealtimeLoop::start(*m, &*world, body, no_gravity));
 }
 
 }  // namespace

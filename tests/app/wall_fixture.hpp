@@ -6,8 +6,11 @@
 // depth map under test), and the scripted pointer that carries the lamp to the wall.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -29,16 +32,24 @@ struct Wall {
   const render::SceneObject* lamp = nullptr;
 };
 
+// The scene cannot be had: every test here needs it, so stop with the reason.
+[[noreturn]] inline void die(const std::string& why) {
+  std::fprintf(stderr, "the wall scene: %s\n", why.c_str());
+  std::abort();
+}
+
 inline const Wall& wall() {
   static const Wall w = [] {
     Wall out;
     auto scene = render::load_named_scene(ARKIOSK_TEST_SCENES "/wall.json");
-    EXPECT_TRUE(scene) << scene.error().message;
+    if (!scene) die(scene.error().message);
     out.scene = std::move(*scene);
     auto depth = scene_depth_map(out.scene, std::nullopt);
-    EXPECT_TRUE(depth) << depth.error().message;
+    if (!depth) die(depth.error().message);
     out.depth = std::move(*depth);
-    out.collider = std::make_unique<physics::DepthCollider>(*physics::DepthCollider::create(out.scene.intrinsics, out.depth));
+    auto collider = physics::DepthCollider::create(out.scene.intrinsics, out.depth);
+    if (!collider) die(collider.error().message);
+    out.collider = std::make_unique<physics::DepthCollider>(std::move(*collider));
     for (const auto& o : out.scene.real) {
       if (o.name != "wall") continue;
       out.face_y = 1e9;
@@ -54,7 +65,7 @@ inline const Wall& wall() {
       }
     }
     auto lamp = find_virtual(out.scene, "lamp");
-    EXPECT_TRUE(lamp);
+    if (!lamp) die(lamp.error().message);
     out.lamp = *lamp;
     return out;
   }();

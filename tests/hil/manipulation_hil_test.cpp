@@ -21,7 +21,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-constexpr double kCarryStart_s = 0.5;  // device time; the stream is connected well before
+constexpr double kCarryStart_s = 1.5;  // device time; the stream is connected well before (even sanitized)
 
 TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFalls) {
   const Wall& w = wall();
@@ -52,7 +52,7 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
   ASSERT_TRUE(bounds);
   LoopOptions options;
   options.gravity.gravity_screen = w.scene.T_world_camera.linear().transpose() * Vec3(0, 0, -1);
-  auto loop = RealtimeLoop::start(*m, &*world, {*bounds, centroid_of(w.lamp->mesh)}, w.scene.intrinsics, options);
+  auto loop = RealtimeLoop::start(*m, &*world, {*bounds, centroid_of(w.lamp->mesh)}, options);
   ASSERT_TRUE(loop) << loop.error().message;
   RealtimeLoop& rt = **loop;
 

@@ -427,5 +427,26 @@ TEST(PhysicsBisection, StopsWithinTheToleranceAndOnePixelOfTheContact) {
   EXPECT_FALSE(bisect_to_contact(*collider, bbox, against_wall(base, bbox, -0.1), against_wall(base, bbox, -0.05), {}));
 }
 
+// The world changed under a held object (a new depth map puts the wall through it): a
+// motion deeper in stays put, and a motion out to a free pose is allowed, so the user
+// can pull the object free.
+TEST(PhysicsConstraint, AnObjectTheWorldMovedIntoMayLeaveButNotGoDeeper) {
+  const Intrinsics k = intrinsics();
+  auto collider = DepthCollider::create(k, test::render(k, kSize, {wall()}, {}));
+  ASSERT_TRUE(collider);
+  const PointSet set = *PointSet::bounding_box(box_mesh());
+  const Transform base = pose(Vec3::Zero(), Vec3(0, 0, 1.4));
+  const Transform inside = against_wall(base, set, 0.02);
+  ASSERT_TRUE(collider->test(set, inside, {}).collides);
+  const ConstrainedMotion deeper = constrain_motion(*collider, set, inside, against_wall(base, set, 0.05), {});
+  EXPECT_TRUE(deeper.blocked);
+  EXPECT_TRUE(deeper.T_camera_object.isApprox(inside));
+  const Transform out = against_wall(base, set, -0.05);
+  ASSERT_FALSE(collider->test(set, out, {}).collides);
+  const ConstrainedMotion leave = constrain_motion(*collider, set, inside, out, {});
+  EXPECT_FALSE(leave.blocked);
+  EXPECT_TRUE(leave.T_camera_object.isApprox(out));
+}
+
 }  // namespace
 }  // namespace arkiosk::physics

@@ -167,6 +167,14 @@ Result<Vec3> three(const std::vector<double>& v, const char* option) {
   return Vec3(v[0], v[1], v[2]);
 }
 
+// A direction: three finite numbers, not all zero, of a finite length.
+Result<Vec3> direction(const std::vector<double>& v, const char* option) {
+  auto d = three(v, option);
+  if (d && !(d->norm() > 0.0 && std::isfinite(d->norm())))
+    return fail(Errc::invalid_argument, fmt::format("{} must be a direction: not all zero, of a finite length", option));
+  return d;
+}
+
 int command_drop(const DropArgs& a, const Settings& settings, const std::string& fallback_scenes) {
   const auto failed = [](const Error& e) {
     log()->error("{}", e.message);
@@ -178,22 +186,27 @@ int command_drop(const DropArgs& a, const Settings& settings, const std::string&
   if (!configured) return failed(configured.error());
   DropRequest r = *configured;
   r.object = a.object;
-  if (a.world == "model") r.world = DropWorld::model;
-  else if (a.world != "depth") return failed({Errc::invalid_argument, "--world must be depth or model, not '" + a.world + "'"});
-  if (!a.points.empty()) {
-    auto kind = point_set_kind(a.points);
-    if (!kind) return failed(kind.error());
-    r.points = *kind;
+  r.world = a.world == "model" ? DropWorld::model : DropWorld::depth;  // CLI11 allowed only these
+  if (r.world == DropWorld::model) {  // options of the depth test mean nothing to the models
+    for (const auto& [given, name] : {std::pair{!a.points.empty(), "--points"}, {a.tolerance_m.has_value(), "--tolerance"},
+                                      {!a.depth_map.empty(), "--depth-map"}}) {
+      if (given) return failed({Errc::invalid_argument, std::string(name) + " is for the depth world, not --world model"});
+    }
   }
-  if (a.tolerance_m) r.collision.tolerance_m = *a.tolerance_m;
+  if (!a.points.empty()) r.points = *point_set_kind(a.points);  // CLI11 allowed only the three
+  if (a.tolerance_m) {
+    if (!std::isfinite(*a.tolerance_m))
+      return failed({Errc::invalid_argument, "--tolerance must be a finite number of metres from 0 to 1"});
+    r.collision.tolerance_m = *a.tolerance_m;
+  }
   if (auto ok = physics::check_options(r.collision); !ok) return failed(ok.error());
   if (!a.gravity.empty()) {
-    auto g = three(a.gravity, "--gravity");
+    auto g = direction(a.gravity, "--gravity");
     if (!g) return failed(g.error());
     r.gravity.gravity_screen = *g;
   }
   if (!a.gravity_world.empty()) {  // the world's down carried into screen space
-    auto g = three(a.gravity_world, "--gravity-world");
+    auto g = direction(a.gravity_world, "--gravity-world");
     if (!g) return failed(g.error());
     r.gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *g;
   }
@@ -244,8 +257,10 @@ void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)
       ->delimiter(',')
       ->expected(3)
       ->excludes(g);
-  d->add_option("--world", a->world, "depth (the depth map) or model (the registered real models, FCL)");
-  d->add_option("--points", a->points, "depth world: bbox, vertices or hierarchy (default: physics.points)");
+  d->add_option("--world", a->world, "depth (the depth map) or model (the registered real models, FCL)")
+      ->check(CLI::IsMember({"depth", "model"}));
+  d->add_option("--points", a->points, "depth world: bbox, vertices or hierarchy (default: physics.points)")
+      ->check(CLI::IsMember({"bbox", "vertices", "hierarchy"}));
   d->add_option("--tolerance", a->tolerance_m, "depth world: the collision tolerance, metres (default: physics.tolerance_m)")
       ->check(CLI::Range(0.0, 1.0));
   d->add_option("--depth-map", a->depth_map,

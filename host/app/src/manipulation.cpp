@@ -50,16 +50,17 @@ void Manipulator::place(const Transform& T_world_object) {
 
 ManipulationStep Manipulator::update(const PointerSample& sample) {
   ManipulationStep out;
-  const bool pressed = sample.button && !button_;
-  button_ = sample.button;
   if (!sample.button && held_) {
     held_ = false;
     out.released = true;
   }
-  if (!sample.valid) {  // no fix: the object stays where it is, held or not
+  if (!sample.valid) {  // no fix: the object stays where it is, held or not; a press waits for a fix
+    if (!sample.button) button_ = false;
     out.held = held_;
     return out;
   }
+  const bool pressed = sample.button && !button_;
+  button_ = sample.button;
   const Transform T_world_tip =
       setup_.T_world_tracker * sample.T_tracker_rcv.transform() * Eigen::Translation3d(setup_.tip_in_receiver);
   tip_world_ = T_world_tip.translation();
@@ -81,6 +82,7 @@ ManipulationStep Manipulator::update(const PointerSample& sample) {
   const auto m = physics::constrain_motion(*collider_, *points_, previous, wanted, setup_.collision, setup_.sweep,
                                            setup_.contact, setup_.restore_previous);
   T_world_object_ = setup_.T_world_camera * m.T_camera_object;
+  out.checked = true;
   out.blocked = m.blocked;
   out.fraction = m.fraction;
   out.swept = m.sweep.samples;

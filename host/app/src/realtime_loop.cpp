@@ -9,11 +9,15 @@ PointerSample pointer_sample_of(const tracker::PoseReport& report, TimeNs t_ns) 
 
 Result<std::unique_ptr<RealtimeLoop>> RealtimeLoop::start(const Manipulator& manipulator,
                                                           physics::CollisionWorld* gravity_world,
-                                                          const physics::Body& body, const Intrinsics& intrinsics,
-                                                          const LoopOptions& options) {
+                                                          const physics::Body& body, const LoopOptions& options) {
+  const Intrinsics& intrinsics = manipulator.collider().intrinsics();
   if (options.settle_on_release) {
     if (!gravity_world) return fail(Errc::invalid_argument, "real-time loop: settling on release needs a world");
-    if (auto ok = physics::check_options(options.gravity); !ok) return tl::unexpected(ok.error());
+    // What a release will ask of gravity, checked now (options, body, intrinsics) so
+    // that the tick never meets an error.
+    auto trial = physics::Settler::create(*gravity_world, body, manipulator.T_camera_object(), intrinsics,
+                                          options.gravity);
+    if (!trial) return tl::unexpected(Error{trial.error().code, "real-time loop: " + trial.error().message});
   }
   if (options.queue_capacity == 0 || options.queue_capacity > (1u << 20))
     return fail(Errc::invalid_argument, "real-time loop: the queue holds 1 to 1048576 samples");
@@ -57,7 +61,7 @@ void RealtimeLoop::tick(TimeNs) {
       pose_.settling = false;
       counters_.grabs.fetch_add(1, relaxed);
     }
-    if (step.held && !step.grabbed) {
+    if (step.checked) {
       counters_.checked.fetch_add(1, relaxed);
       pose_.blocked = step.blocked;
       if (step.blocked) counters_.blocked.fetch_add(1, relaxed);
@@ -68,7 +72,11 @@ void RealtimeLoop::tick(TimeNs) {
       if (options_.settle_on_release) {
         auto settler = physics::Settler::create(*gravity_world_, body_, manipulator_.T_camera_object(), intrinsics_,
                                                 options_.gravity);
-        if (settler) settler_.emplace(*settler);  // options and body were checked: this does not fail
+        if (settler) {
+          settler_.emplace(*settler);
+        } else {
+          counters_.settle_failures.fetch_add(1, relaxed);  // a pose start() could not foresee (not finite)
+        }
       }
     }
   }
@@ -102,6 +110,7 @@ LoopStats RealtimeLoop::stats() const {
   s.releases = counters_.releases.load(relaxed);
   s.settles = counters_.settles.load(relaxed);
   s.settle_steps = counters_.settle_steps.load(relaxed);
+  s.settle_failures = counters_.settle_failures.load(relaxed);
   s.last_settle = static_cast<physics::SettleStop>(counters_.last_settle.load(relaxed));
   if (thread_) {
     s.jitter = thread_->jitter();

@@ -419,21 +419,13 @@ SweepResult sweep(const DepthCollider& collider, const PointSet& points, const T
   return out;
 }
 
-Result<ContactResult> bisect_to_contact(const DepthCollider& collider, const PointSet& points,
-                                        const Transform& T_free, const Transform& T_colliding,
-                                        const DepthCollisionOptions& options, const ContactOptions& contact) {
-  ContactResult out;
-  out.at_free = collider.test(points, T_free, options);
-  if (out.at_free.collides) {
-    return fail(Errc::invalid_argument, "bisect to contact: the free end already collides (" +
-                                            std::to_string(out.at_free.behind) + " of " +
-                                            std::to_string(out.at_free.tested) +
-                                            " points behind); give the last pose that was free");
-  }
-  if (!collider.test(points, T_colliding, options).collides) {
-    return fail(Errc::invalid_argument,
-                "bisect to contact: the colliding end does not collide; give the pose that was refused");
-  }
+namespace {
+
+// Bisects the path from T_free (taken as free) to T_colliding (taken as colliding) to
+// the last free pose; no checks, no allocation.
+void bisect_between(const DepthCollider& collider, const PointSet& points, const Transform& T_free,
+                    const Transform& T_colliding, const DepthCollisionOptions& options, const ContactOptions& contact,
+                    ContactResult& out) {
   const Intrinsics& k = collider.intrinsics();
   const Bounds& b = points.bounds();
   double lo = 0.0, hi = 1.0;
@@ -459,6 +451,26 @@ Result<ContactResult> bisect_to_contact(const DepthCollider& collider, const Poi
   out.fraction = lo;
   out.colliding_fraction = hi;
   out.T_camera_object = interpolate(T_free, T_colliding, lo);
+}
+
+}  // namespace
+
+Result<ContactResult> bisect_to_contact(const DepthCollider& collider, const PointSet& points,
+                                        const Transform& T_free, const Transform& T_colliding,
+                                        const DepthCollisionOptions& options, const ContactOptions& contact) {
+  ContactResult out;
+  out.at_free = collider.test(points, T_free, options);
+  if (out.at_free.collides) {
+    return fail(Errc::invalid_argument, "bisect to contact: the free end already collides (" +
+                                            std::to_string(out.at_free.behind) + " of " +
+                                            std::to_string(out.at_free.tested) +
+                                            " points behind); give the last pose that was free");
+  }
+  if (!collider.test(points, T_colliding, options).collides) {
+    return fail(Errc::invalid_argument,
+                "bisect to contact: the colliding end does not collide; give the pose that was refused");
+  }
+  bisect_between(collider, points, T_free, T_colliding, options, contact, out);
   return out;
 }
 
@@ -475,13 +487,22 @@ ConstrainedMotion constrain_motion(const DepthCollider& collider, const PointSet
   out.blocked = true;
   out.T_camera_object = T_previous;
   out.fraction = 0.0;
+  if (out.sweep.last_free == 0.0 && collider.test(points, T_previous, options).collides) {
+    // The previous pose collides already: the world changed under the object (a new
+    // depth map). It may leave to a free pose, and otherwise stays.
+    if (!collider.test(points, T_wanted, options).collides) {
+      out.T_camera_object = T_wanted;
+      out.blocked = false;
+      out.fraction = 1.0;
+    }
+    return out;
+  }
   if (restore_previous) return out;
-  const Transform a = interpolate(T_previous, T_wanted, out.sweep.last_free);
-  const Transform b = interpolate(T_previous, T_wanted, out.sweep.fraction);
-  auto c = bisect_to_contact(collider, points, a, b, options, contact);
-  if (!c) return out;  // the previous pose collides already (the world changed): stay
-  out.T_camera_object = c->T_camera_object;
-  out.fraction = out.sweep.last_free + c->fraction * (out.sweep.fraction - out.sweep.last_free);
+  ContactResult c;
+  bisect_between(collider, points, interpolate(T_previous, T_wanted, out.sweep.last_free),
+                 interpolate(T_previous, T_wanted, out.sweep.fraction), options, contact, c);
+  out.T_camera_object = c.T_camera_object;
+  out.fraction = out.sweep.last_free + c.fraction * (out.sweep.fraction - out.sweep.last_free);
   return out;
 }
 

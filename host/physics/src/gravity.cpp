@@ -30,7 +30,7 @@ double image_rate(const Intrinsics& k, const Vec3& p, const Vec3& v) {
 }  // namespace
 
 Status check_options(const GravityOptions& o) {
-  if (!o.gravity_screen.allFinite() || !(o.gravity_screen.norm() > 0.0)) {
+  if (!o.gravity_screen.allFinite() || !(o.gravity_screen.norm() > 0.0) || !std::isfinite(o.gravity_screen.norm())) {
     return fail(Errc::invalid_argument,
                 "gravity: the screen-space gravity vector must be finite and non-zero; (0, 1, 0) is straight down "
                 "the screen");

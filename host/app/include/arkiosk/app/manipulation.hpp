@@ -8,8 +8,9 @@
 //
 // The tip is the pointer calibration's offset (calib/pivot.hpp, Eq. 2) carried by the
 // pointer receiver's pose: T_world_tip = T_world_tracker * T_tracker_rcv_pointer *
-// Translation(tip_in_receiver), oriented as the receiver. A press grabs the object when
-// the tip lies within grab_radius_m of its bounding box.
+// Translation(tip_in_receiver), oriented as the receiver. A press (the button going down
+// on a sample with a fix; held from the first sample counts) grabs the object when the
+// tip lies within grab_radius_m of its bounding box. A sample without a fix moves nothing.
 //
 // Pure and single-threaded; once created, update() allocates nothing, so the real-time
 // loop calls it for every sample.
@@ -56,6 +57,7 @@ struct ManipulationStep {
   bool held = false;       // the object follows the tip
   bool grabbed = false;    // this sample grabbed it
   bool released = false;   // this sample let it go
+  bool checked = false;    // the motion was collision-checked (held, with a fix, not the grab itself)
   bool blocked = false;    // the motion was refused (partly or wholly)
   double fraction = 1.0;   // how far along the wanted motion it got
   std::uint32_t swept = 0; // poses the swept check tested

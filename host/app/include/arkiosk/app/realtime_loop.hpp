@@ -53,6 +53,7 @@ struct LoopStats {
   std::uint64_t grabs = 0, releases = 0;
   std::uint64_t settles = 0;    // settling runs that ended
   std::uint64_t settle_steps = 0;
+  std::uint64_t settle_failures = 0;  // releases whose fall could not start (a non-finite pose)
   physics::SettleStop last_settle = physics::SettleStop::running;
   JitterStats jitter;
   std::string scheduling;
@@ -60,13 +61,15 @@ struct LoopStats {
 
 class RealtimeLoop {
  public:
-  // Starts the thread. `gravity_world` (a depth or model world bound to the same
-  // object) is needed when settle_on_release is set; it and what the manipulator
-  // references must outlive the loop. `intrinsics` are the depth map's camera.
+  // Starts the thread. `gravity_world`, bound to the same object, is needed when
+  // settle_on_release is set: a DepthWorld over the manipulator's collider, with the
+  // same collision options (ModelCollisionWorld runs FCL, which allocates in its
+  // queries, so it is for `arkiosk drop`, not for the tick). It and what the manipulator
+  // references must outlive the loop. Gravity's pixel rule uses the collider's camera.
+  // Fails on bad options, body or gravity, checked here so that a tick never meets one.
   static Result<std::unique_ptr<RealtimeLoop>> start(const Manipulator& manipulator,
                                                      physics::CollisionWorld* gravity_world,
-                                                     const physics::Body& body, const Intrinsics& intrinsics,
-                                                     const LoopOptions& options = {});
+                                                     const physics::Body& body, const LoopOptions& options = {});
   ~RealtimeLoop();  // stops
   RealtimeLoop(const RealtimeLoop&) = delete;
   RealtimeLoop& operator=(const RealtimeLoop&) = delete;
@@ -95,7 +98,7 @@ class RealtimeLoop {
   ObjectPose pose_;                          // the thread's own
   struct Counters {
     std::atomic<std::uint64_t> ticks{0}, samples{0}, dropped{0}, checked{0}, blocked{0}, grabs{0}, releases{0},
-        settles{0}, settle_steps{0};
+        settles{0}, settle_steps{0}, settle_failures{0};
     std::atomic<int> last_settle{0};
   } counters_;
   std::unique_ptr<PeriodicThread> thread_;

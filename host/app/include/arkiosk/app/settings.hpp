@@ -42,7 +42,8 @@ struct Settings {
   std::string display_video;               // headless: an .mp4 / .mkv / .avi to write
   double display_fps = 30.0;               // headless video: frames per second
 
-  // Depth-based collision (paper, 6.1) and gravity (6.2): `arkiosk drop` and the loops.
+  // Depth-based collision (paper, 6.1) and gravity (6.2), for `arkiosk drop` and the demo
+  // (the appliance's loops take them with issue #9).
   double physics_tolerance_m = 0.002;       // a point is behind when Z > depth + this
   double physics_vote_fraction = 0.0;       // collides when this share of points is behind (0: any)
   std::string physics_out_of_view = "free"; // free, collides

@@ -180,7 +180,9 @@ Result<ContactResult> bisect_to_contact(const DepthCollider& collider, const Poi
 
 // The constraint of one manipulation sample: the new pose when the sweep from the
 // previous (free) one is free; otherwise the last free pose before the contact
-// (bisected), or the previous pose itself with restore_previous (the paper).
+// (bisected), or the previous pose itself with restore_previous (the paper). When the
+// previous pose itself collides (the depth map changed under the object), the new pose
+// is taken if it is free, else the object stays. Allocates nothing.
 struct ConstrainedMotion {
   Transform T_camera_object = Transform::Identity();
   bool blocked = false;
