@@ -2,4 +2,5 @@
 add_subdirectory(camera)
 if(ARKIOSK_WITH_UMOCKDEV)
   add_subdirectory(tracker)
+  add_subdirectory(gpio)
 endif()

@@ -154,6 +154,8 @@ if(ARKIOSK_WITH_MCU_FIRMWARE)
             "${ARKIOSK_MCU_FIRMWARE_ELF}")
 endif()
 
+# The button debouncer: bounce, long press and auto-repeat against scripted contacts.
+arkiosk_unit_test(drivers_gpio_debounce_test SOURCES drivers/gpio_debounce_test.cpp LIBS arkiosk::gpio)
 # The tracker driver's pure parts: the report parser (against the firmware's packer),
 # clock mapping and the pose history.
 arkiosk_unit_test(drivers_tracker_report_test SOURCES drivers/tracker_report_test.cpp
@@ -172,6 +174,14 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME hil_tracker COMMAND umockdev-wrapper $<TARGET_FILE:hil_tracker_test>)
   # The sanitizer runtimes must come first among preloads; umockdev's joins them.
   set_tests_properties(hil_tracker PROPERTIES TIMEOUT 180
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
+# The button driver against the emulated GPIO chip: the real libgpiod under umockdev.
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_GPIOD)
+  add_executable(hil_gpio_test hil/gpio_hil_test.cpp)
+  target_link_libraries(hil_gpio_test PRIVATE arkiosk::hil_gpio arkiosk::gpio GTest::gtest_main arkiosk_project_options)
+  add_test(NAME hil_gpio COMMAND umockdev-wrapper $<TARGET_FILE:hil_gpio_test>)
+  set_tests_properties(hil_gpio PROPERTIES TIMEOUT 120
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 # Fig. 6.1 through the real tracker path: emulated tracker -> hidapi -> TrackerStream ->

@@ -1,0 +1,66 @@
+#pragma once
+// The emulated GPIO chip: /dev/gpiochip0 served by umockdev in this process, so that the
+// real libgpiod (and drivers/gpio above it) runs against it: chip and line info, and
+// both-edge event requests whose events come with kernel-style CLOCK_MONOTONIC stamps.
+// Buttons are pressed by script, with their timing and contact bounce.
+//
+// In one process only (notes/hil-umockdev.md): an event request returns a new fd, which
+// umockdev cannot pass between processes. The process must run under umockdev's preload
+// (umockdev-wrapper); start() says so otherwise.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "arkiosk/core/error.hpp"
+#include "arkiosk/core/time.hpp"
+
+namespace arkiosk::hil {
+
+struct GpioChipOptions {
+  std::string name = "gpiochip0";
+  std::string label = "arkiosk-emulated";
+  std::vector<std::string> line_names = {"BTN_UP", "BTN_DOWN", "BTN_OK", "BTN_BACK"};
+  bool idle_high = true;  // buttons to ground with pull-ups: a press pulls its line low
+};
+
+// A press of one line, relative to when play() is called.
+struct ScriptedPress {
+  unsigned line = 0;
+  double at_ms = 0.0;        // the contact first closes
+  double hold_ms = 100.0;    // from the first close to the first open
+  double bounce_ms = 0.0;    // the contact chatters this long on closing and on opening
+  double bounce_step_ms = 0.25;  // one chatter edge every this much
+};
+
+struct GpioChipCounters {
+  std::uint64_t edges = 0;         // level changes made (bounce included)
+  std::uint64_t events_queued = 0; // edge events handed to a requesting client
+  std::uint64_t requests = 0;      // event requests granted
+};
+
+class GpioChipEmulator {
+ public:
+  static Result<std::unique_ptr<GpioChipEmulator>> start(GpioChipOptions options = {});
+  ~GpioChipEmulator();
+  GpioChipEmulator(const GpioChipEmulator&) = delete;
+  GpioChipEmulator& operator=(const GpioChipEmulator&) = delete;
+
+  // Sets a line's physical level now (an edge event when it changes and is watched).
+  void set_level(unsigned line, bool high);
+  bool level(unsigned line) const;
+  // Plays the presses on a thread of its own, each edge at its time; returns at once.
+  // A new play() waits for the previous script to finish first.
+  void play(std::vector<ScriptedPress> presses);
+  void wait_until_played();
+  GpioChipCounters counters() const;
+  std::string root_dir() const;
+
+  struct Impl;
+
+ private:
+  explicit GpioChipEmulator(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace arkiosk::hil
