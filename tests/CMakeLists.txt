@@ -106,7 +106,8 @@ target_compile_definitions(app_drop_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_
 add_test(NAME app_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
-set_tests_properties(app_cli PROPERTIES TIMEOUT 120)
+# The demo draws (the composite, the drops' depth map) with llvmpipe.
+set_tests_properties(app_cli PROPERTIES TIMEOUT 120 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 add_test(NAME app_calibration_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/calibration_cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")

@@ -179,8 +179,12 @@ struct LoopRun {
   double lowest_m = 0;  // the last pose's lowest mesh vertex, world z
 };
 
-template <class Finished>
-LoopRun run_through_loop(const Wall& w, const std::vector<PointerSample>& script, Finished finished) {
+// With `pause_after`, the producer stops after that many samples until `resume(pose)`
+// holds for a published pose, so a test of what happens between two samples does not
+// depend on how the machine schedules the threads.
+template <class Finished, class Resume>
+LoopRun run_through_loop(const Wall& w, const std::vector<PointerSample>& script, Finished finished,
+                         std::size_t pause_after, Resume resume) {
   LoopRun run;
   auto points = point_set_of(w.lamp->mesh, physics::PointSet::Kind::vertices);
   const ManipulationSetup s = setup_for(w);
@@ -193,18 +197,24 @@ LoopRun run_through_loop(const Wall& w, const std::vector<PointerSample>& script
   }
   LoopOptions options;
   options.gravity.gravity_screen = w.scene.T_world_camera.linear().transpose() * Vec3(0, 0, -1);
+  options.queue_capacity = 8192;  // the whole script: a stalled (sanitized, loaded) machine drops nothing
   auto loop = RealtimeLoop::start(*m, &*world, {*bounds, centroid_of(w.lamp->mesh)}, options);
   if (!loop) {
     ADD_FAILURE() << loop.error().message;
     return run;
   }
   const auto mesh_vertices = vertices_of(w.lamp->mesh);
-  std::atomic<bool> go{false}, done{false};
+  std::atomic<bool> go{false}, done{false}, paused{false}, resumed{false};
   std::thread producer([&] {
     while (!go) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     auto next = std::chrono::steady_clock::now();
-    for (const auto& sample : script) {
-      (*loop)->offer(sample);
+    for (std::size_t i = 0; i < script.size(); ++i) {
+      if (i == pause_after) {
+        paused = true;
+        while (!resumed && !done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        next = std::chrono::steady_clock::now();
+      }
+      (*loop)->offer(script[i]);
       next += std::chrono::milliseconds(1);
       std::this_thread::sleep_until(next);
     }
@@ -220,6 +230,7 @@ LoopRun run_through_loop(const Wall& w, const std::vector<PointerSample>& script
       ++run.reads;
       run.held_reads += pose.held;
       run.worst = std::max(run.worst, worst_beyond(w, mesh_vertices, pose.T_world_object.transform()));
+      if (paused && !resumed && pose.samples == pause_after && resume(pose)) resumed = true;
     }
     if (done && pose.samples == script.size() && finished(pose)) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
@@ -253,7 +264,9 @@ LoopRun run_through_loop(const Wall& w, const std::vector<PointerSample>& script
 TEST(RealtimeLoop, CarriesTheLampToTheWallAt1kHzThenLetsItFallToTheFloor) {
   const Wall& w = wall();
   const auto script = carry_script(setup_for(w), w.lamp->T_world_object);
-  const LoopRun run = run_through_loop(w, script, [](const ObjectPose& p) { return p.settled != physics::SettleStop::running; });
+  const LoopRun run = run_through_loop(
+      w, script, [](const ObjectPose& p) { return p.settled != physics::SettleStop::running; }, script.size(),
+      [](const ObjectPose&) { return true; });
   const LoopStats& st = run.stats;
   EXPECT_EQ(st.samples + st.dropped, script.size());
   EXPECT_EQ(st.dropped, 0u);
@@ -273,8 +286,8 @@ TEST(RealtimeLoop, CarriesTheLampToTheWallAt1kHzThenLetsItFallToTheFloor) {
   EXPECT_EQ(run.allocations, 0) << "the real-time path allocated";
 }
 
-// Lifted 40 cm and let go, the lamp falls; pressed again 60 ms later it is caught in
-// mid-air and held there, and nothing settles.
+// Lifted 40 cm and let go, the lamp falls; once it has fallen 5 cm the button is pressed
+// again, and it is caught in mid-air and held there: the fall ends unfinished.
 TEST(RealtimeLoop, AGrabDuringTheFallCatchesTheObject) {
   const Wall& w = wall();
   const ManipulationSetup s = setup_for(w);
@@ -284,9 +297,13 @@ TEST(RealtimeLoop, AGrabDuringTheFallCatchesTheObject) {
   for (int i = 0; i < 5; ++i) script.push_back(sample_at(s, i * ms, grab, false));
   for (int i = 0; i <= 100; ++i) script.push_back(sample_at(s, (5 + i) * ms, grab + Vec3(0, 0, 0.4 * i / 100.0), true));
   const Vec3 high = grab + Vec3(0, 0, 0.4);
-  for (int i = 0; i < 60; ++i) script.push_back(sample_at(s, (106 + i) * ms, high, false));  // let go: it falls
-  for (int i = 0; i < 100; ++i) script.push_back(sample_at(s, (166 + i) * ms, high, true));  // caught
-  const LoopRun run = run_through_loop(w, script, [](const ObjectPose& p) { return p.held && !p.settling; });
+  for (int i = 0; i < 10; ++i) script.push_back(sample_at(s, (106 + i) * ms, high, false));  // let go: it falls
+  const std::size_t let_go = script.size();
+  for (int i = 0; i < 100; ++i) script.push_back(sample_at(s, (116 + i) * ms, high, true));  // caught
+  const double lifted_z = (w.lamp->T_world_object.translation() + Vec3(0, 0, 0.4)).z();
+  const LoopRun run = run_through_loop(
+      w, script, [](const ObjectPose& p) { return p.held && !p.settling; }, let_go,
+      [lifted_z](const ObjectPose& p) { return p.settling && p.T_world_object.translation_m[2] < lifted_z - 0.05; });
   EXPECT_EQ(run.stats.grabs, 2u);
   EXPECT_EQ(run.stats.releases, 1u);
   EXPECT_EQ(run.stats.settles, 0u) << "the fall ended by itself instead of being caught";
@@ -294,7 +311,7 @@ TEST(RealtimeLoop, AGrabDuringTheFallCatchesTheObject) {
   EXPECT_TRUE(run.last.held);
   EXPECT_FALSE(run.last.settling);
   EXPECT_GT(run.lowest_m, 0.1) << "caught in mid-air, not on the floor";
-  EXPECT_LT(run.lowest_m, 0.4 + 0.05) << "it did fall a little before the catch";
+  EXPECT_LT(run.lowest_m, 0.4 - 0.05 + 0.001) << "it fell at least 5 cm before the catch";
   EXPECT_EQ(run.allocations, 0);
 }
 

@@ -30,7 +30,7 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
   const Transform T_world_lamp = w.lamp->T_world_object;
 
   hil::EmulatorOptions emulator_options;
-  emulator_options.queue_reports = 1000;  // the emulation's socket path stalls at times (EmulatorOptions)
+  emulator_options.queue_reports = 5000;  // the emulation's socket path stalls at times (EmulatorOptions)
   auto emulator = hil::TrackerEmulator::start(hil::motion_from([s, T_world_lamp](double t) {
                                                  const CarryAt c = carry_at(T_world_lamp, t - kCarryStart_s);
                                                  hil::ReceiverPoses p;
@@ -51,6 +51,7 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
   auto bounds = physics::bounds_of(vertices_of(w.lamp->mesh));
   ASSERT_TRUE(bounds);
   LoopOptions options;
+  options.queue_capacity = 8192;  // several seconds: a stalled (sanitized, loaded) machine drops nothing
   options.gravity.gravity_screen = w.scene.T_world_camera.linear().transpose() * Vec3(0, 0, -1);
   auto loop = RealtimeLoop::start(*m, &*world, {*bounds, centroid_of(w.lamp->mesh)}, options);
   ASSERT_TRUE(loop) << loop.error().message;

@@ -51,6 +51,11 @@ std::string become_realtime(const PeriodicOptions& o) {
            " was refused: " + std::strerror(rc) + " (needs CAP_SYS_NICE or an RLIMIT_RTPRIO)";
   }
   std::string got = "SCHED_FIFO " + std::to_string(o.priority);
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // A sanitizer reserves terabytes of shadow memory; locking every future mapping makes
+  // the kernel fault it in and stalls the whole process for seconds. Test builds only.
+  return got + ", memory not locked (a sanitizer build)";
+#endif
   if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
     return got + ", memory not locked: mlockall: " + std::strerror(errno) + " (page faults may add jitter)";
   }
