@@ -242,3 +242,6 @@ arkiosk_unit_test(physics_depth_collision_test SOURCES physics/depth_collision_t
 arkiosk_unit_test(physics_gravity_test SOURCES physics/gravity_test.cpp physics/allocation_counter.cpp
   LIBS arkiosk::physics)
 arkiosk_unit_test(physics_model_world_test SOURCES physics/model_world_test.cpp LIBS arkiosk::physics)
+
+# The field menu's state machine (issue 8), without drawing or devices.
+arkiosk_unit_test(app_menu_test SOURCES app/menu_test.cpp LIBS arkiosk::app)

@@ -5,13 +5,14 @@ arkiosk_module(app KIND app
     src/cli.cpp
     src/drop_command.cpp
     src/manipulation.cpp
+    src/menu.cpp
     src/realtime_loop.cpp
     src/render_commands.cpp
     src/scene_physics.cpp
     src/self_check.cpp
     src/settings.cpp
     src/tracker_commands.cpp
-  MODULES core calib world render physics tracker display camera
+  MODULES core calib world render physics tracker display camera gpio
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}"
                            ARKIOSK_SOURCE_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
