@@ -145,6 +145,46 @@ TEST(Debounce, HeldAtStartIsNeitherAPressNorALongPress) {
   EXPECT_EQ(ts[0].action, Action::release);
 }
 
+// Edges read late come in a batch; advancing to each edge's time before feeding it (as
+// GpioButtons does) keeps a quick tap whose press and release arrive together.
+TEST(Debounce, ATapReadInOneBatchIsStillAPressAndARelease) {
+  Debouncer d;
+  Debouncer::Transition got[3];
+  std::vector<Debouncer::Transition> ts;
+  for (const Edge& e : std::vector<Edge>{{kT0, true}, {kT0 + 60 * kMs, false}}) {
+    const std::size_t n = d.advance(e.t, got);
+    ts.insert(ts.end(), got, got + n);
+    d.edge(e.t, e.pressed);
+  }
+  const std::size_t n = d.advance(kT0 + 300 * kMs, got);
+  ts.insert(ts.end(), got, got + n);
+  ASSERT_EQ(ts.size(), 2u);
+  EXPECT_EQ(ts[0].action, Action::press);
+  EXPECT_EQ(ts[0].t_ns, kT0);
+  EXPECT_EQ(ts[1].action, Action::release);
+  EXPECT_EQ(ts[1].t_ns, kT0 + 60 * kMs);
+}
+
+// A line that glitches every 10 ms (never quiet for a debounce time) and then is really
+// pressed: the press is stamped near its own start, not at the first glitch, so a long
+// press does not fire the moment it settles.
+TEST(Debounce, ARunOfGlitchesDoesNotPullAPressesTimeBack) {
+  ButtonTiming timing;
+  timing.long_press_ms = 1000;
+  Debouncer d(timing);
+  std::vector<Edge> edges;
+  for (int i = 0; i < 20; ++i) {
+    edges.push_back({kT0 + i * 10 * kMs, true});
+    edges.push_back({kT0 + i * 10 * kMs + kMs, false});
+  }
+  const TimeNs press = kT0 + 205 * kMs;
+  edges.push_back({press, true});
+  const auto ts = run(d, edges, press + 500 * kMs);
+  ASSERT_EQ(ts.size(), 1u) << "a press and no long press half a second in";
+  EXPECT_EQ(ts[0].action, Action::press);
+  EXPECT_LE(press - ts[0].t_ns, 40 * kMs) << "stamped at most two debounce times before the press";
+}
+
 TEST(Debounce, BadTimingsAreNamed) {
   ButtonTiming t;
   EXPECT_TRUE(check_timing(t));
@@ -160,6 +200,9 @@ TEST(Debounce, BadTimingsAreNamed) {
   t = {};
   t.debounce_ms = NAN;
   EXPECT_FALSE(check_timing(t));
+  t = {};
+  t.long_press_ms = 1e13;  // would overflow nanoseconds
+  EXPECT_NE(check_timing(t).error().message.find("at most 60000"), std::string::npos);
 }
 
 }  // namespace

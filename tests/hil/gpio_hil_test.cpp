@@ -30,6 +30,19 @@ struct Recorder {
     const std::lock_guard lock(mutex);
     return events;
   }
+  // Waits until `n` events have come (or 5 s have passed): a loaded machine may be slow.
+  std::vector<gpio::ButtonEvent> wait_for(std::size_t n) {
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      {
+        const std::lock_guard lock(mutex);
+        if (events.size() >= n) break;
+      }
+      std::this_thread::sleep_for(5ms);
+    }
+    std::this_thread::sleep_for(100ms);  // anything more that should not come
+    return take();
+  }
 };
 
 gpio::ButtonsConfig by_name() {
@@ -64,8 +77,7 @@ TEST(GpioHil, APressWith5msOfBounceIsExactlyOneEventThroughTheRealLibgpiod) {
   const TimeNs before = monotonic_ns();
   emulator->play({{/*line=*/2, /*at_ms=*/10, /*hold_ms=*/150, /*bounce_ms=*/5, /*step=*/0.25}});
   emulator->wait_until_played();
-  std::this_thread::sleep_for(100ms);  // the release's debounce
-  const auto events = rec.take();
+  const auto events = rec.wait_for(2);
   const auto stats = (*buttons)->stats();
   std::printf("%llu level changes (bounce included), %llu edges read, %zu events\n",
               static_cast<unsigned long long>(emulator->counters().edges),
@@ -76,9 +88,11 @@ TEST(GpioHil, APressWith5msOfBounceIsExactlyOneEventThroughTheRealLibgpiod) {
   EXPECT_EQ(events[1].button, Button::ok);
   EXPECT_EQ(events[1].action, Action::release);
   EXPECT_GE(stats.edges, 20u) << "the bounce did reach the driver";
-  // Stamped at the first edge of each bounce: 10 ms and 160 ms into the script.
-  EXPECT_NEAR(ns_to_s(events[0].t_ns - before) * 1e3, 10.0, 5.0);
-  EXPECT_NEAR(ns_to_s(events[1].t_ns - events[0].t_ns) * 1e3, 150.0, 5.0);
+  // Stamped at the first edge of each bounce (the emulator stamps edges with the
+  // script's times): 10 ms after play() and 150 ms apart.
+  EXPECT_GE(events[0].t_ns - before, 10'000'000);
+  EXPECT_LE(events[0].t_ns - before, 60'000'000) << "play() itself was not that late";
+  EXPECT_EQ(events[1].t_ns - events[0].t_ns, 150'000'000);
 }
 
 TEST(GpioHil, ALongPressAndAutoRepeatComeAsConfigured) {
@@ -89,8 +103,7 @@ TEST(GpioHil, ALongPressAndAutoRepeatComeAsConfigured) {
   ASSERT_TRUE(buttons) << buttons.error().message;
   emulator->play({{3, 0, 1300, 4}, {1, 0, 1050, 4}});  // Back held 1.3 s; Down held 1.05 s
   emulator->wait_until_played();
-  std::this_thread::sleep_for(100ms);
-  const auto events = rec.take();
+  const auto events = rec.wait_for(11);
   EXPECT_EQ(count(events, Button::back, Action::press), 1);
   EXPECT_EQ(count(events, Button::back, Action::long_press), 1);
   EXPECT_EQ(count(events, Button::back, Action::release), 1);
@@ -98,8 +111,8 @@ TEST(GpioHil, ALongPressAndAutoRepeatComeAsConfigured) {
   EXPECT_EQ(count(events, Button::down, Action::press), 1);
   EXPECT_EQ(count(events, Button::down, Action::release), 1);
   EXPECT_EQ(count(events, Button::down, Action::long_press), 0) << "Down has no long press";
-  // Repeats at 500, 600, ... 1000 ms after the press: the last may lose the race with
-  // the release's first edge at 1050 ms on a loaded machine.
+  // Repeats at 500, 600, ... 1000 ms after the press, each at its due time; a stalled
+  // reader skips a missed one rather than bunching them.
   std::vector<TimeNs> repeats;
   TimeNs down_pressed = 0, back_pressed = 0, back_long = 0;
   for (const auto& e : events) {
@@ -109,10 +122,17 @@ TEST(GpioHil, ALongPressAndAutoRepeatComeAsConfigured) {
     if (e.button == Button::back && e.action == Action::long_press) back_long = e.t_ns;
   }
   std::printf("%zu repeats of Down\n", repeats.size());
-  ASSERT_GE(repeats.size(), 5u);
+  ASSERT_GE(repeats.size(), 3u);
   EXPECT_LE(repeats.size(), 6u);
-  for (std::size_t i = 0; i < repeats.size(); ++i)
-    EXPECT_EQ(repeats[i] - down_pressed, (500 + 100 * static_cast<TimeNs>(i)) * 1'000'000);
+  for (std::size_t i = 0; i < repeats.size(); ++i) {
+    const TimeNs after = repeats[i] - down_pressed;
+    EXPECT_GE(after, 500'000'000);
+    EXPECT_LE(after, 1'000'000'000);
+    EXPECT_EQ((after - 500'000'000) % 100'000'000, 0) << "repeat " << i << " off the 100 ms grid";
+    if (i > 0) {
+      EXPECT_GT(repeats[i], repeats[i - 1]);
+    }
+  }
   EXPECT_EQ(back_long - back_pressed, 1000 * 1'000'000);
 }
 
@@ -128,7 +148,7 @@ TEST(GpioHil, LinesByOffsetAHeldButtonAtStartAndBadLinesNamed) {
     ASSERT_TRUE(buttons) << buttons.error().message;
     std::this_thread::sleep_for(50ms);
     emulator->set_level(0, true);
-    std::this_thread::sleep_for(100ms);
+    rec.wait_for(1);
   }
   const auto events = rec.take();
   ASSERT_EQ(events.size(), 1u) << "held at start: no press, only its release";

@@ -58,33 +58,39 @@ struct GpioButtons::Impl {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
         continue;
       }
-      std::uint64_t edge_count = 0;
+      std::uint64_t edge_count = 0, delivered = 0;
+      const auto deliver = [&](std::size_t i, TimeNs until) {
+        const std::size_t n = debouncers[i].advance(until, transitions);
+        for (std::size_t k = 0; k < n; ++k) {
+          if (listener) listener({static_cast<Button>(i), transitions[k].action, transitions[k].t_ns});
+          ++delivered;
+        }
+      };
+      bool broken = false;
       for (std::size_t i = 0; i < kButtonCount && ready > 0; ++i) {
         if (!(fds[i].revents & (POLLIN | POLLERR | POLLHUP))) continue;
         auto n = lines[i]->read(edges);
         if (!n) {
           set_status(n.error().message, true);
-          std::this_thread::sleep_for(std::chrono::milliseconds(100));  // not a busy loop on a broken line
+          broken = true;
           continue;
         }
-        for (std::size_t e = 0; e < *n; ++e)
+        // Each edge in its time: what was due before it first (a quick tap whose press
+        // and release arrive together is still a press and a release).
+        for (std::size_t e = 0; e < *n; ++e) {
+          deliver(i, edges[e].t_ns);
           debouncers[i].edge(edges[e].t_ns, edges[e].high != config.lines[i].active_low);
+        }
         edge_count += *n;
       }
       const TimeNs now = monotonic_ns();
-      std::uint64_t delivered = 0;
-      for (std::size_t i = 0; i < kButtonCount; ++i) {
-        const std::size_t n = debouncers[i].advance(now, transitions);
-        for (std::size_t k = 0; k < n; ++k) {
-          if (listener) listener({static_cast<Button>(i), transitions[k].action, transitions[k].t_ns});
-          ++delivered;
-        }
-      }
+      for (std::size_t i = 0; i < kButtonCount; ++i) deliver(i, now);
       if (edge_count || delivered) {
         const std::lock_guard lock(stats_mutex);
         stats.edges += edge_count;
         stats.events += delivered;
       }
+      if (broken) std::this_thread::sleep_for(std::chrono::milliseconds(100));  // not a busy loop on a broken line
     }
   }
 };

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "arkiosk/gpio/buttons.hpp"
 
@@ -39,6 +40,10 @@ Status check_timing(const ButtonTiming& t) {
     return bad("repeat_delay_ms", t.repeat_delay_ms, "it must be 0 (none) or longer than the debounce time");
   if (!std::isfinite(t.repeat_interval_ms) || !(t.repeat_interval_ms >= 10.0))
     return bad("repeat_interval_ms", t.repeat_interval_ms, "it must be at least 10");
+  for (const auto& [field, value] : {std::pair{"long_press_ms", t.long_press_ms}, {"repeat_delay_ms", t.repeat_delay_ms},
+                                     {"repeat_interval_ms", t.repeat_interval_ms}}) {
+    if (value > 60'000.0) return bad(field, value, "it must be at most 60000 (a minute)");
+  }
   return {};
 }
 
@@ -59,8 +64,10 @@ void Debouncer::edge(TimeNs t, bool pressed) {
   if (pressed == raw_) return;
   if (t < last_edge_) t = last_edge_;
   // Leaving the stable level after it held a debounce time: a new burst begins (bounce
-  // inside a burst keeps its first edge as the event's time).
-  if (raw_ == stable_ && t - last_edge_ >= debounce_ns_) burst_start_ = t;
+  // inside a burst keeps its first edge as the event's time). A line that glitches
+  // again and again never rests that long, so a burst is also at most two debounce
+  // times old: a real press after a run of glitches is stamped near its own start.
+  if (raw_ == stable_ && (t - last_edge_ >= debounce_ns_ || t - burst_start_ > 2 * debounce_ns_)) burst_start_ = t;
   raw_ = pressed;
   last_edge_ = t;
 }

@@ -58,8 +58,8 @@ struct GpioChipEmulator::Impl {
   GpioChipCounters counters;
 
   std::mutex script_mutex;  // one script at a time
-  std::condition_variable script_done;
-  bool playing = false;
+  std::condition_variable script_done, script_stop;
+  bool playing = false, stop_script = false;
 
   std::string chip_node() const { return "/dev/" + options.name; }
 
@@ -71,6 +71,10 @@ struct GpioChipEmulator::Impl {
     UMockdevIoctlData* arg = umockdev_ioctl_client_get_arg(client);
     if (request == GPIO_GET_CHIPINFO_IOCTL) {
       UMockdevIoctlData* d = umockdev_ioctl_data_resolve(arg, 0, sizeof(gpiochip_info), nullptr);
+      if (d == nullptr) {  // the client's buffer could not be read
+        umockdev_ioctl_client_complete(client, -1, EFAULT);
+        return TRUE;
+      }
       auto* info = reinterpret_cast<gpiochip_info*>(d->data);
       copy_name(info->name, impl->options.name);
       copy_name(info->label, impl->options.label);
@@ -78,6 +82,10 @@ struct GpioChipEmulator::Impl {
       umockdev_ioctl_client_complete(client, 0, 0);
     } else if (request == GPIO_GET_LINEINFO_IOCTL) {
       UMockdevIoctlData* d = umockdev_ioctl_data_resolve(arg, 0, sizeof(gpioline_info), nullptr);
+      if (d == nullptr) {  // the client's buffer could not be read
+        umockdev_ioctl_client_complete(client, -1, EFAULT);
+        return TRUE;
+      }
       auto* info = reinterpret_cast<gpioline_info*>(d->data);
       if (info->line_offset >= impl->lines.size()) {
         umockdev_ioctl_client_complete(client, -1, EINVAL);
@@ -91,12 +99,19 @@ struct GpioChipEmulator::Impl {
       umockdev_ioctl_client_complete(client, 0, 0);
     } else if (request == GPIO_GET_LINEEVENT_IOCTL) {
       UMockdevIoctlData* d = umockdev_ioctl_data_resolve(arg, 0, sizeof(gpioevent_request), nullptr);
+      if (d == nullptr) {  // the client's buffer could not be read
+        umockdev_ioctl_client_complete(client, -1, EFAULT);
+        return TRUE;
+      }
       auto* req = reinterpret_cast<gpioevent_request*>(d->data);
       if (req->lineoffset >= impl->lines.size() || (req->handleflags & GPIOHANDLE_REQUEST_OUTPUT) ||
           (req->eventflags & ~GPIOEVENT_REQUEST_BOTH_EDGES) != 0 || req->eventflags == 0) {
         umockdev_ioctl_client_complete(client, -1, EINVAL);
         return TRUE;
       }
+      // A line already requested may be requested again (the kernel says EBUSY): the
+      // emulator cannot see a client close its event fd (notes/hil-umockdev.md), so it
+      // takes a new request as the old one's end.
       Line& line = *impl->lines[req->lineoffset];
       // The event fd: the line's own emulated node, opened here, in the client's
       // process (which is ours), so that the fd number means the same to it.
@@ -142,6 +157,10 @@ struct GpioChipEmulator::Impl {
     if (request == GPIOHANDLE_GET_LINE_VALUES_IOCTL) {
       UMockdevIoctlData* arg = umockdev_ioctl_client_get_arg(client);
       UMockdevIoctlData* d = umockdev_ioctl_data_resolve(arg, 0, sizeof(gpiohandle_data), nullptr);
+      if (d == nullptr) {  // the client's buffer could not be read
+        umockdev_ioctl_client_complete(client, -1, EFAULT);
+        return TRUE;
+      }
       auto* values = reinterpret_cast<gpiohandle_data*>(d->data);
       std::memset(values, 0, sizeof *values);
       const bool active_low = line->handleflags & GPIOHANDLE_REQUEST_ACTIVE_LOW;
@@ -176,7 +195,9 @@ struct GpioChipEmulator::Impl {
     }
   }
 
-  void set_level(unsigned offset, bool high) {
+  // `t_ns`: the event's stamp, the time the level changed (a script's own time, so that
+  // a late-running script thread does not move its edges).
+  void set_level(unsigned offset, bool high, TimeNs t_ns) {
     const std::lock_guard lock(mutex);
     if (offset >= lines.size()) return;
     Line& line = *lines[offset];
@@ -188,7 +209,7 @@ struct GpioChipEmulator::Impl {
     const std::uint32_t wanted = rising ? GPIOEVENT_REQUEST_RISING_EDGE : GPIOEVENT_REQUEST_FALLING_EDGE;
     if (!line.requested || !(line.eventflags & wanted)) return;
     gpioevent_data ev{};
-    ev.timestamp = static_cast<std::uint64_t>(monotonic_ns());  // the kernel's v1 clock since 5.7
+    ev.timestamp = static_cast<std::uint64_t>(t_ns);  // CLOCK_MONOTONIC: the kernel's v1 clock since 5.7
     ev.id = rising ? GPIOEVENT_EVENT_RISING_EDGE : GPIOEVENT_EVENT_FALLING_EDGE;
     line.queue.push_back(ev);
     ++counters.events_queued;
@@ -266,10 +287,12 @@ struct GpioChipEmulator::Impl {
     }
     std::stable_sort(edges.begin(), edges.end(), [](const Edge& a, const Edge& b) { return a.t < b.t; });
     for (const Edge& e : edges) {
-      if (stopping) break;
       const TimeNs wait = e.t - monotonic_ns();
-      if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
-      set_level(e.line, e.high);
+      if (wait > 0) {
+        std::unique_lock lock(script_mutex);
+        if (script_stop.wait_for(lock, std::chrono::nanoseconds(wait), [&] { return stop_script; })) break;
+      }
+      set_level(e.line, e.high, e.t);
     }
   }
 };
@@ -299,6 +322,9 @@ Result<std::unique_ptr<GpioChipEmulator>> GpioChipEmulator::start(GpioChipOption
     impl->lines.push_back(std::move(line));
   }
   if (auto ok = impl->add_nodes(); !ok) {
+    for (auto& line : impl->lines)
+      if (line->fifo >= 0) ::close(line->fifo);
+    if (impl->chip_fifo_fd >= 0) ::close(impl->chip_fifo_fd);
     g_object_unref(impl->testbed);
     return tl::unexpected(ok.error());
   }
@@ -321,6 +347,8 @@ Result<std::unique_ptr<GpioChipEmulator>> GpioChipEmulator::start(GpioChipOption
     }
     attached.set_value(ok);
     while (!raw->stopping) g_main_context_iteration(raw->context, TRUE);
+    while (g_main_context_iteration(raw->context, FALSE)) {
+    }  // what was queued before the stop (a failed read's answer)
     g_main_context_pop_thread_default(raw->context);
   });
   if (!attached.get_future().get()) {
@@ -332,12 +360,17 @@ Result<std::unique_ptr<GpioChipEmulator>> GpioChipEmulator::start(GpioChipOption
 
 GpioChipEmulator::GpioChipEmulator(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
+// Destroy the emulator after the driver that uses it: umockdev's preload aborts a
+// client whose node's handler has gone.
 GpioChipEmulator::~GpioChipEmulator() {
-  impl_->stopping = true;
-  if (impl_->script_thread.joinable()) impl_->script_thread.join();
-  g_main_context_wakeup(impl_->context);
-  if (impl_->glib_thread.joinable()) impl_->glib_thread.join();
   {
+    const std::lock_guard lock(impl_->script_mutex);
+    impl_->stop_script = true;
+  }
+  impl_->script_stop.notify_all();
+  if (impl_->script_thread.joinable()) impl_->script_thread.join();
+  {
+    // A read still waiting fails, while the glib loop runs to hand that answer over.
     const std::lock_guard lock(impl_->mutex);
     for (auto& line : impl_->lines) {
       if (line->pending_read) {
@@ -347,6 +380,9 @@ GpioChipEmulator::~GpioChipEmulator() {
       }
     }
   }
+  impl_->stopping = true;
+  g_main_context_wakeup(impl_->context);
+  if (impl_->glib_thread.joinable()) impl_->glib_thread.join();
   umockdev_testbed_detach_ioctl(impl_->testbed, impl_->chip_node().c_str(), nullptr);
   if (impl_->chip_handler) g_object_unref(impl_->chip_handler);
   for (auto& line : impl_->lines) {
@@ -359,7 +395,7 @@ GpioChipEmulator::~GpioChipEmulator() {
   g_main_context_unref(impl_->context);
 }
 
-void GpioChipEmulator::set_level(unsigned line, bool high) { impl_->set_level(line, high); }
+void GpioChipEmulator::set_level(unsigned line, bool high) { impl_->set_level(line, high, monotonic_ns()); }
 
 bool GpioChipEmulator::level(unsigned line) const {
   const std::lock_guard lock(impl_->mutex);

@@ -45,7 +45,8 @@ struct ButtonTiming {
   double repeat_interval_ms = 150.0;
 };
 // Fails naming the field unless every time is finite, debounce in (0, 1000] ms, the
-// long press and the repeat delay 0 or longer than the debounce, the interval >= 10 ms.
+// long press and the repeat delay 0 or longer than the debounce, the interval >= 10 ms,
+// and none of them over a minute.
 Status check_timing(const ButtonTiming& timing);
 
 // One button's debouncer: pure, no clock of its own, no allocation. Edges go in as they
