@@ -406,6 +406,7 @@ TEST(Menu, PointerFlowCountsDownOnTicksCollectsAndSolvesByItself) {
   k.menu.on_pointer_sample(41, 40);
   EXPECT_TRUE(k.take().empty()) << "one Solve only";
 
+  k.t = t0 + 4 * kS;  // the buttons' clock is the ticks' clock
   k.menu.on_pointer_solved(0.00062, Verdict::good, "41 of 41 poses kept");
   v = k.view();
   EXPECT_EQ(v.screen, Screen::verdict);
@@ -670,6 +671,26 @@ TEST(Menu, CommandsReadForLogs) {
 //  - a flow's own commands (capture, solve, collection, landmarks) come only while it runs;
 //  - Accept comes only from OK on a good verdict's screen, so nothing poor or failed is saved;
 //  - the menu's own text keeps within kMenuLineChars (the app's texts here are short).
+TEST(Menu, AnOkPressedBeforeTheVerdictAppearedDoesNotAcceptIt) {
+  Kiosk k = open_kiosk();
+  k.choose(top::camera);
+  k.take();
+  capture_views(k, 3);
+  k.press(Button::down);
+  EXPECT_EQ(k.press(Button::ok), Commands{menu::Solve{Flow::camera}});
+  const TimeNs second_press = k.t - 40 * kMs;  // a double press on "Solve", delivered late
+  k.menu.on_tick(k.t + 100 * kMs);              // the frame on which the verdict appears
+  k.menu.on_camera_solved(0.3, Verdict::good);
+  EXPECT_EQ(k.event(Button::ok, Action::press), Commands{}) << "(at the release's time)";
+  k.menu.on_button({Button::ok, Action::press, second_press});
+  EXPECT_TRUE(k.take().empty());
+  k.menu.on_button({Button::back, Action::press, k.t + 200 * kMs});  // 100 ms after it appeared
+  EXPECT_TRUE(k.take().empty());
+  EXPECT_EQ(k.view().screen, Screen::verdict);
+  k.t += 300 * kMs;
+  EXPECT_EQ(k.press(Button::ok), Commands{menu::Accept{Flow::camera}}) << "seen, then pressed (500 ms after)";
+}
+
 TEST(Menu, RandomWalksKeepEveryFlowBracketedAndSaveOnlyGoodResults) {
   for (unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
     SCOPED_TRACE(seed);

@@ -207,6 +207,15 @@ std::vector<std::string> Menu::items() const {
 void Menu::on_button(const gpio::ButtonEvent& e) {
   using gpio::Action;
   using gpio::Button;
+  now_ = std::max(now_, e.t_ns);
+  // A verdict takes a decision the technician must have seen: an OK or Back pressed
+  // before it appeared (queued behind a quick solve, a double press on "Solve") or
+  // within a quarter second of it does not accept or reject it.
+  constexpr TimeNs kVerdictGuardNs = 250'000'000;
+  if (screen_ == Screen::verdict && e.action == Action::press && (e.button == Button::ok || e.button == Button::back) &&
+      e.t_ns < verdict_shown_at_ + kVerdictGuardNs) {
+    return;
+  }
   if (e.action == Action::release || screen_ == Screen::closed) {
     // Closed, only OK's press opens it: a bump of another button shows nothing.
     if (screen_ == Screen::closed && e.button == Button::ok && e.action == Action::press) {
@@ -414,6 +423,7 @@ void Menu::show_verdict(Flow flow, double figure, Verdict verdict, std::string m
   message_ = std::move(message);
   screen_ = Screen::verdict;
   selected_ = 0;
+  verdict_shown_at_ = now_;  // the newest time seen (buttons, ticks): when it appears
 }
 
 void Menu::on_tick(TimeNs now) {

@@ -26,6 +26,8 @@
 // Verdict screens, one scheme for all three flows (no items to choose between):
 //   good:         OK accepts (Accept: the app saves it atomically through the state store),
 //                 Back rejects (Reject: nothing changes, nothing is saved)
+//   an OK or Back pressed before the verdict appeared, or within 250 ms of it, is
+//   ignored (the newest button or tick time marks its appearance: tick it each frame)
 //   poor, failed: OK tries again (Reject, then Start of the same flow), Back rejects;
 //                 a result over its quality gate is never offered for saving, as with
 //                 the CLI's --save (docs/calibration.md)
@@ -218,7 +220,8 @@ class Menu {
   OcclusionChoice occlusion_;
   OutputChoice output_;
   std::optional<MenuStatus> status_;
-  TimeNs now_ = 0;
+  TimeNs now_ = 0;                // the newest time seen, from buttons and ticks
+  TimeNs verdict_shown_at_ = 0;
   // camera
   bool target_seen_ = false;
   std::string coverage_hint_;
