@@ -276,7 +276,10 @@ TEST(RealtimeLoop, CarriesTheLampToTheWallAt1kHzThenLetsItFallToTheFloor) {
   EXPECT_GT(st.blocked, 100u);
   EXPECT_GT(st.jitter.periods, 0u) << "the loop measures its own period jitter";
   EXPECT_LE(st.jitter.periods, st.ticks);
-  EXPECT_GT(run.held_reads, 10);
+  // The render side saw it held. How often depends on the machine: under ASan a blocked
+  // sample of 2193 points costs milliseconds, the loop falls behind and takes the queue
+  // in a few long ticks (one took 15 s in CI), publishing once per tick.
+  EXPECT_GE(run.held_reads, 1);
   EXPECT_LE(run.worst, kTolerance + kDepthSlack);
   EXPECT_EQ(st.last_settle, physics::SettleStop::resting) << physics::describe(st.last_settle);
   EXPECT_EQ(st.settle_failures, 0u);
