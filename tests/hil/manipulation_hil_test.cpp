@@ -42,7 +42,10 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
                                                emulator_options);
   ASSERT_TRUE(emulator) << emulator.error().message;
 
-  auto points = point_set_of(w.lamp->mesh, physics::PointSet::Kind::vertices);
+  // The bounding box (the paper's 8 points): this test is about the tracker path
+  // delivering every report to the loop, so the per-sample check must keep up with
+  // 1 kHz even under ASan; the mesh-vertex set is tests/app's (app_manipulation_test).
+  auto points = point_set_of(w.lamp->mesh, physics::PointSet::Kind::bounding_box);
   ASSERT_TRUE(points);
   auto m = Manipulator::create(*w.collider, *points, s, T_world_lamp);
   ASSERT_TRUE(m) << m.error().message;
