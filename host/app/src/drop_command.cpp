@@ -175,12 +175,12 @@ Result<Vec3> direction(const std::vector<double>& v, const char* option) {
   return d;
 }
 
-int command_drop(const DropArgs& a, const Settings& settings, const std::string& fallback_scenes) {
+int command_drop(const DropArgs& a, const Settings& settings) {
   const auto failed = [](const Error& e) {
     log()->error("{}", e.message);
     return 1;
   };
-  auto scene = render::load_named_scene(a.scene, fallback_scenes);
+  auto scene = render::load_named_scene(a.scene, ARKIOSK_SOURCE_SCENES);
   if (!scene) return failed(scene.error());
   auto configured = configured_request(*scene, settings);
   if (!configured) return failed(configured.error());
@@ -271,7 +271,7 @@ void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)
       ->expected(3);
   d->add_option("--max-steps", a->max_steps, "stop after this many steps")->check(CLI::Range(1, 10000000));
   d->add_flag("--json", a->json, "print the result as JSON on stdout");
-  set_action(d, [a](const Settings& s) { return command_drop(*a, s, ARKIOSK_SOURCE_SCENES); });
+  set_action(d, [a](const Settings& s) { return command_drop(*a, s); });
 }
 
 }  // namespace arkiosk::app
