@@ -38,6 +38,10 @@ struct GpioButtons::Impl {
     stats.status = std::move(s);
   }
 
+  // Deadlines (long press, repeats) are taken this late: an edge the kernel stamped just
+  // before now may not be readable yet, and a repeat must not pass a release.
+  static constexpr TimeNs kEdgeLatencyNs = 5'000'000;
+
   void run() {
     std::array<pollfd, kButtonCount + 1> fds{};
     for (std::size_t i = 0; i < kButtonCount; ++i) fds[i] = {lines[i]->fd(), POLLIN, 0};
@@ -49,7 +53,7 @@ struct GpioButtons::Impl {
       for (const auto& d : debouncers) deadline = std::min(deadline, d.next_deadline());
       int timeout_ms = 1000;
       if (deadline != Debouncer::kNever) {
-        const TimeNs wait = deadline - monotonic_ns();
+        const TimeNs wait = deadline + kEdgeLatencyNs - monotonic_ns();
         timeout_ms = wait <= 0 ? 0 : static_cast<int>(std::min<TimeNs>((wait + 999'999) / 1'000'000, 1000));
       }
       const int ready = ::poll(fds.data(), fds.size(), timeout_ms);
@@ -83,7 +87,7 @@ struct GpioButtons::Impl {
         }
         edge_count += *n;
       }
-      const TimeNs now = monotonic_ns();
+      const TimeNs now = monotonic_ns() - kEdgeLatencyNs;
       for (std::size_t i = 0; i < kButtonCount; ++i) deliver(i, now);
       if (edge_count || delivered) {
         const std::lock_guard lock(stats_mutex);
