@@ -185,6 +185,16 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_GPIOD)
   set_tests_properties(hil_gpio PROPERTIES TIMEOUT 120
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
+# Both emulators in one process on the shared testbed: the tracker through hidapi and
+# the buttons through libgpiod at once, through an unplug, a replug and a stop.
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_GPIOD AND ARKIOSK_WITH_HIDAPI)
+  add_executable(hil_shared_testbed_test hil/shared_testbed_hil_test.cpp)
+  target_link_libraries(hil_shared_testbed_test PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::tracker arkiosk::gpio
+                        GTest::gtest_main arkiosk_project_options)
+  add_test(NAME hil_shared_testbed COMMAND umockdev-wrapper $<TARGET_FILE:hil_shared_testbed_test>)
+  set_tests_properties(hil_shared_testbed PROPERTIES TIMEOUT 120
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
 # Fig. 6.1 through the real tracker path: emulated tracker -> hidapi -> TrackerStream ->
 # the real-time loop, against the wall scene's rendered depth map.
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)

@@ -1,7 +1,7 @@
 # The emulated USB tracker (needs umockdev: ARKIOSK_WITH_UMOCKDEV).
 arkiosk_module(hil KIND hil
   SOURCES src/motions.cpp src/trajectory.cpp src/tracker_emulator.cpp
-  MODULES core firmware_host protocol
+  MODULES core firmware_host protocol hil_umockdev
   PRIVATE_LIBS PkgConfig::UMOCKDEV nlohmann_json::nlohmann_json)
 
 add_executable(arkiosk-emulate ../tools/arkiosk_emulate.cpp)

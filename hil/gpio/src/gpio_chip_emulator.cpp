@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <linux/gpio.h>
 #include <sys/ioctl.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,6 +16,8 @@
 #include <thread>
 
 #include <umockdev.h>
+
+#include "arkiosk/hil_umockdev/testbed.hpp"
 
 namespace arkiosk::hil {
 namespace {
@@ -46,7 +47,7 @@ struct GpioChipEmulator::Impl {
   };
 
   GpioChipOptions options;
-  UMockdevTestbed* testbed = nullptr;
+  SharedTestbed testbed;  // the process's, shared with any other emulated device in it
   UMockdevIoctlBase* chip_handler = nullptr;
   GMainContext* context = nullptr;
   std::string root;
@@ -62,6 +63,7 @@ struct GpioChipEmulator::Impl {
   bool playing = false, stop_script = false;
 
   std::string chip_node() const { return "/dev/" + options.name; }
+  std::string chip_sysfs() const { return "/sys/devices/platform/arkiosk-gpio/" + options.name; }
 
   // ---- the chip's ioctls, on the glib thread ------------------------------------
   static gboolean on_chip_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer self) {
@@ -224,30 +226,24 @@ struct GpioChipEmulator::Impl {
   }
 
   Status add_nodes() {
-    GError* error = nullptr;
-    const std::string sys = "/devices/platform/arkiosk-gpio/" + options.name;
     // "\\n": the dev file ends with a newline, as the kernel writes it (libgpiod drops
-    // its last byte before comparing it with the node's number).
-    const std::string tree = "P: " + sys + "\nN: " + options.name + "\nE: SUBSYSTEM=gpio\nE: DEVNAME=" + chip_node() +
+    // its last byte before comparing it with the node's number). No "N:" line: umockdev
+    // would make the node a link to a pty of its own, which libgpiod cannot use and
+    // which umockdev allows only once per node name in a testbed's life (the chip could
+    // not start again while another emulator keeps the shared testbed).
+    const std::string tree = "P: " + chip_sysfs().substr(4) + "\nE: SUBSYSTEM=gpio\nE: DEVNAME=" + chip_node() +
                              "\nA: dev=254:0\\n\n";
-    if (!umockdev_testbed_add_from_string(testbed, tree.c_str(), &error)) {
-      const std::string message = error != nullptr ? error->message : "unknown error";
-      g_clear_error(&error);
-      return fail(Errc::device, "emulated GPIO chip: cannot build its sysfs: " + message);
-    }
+    if (auto added = testbed.add_from_string(tree); !added)
+      return fail(Errc::device, "emulated GPIO chip: cannot build its sysfs: " + added.error().message);
+    sysfs_added = true;
     const auto make_fifo = [&](const std::string& node) -> Result<int> {
-      const std::string path = root + node;
-      ::unlink(path.c_str());
-      if (::mkfifo(path.c_str(), 0666) != 0)
-        return fail(Errc::io, "emulated GPIO chip: cannot create " + path + ": " + std::strerror(errno));
-      const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-      if (fd < 0) return fail(Errc::io, "emulated GPIO chip: cannot open " + path + ": " + std::strerror(errno));
+      auto fd = testbed.make_fifo_node(node);
+      if (!fd) return fail(fd.error().code, "emulated GPIO chip: " + fd.error().message);
       return fd;
     };
-    // The chip's node: umockdev makes it a link to a pty ("N:"), but libgpiod resolves
-    // links and wants the node's own name, so a FIFO stands in its place; umockdev's
-    // faked stat still reports it as the character device 254:0 (its /dev/.node entry),
-    // which libgpiod matches against sysfs.
+    // The chip's node is a FIFO (libgpiod resolves links and wants the node's own name);
+    // umockdev's faked stat reports it as the character device 254:0 (its /dev/.node
+    // entry), which libgpiod matches against sysfs.
     auto chip_fifo = make_fifo(chip_node());
     if (!chip_fifo) return tl::unexpected(chip_fifo.error());
     chip_fifo_fd = *chip_fifo;
@@ -259,7 +255,23 @@ struct GpioChipEmulator::Impl {
     return {};
   }
 
+  // Takes out of the testbed what this chip put there (the testbed may outlive it, for
+  // another emulated device): its sysfs, its node, its lines' nodes.
+  void remove_nodes() {
+    for (auto& line : lines) {
+      if (line->fifo < 0) continue;  // not made: maybe another chip's of the same name
+      ::close(line->fifo);
+      line->fifo = -1;
+      testbed.remove_node(line->node);
+    }
+    if (chip_fifo_fd >= 0) ::close(chip_fifo_fd);
+    chip_fifo_fd = -1;
+    if (sysfs_added) testbed.remove_device(chip_sysfs());  // with the chip's node
+    sysfs_added = false;
+  }
+
   int chip_fifo_fd = -1;
+  bool sysfs_added = false;
 
   void play(std::vector<ScriptedPress> presses) {
     struct Edge {
@@ -302,16 +314,9 @@ Result<std::unique_ptr<GpioChipEmulator>> GpioChipEmulator::start(GpioChipOption
     return fail(Errc::invalid_argument, "emulated GPIO chip: 1 to 64 lines");
   auto impl = std::make_unique<Impl>();
   impl->options = std::move(options);
-  impl->testbed = umockdev_testbed_new();
-  if (!umockdev_in_mock_environment()) {
-    g_object_unref(impl->testbed);
-    return fail(Errc::device,
-                "the emulated GPIO chip needs umockdev's preload: run this program as "
-                "'umockdev-wrapper PROGRAM' (or with LD_PRELOAD=libumockdev-preload.so.0)");
-  }
-  gchar* root = umockdev_testbed_get_root_dir(impl->testbed);
-  impl->root = root;
-  g_free(root);
+  if (auto preload = impl->testbed.require_preload("the emulated GPIO chip"); !preload)
+    return tl::unexpected(preload.error());
+  impl->root = impl->testbed.root_dir();
   for (std::size_t i = 0; i < impl->options.line_names.size(); ++i) {
     auto line = std::make_unique<Impl::Line>();
     line->impl = impl.get();
@@ -322,28 +327,24 @@ Result<std::unique_ptr<GpioChipEmulator>> GpioChipEmulator::start(GpioChipOption
     impl->lines.push_back(std::move(line));
   }
   if (auto ok = impl->add_nodes(); !ok) {
-    for (auto& line : impl->lines)
-      if (line->fifo >= 0) ::close(line->fifo);
-    if (impl->chip_fifo_fd >= 0) ::close(impl->chip_fifo_fd);
-    g_object_unref(impl->testbed);
+    impl->remove_nodes();
     return tl::unexpected(ok.error());
   }
   // umockdev answers ioctls in the main context that was the thread's default when a
   // handler was attached: attach and iterate on a thread of our own.
   impl->context = g_main_context_new();
-  std::promise<bool> attached;
+  std::promise<Status> attached;
   Impl* raw = impl.get();
   impl->glib_thread = std::thread([raw, &attached] {
     g_main_context_push_thread_default(raw->context);
-    bool ok = true;
     raw->chip_handler = umockdev_ioctl_base_new();
     g_signal_connect(raw->chip_handler, "handle-ioctl", G_CALLBACK(Impl::on_chip_ioctl), raw);
-    ok = ok && umockdev_testbed_attach_ioctl(raw->testbed, raw->chip_node().c_str(), raw->chip_handler, nullptr);
+    Status ok = raw->testbed.attach_ioctl(raw->chip_node(), raw->chip_handler);
     for (auto& line : raw->lines) {
       line->handler = umockdev_ioctl_base_new();
       g_signal_connect(line->handler, "handle-ioctl", G_CALLBACK(Impl::on_line_ioctl), line.get());
       g_signal_connect(line->handler, "handle-read", G_CALLBACK(Impl::on_line_read), line.get());
-      ok = ok && umockdev_testbed_attach_ioctl(raw->testbed, line->node.c_str(), line->handler, nullptr);
+      if (ok) ok = raw->testbed.attach_ioctl(line->node, line->handler);
     }
     attached.set_value(ok);
     while (!raw->stopping) g_main_context_iteration(raw->context, TRUE);
@@ -351,9 +352,9 @@ Result<std::unique_ptr<GpioChipEmulator>> GpioChipEmulator::start(GpioChipOption
     }  // what was queued before the stop (a failed read's answer)
     g_main_context_pop_thread_default(raw->context);
   });
-  if (!attached.get_future().get()) {
+  if (auto ok = attached.get_future().get(); !ok) {
     std::unique_ptr<GpioChipEmulator> cleanup(new GpioChipEmulator(std::move(impl)));
-    return fail(Errc::device, "emulated GPIO chip: umockdev refused an ioctl handler");
+    return fail(Errc::device, "emulated GPIO chip: " + ok.error().message);
   }
   return std::unique_ptr<GpioChipEmulator>(new GpioChipEmulator(std::move(impl)));
 }
@@ -383,15 +384,14 @@ GpioChipEmulator::~GpioChipEmulator() {
   impl_->stopping = true;
   g_main_context_wakeup(impl_->context);
   if (impl_->glib_thread.joinable()) impl_->glib_thread.join();
-  umockdev_testbed_detach_ioctl(impl_->testbed, impl_->chip_node().c_str(), nullptr);
+  // Only the chip's own nodes: the testbed may serve another emulated device's too.
+  impl_->testbed.detach_ioctl(impl_->chip_node());
   if (impl_->chip_handler) g_object_unref(impl_->chip_handler);
   for (auto& line : impl_->lines) {
-    umockdev_testbed_detach_ioctl(impl_->testbed, line->node.c_str(), nullptr);
+    impl_->testbed.detach_ioctl(line->node);
     if (line->handler) g_object_unref(line->handler);
-    if (line->fifo >= 0) ::close(line->fifo);
   }
-  if (impl_->chip_fifo_fd >= 0) ::close(impl_->chip_fifo_fd);
-  g_object_unref(impl_->testbed);
+  impl_->remove_nodes();
   g_main_context_unref(impl_->context);
 }
 

@@ -6,13 +6,10 @@
 #include <chrono>
 #include <cstring>
 #include <deque>
-#include <fcntl.h>
-#include <filesystem>
 #include <future>
 #include <linux/hidraw.h>
 #include <mutex>
 #include <sys/ioctl.h>
-#include <sys/stat.h>
 #include <thread>
 #include <unistd.h>
 #include <vector>
@@ -20,6 +17,7 @@
 #include <umockdev.h>
 
 #include "arkiosk/firmware_host/host_port.h"
+#include "arkiosk/hil_umockdev/testbed.hpp"
 #include "arkiosk/protocol/tracker.h"
 
 namespace arkiosk::hil {
@@ -61,7 +59,7 @@ std::string device_tree(const std::string& serial) {
 struct TrackerEmulator::Impl {
   Motion motion;
   EmulatorOptions options;
-  UMockdevTestbed* testbed = nullptr;
+  SharedTestbed testbed;  // the process's, shared with any other emulated device in it
   UMockdevIoctlBase* handler = nullptr;
   GMainContext* context = nullptr;
   std::string root;
@@ -256,41 +254,21 @@ struct TrackerEmulator::Impl {
   }
 
   Status add_device() {  // mutex held
-    GError* error = nullptr;
-    if (!umockdev_testbed_add_from_string(testbed, device_tree(options.serial).c_str(), &error)) {
-      const std::string message = error != nullptr ? error->message : "unknown error";
-      g_clear_error(&error);
-      return fail(Errc::device, "emulated tracker: cannot build its sysfs: " + message);
+    if (auto added = testbed.add_from_string(device_tree(options.serial)); !added)
+      return fail(Errc::device, "emulated tracker: cannot build its sysfs: " + added.error().message);
+    auto node = testbed.make_fifo_node("/dev/hidraw0");
+    if (!node) {
+      testbed.remove_device(kUsbDevice);
+      return fail(node.error().code, "emulated tracker: " + node.error().message);
     }
-    const std::string node = root + "/dev/hidraw0";
-    ::unlink(node.c_str());
-    if (::mkfifo(node.c_str(), 0666) != 0)
-      return fail(Errc::io, "emulated tracker: cannot create " + node + ": " + std::strerror(errno));
-    fifo = ::open(node.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-    if (fifo < 0)
-      return fail(Errc::io, "emulated tracker: cannot open " + node + ": " + std::strerror(errno));
+    fifo = *node;
     return {};
   }
 
-  // umockdev's remove_device leaves the bus and class links behind, and adding the
-  // device again then fails on them: remove every link that now points nowhere.
-  void remove_dangling_links() {
-    std::error_code ec;
-    std::filesystem::remove(root + "/dev/.node/hidraw0", ec);  // names "243:0", not a path
-    for (const char* top : {"/sys/bus", "/sys/class", "/sys/dev"}) {
-      for (auto it = std::filesystem::recursive_directory_iterator(root + top, ec);
-           it != std::filesystem::recursive_directory_iterator(); it.increment(ec)) {
-        if (ec) break;
-        if (it->is_symlink(ec) && !std::filesystem::exists(it->path(), ec))
-          std::filesystem::remove(it->path(), ec);
-      }
-    }
-  }
-
+  // The device leaves the testbed with its children, /dev/hidraw0 and their links; the
+  // other devices in it (an emulated GPIO chip) stay.
   void remove_device() {  // mutex held
-    umockdev_testbed_remove_device(testbed, kUsbDevice);
-    remove_dangling_links();
-    ::unlink((root + "/dev/hidraw0").c_str());
+    testbed.remove_device(kUsbDevice);
     if (fifo >= 0) {
       const char one = 1;  // wake a client blocked in poll(), so its read sees ENODEV
       if (::write(fifo, &one, 1) != 1) { /* nothing to wake */ }
@@ -335,21 +313,17 @@ Result<std::unique_ptr<TrackerEmulator>> TrackerEmulator::start(Motion motion,
   auto impl = std::make_unique<Impl>();
   impl->motion = std::move(motion);
   impl->options = std::move(options);
-  impl->testbed = umockdev_testbed_new();
-  if (impl->options.in_process && !umockdev_in_mock_environment()) {
-    g_object_unref(impl->testbed);
-    return fail(Errc::device,
-                "the emulated tracker needs umockdev's preload: run this program as "
-                "'umockdev-wrapper PROGRAM' (or with LD_PRELOAD=libumockdev-preload.so.0)");
+  // Serving another process (arkiosk-emulate), this one runs without the preload.
+  if (impl->options.in_process) {
+    if (auto preload = impl->testbed.require_preload("the emulated tracker"); !preload)
+      return tl::unexpected(preload.error());
   }
-  gchar* root = umockdev_testbed_get_root_dir(impl->testbed);
-  impl->root = root;
-  g_free(root);
+  impl->root = impl->testbed.root_dir();
 
   // umockdev answers ioctls in the main context that was the thread's default when the
   // handler was attached, so attach and iterate on a thread of our own.
   impl->context = g_main_context_new();
-  std::promise<bool> attached;
+  std::promise<Status> attached;
   Impl* raw = impl.get();
   impl->glib_thread = std::thread([raw, &attached] {
     g_main_context_push_thread_default(raw->context);
@@ -358,24 +332,20 @@ Result<std::unique_ptr<TrackerEmulator>> TrackerEmulator::start(Motion motion,
     g_signal_connect(raw->handler, "handle-read", G_CALLBACK(Impl::on_read), raw);
     g_signal_connect(raw->handler, "client-connected", G_CALLBACK(Impl::on_connected), raw);
     g_signal_connect(raw->handler, "client-vanished", G_CALLBACK(Impl::on_vanished), raw);
-    GError* error = nullptr;
-    const bool ok = umockdev_testbed_attach_ioctl(raw->testbed, "/dev/hidraw0", raw->handler,
-                                                  &error) != FALSE;
-    g_clear_error(&error);
-    attached.set_value(ok);
+    attached.set_value(raw->testbed.attach_ioctl("/dev/hidraw0", raw->handler));
     while (!raw->stopping) g_main_context_iteration(raw->context, TRUE);
     g_main_context_pop_thread_default(raw->context);
   });
-  if (!attached.get_future().get()) {
-    impl->stopping = true;
-    g_main_context_wakeup(impl->context);
-    impl->glib_thread.join();
-    return fail(Errc::device, "emulated tracker: umockdev refused the ioctl handler");
-  }
-  {
+  Status ok = attached.get_future().get();
+  if (ok) {
     const std::lock_guard lock(impl->mutex);
-    if (auto ok = impl->add_device(); !ok) return tl::unexpected(ok.error());
-    impl->power_on();
+    ok = impl->add_device();
+    if (ok) impl->power_on();
+  }
+  if (!ok) {
+    impl->plugged = false;  // nothing of it is in the testbed
+    std::unique_ptr<TrackerEmulator> cleanup(new TrackerEmulator(std::move(impl)));
+    return fail(ok.error().code, "emulated tracker: " + ok.error().message);
   }
   impl->device_thread = std::thread([raw] { raw->run_device(); });
   return std::unique_ptr<TrackerEmulator>(new TrackerEmulator(std::move(impl)));
@@ -385,17 +355,19 @@ TrackerEmulator::TrackerEmulator(std::unique_ptr<Impl> impl) : impl_(std::move(i
 
 TrackerEmulator::~TrackerEmulator() {
   impl_->stopping = true;
-  impl_->device_thread.join();
+  if (impl_->device_thread.joinable()) impl_->device_thread.join();
   g_main_context_wakeup(impl_->context);
   impl_->glib_thread.join();
   {
+    // The testbed may outlive this emulator (another emulated device still uses it):
+    // take the device out of it.
     const std::lock_guard lock(impl_->mutex);
     impl_->fail_pending_read();
+    if (impl_->plugged) impl_->remove_device();
     if (impl_->fifo >= 0) ::close(impl_->fifo);
   }
-  umockdev_testbed_detach_ioctl(impl_->testbed, "/dev/hidraw0", nullptr);
+  impl_->testbed.detach_ioctl("/dev/hidraw0");
   g_object_unref(impl_->handler);
-  g_object_unref(impl_->testbed);
   g_main_context_unref(impl_->context);
 }
 
