@@ -255,3 +255,10 @@ arkiosk_unit_test(physics_model_world_test SOURCES physics/model_world_test.cpp 
 
 # The field menu's state machine (issue 8), without drawing or devices.
 arkiosk_unit_test(app_menu_test SOURCES app/menu_test.cpp LIBS arkiosk::app)
+# The menu drawn over the table scene at 1080p (llvmpipe): a screenshot of every screen in
+# build/<preset>/artifacts/menu/, read back by tesseract and measured (cap height, contrast).
+arkiosk_unit_test(app_menu_drawing_test SOURCES app/menu_drawing_test.cpp
+  LIBS arkiosk::app arkiosk::render opencv_core opencv_imgcodecs opencv_imgproc TIMEOUT 600
+  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+target_compile_definitions(app_menu_drawing_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes"
+                           ARKIOSK_MENU_ARTIFACTS="${CMAKE_BINARY_DIR}/artifacts/menu")

@@ -6,6 +6,7 @@ arkiosk_module(app KIND app
     src/drop_command.cpp
     src/manipulation.cpp
     src/menu.cpp
+    src/menu_drawing.cpp
     src/realtime_loop.cpp
     src/render_commands.cpp
     src/scene_physics.cpp

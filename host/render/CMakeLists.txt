@@ -13,6 +13,19 @@ endforeach()
 string(APPEND _text "}  // namespace arkiosk::render::shaders\n")
 file(CONFIGURE OUTPUT "${_shader_header}" CONTENT "${_text}" @ONLY)
 
+# The overlay's font: stb_truetype (Debian's libstb, which also holds the implementation)
+# and DejaVu Sans from fonts-dejavu-core, whose paths are compiled in as the default.
+arkiosk_find_pkgconfig(STB stb libstb-dev)
+set(_dejavu_dirs /usr/share/fonts/truetype/dejavu)
+find_file(ARKIOSK_FONT DejaVuSans.ttf PATHS ${_dejavu_dirs} DOC "the text overlay's default font")
+find_file(ARKIOSK_BOLD_FONT DejaVuSans-Bold.ttf PATHS ${_dejavu_dirs} DOC "the text overlay's default bold font")
+if(NOT ARKIOSK_FONT OR NOT ARKIOSK_BOLD_FONT)
+  message(FATAL_ERROR
+    "arkiosk: the fonts DejaVuSans.ttf and DejaVuSans-Bold.ttf were not found in ${_dejavu_dirs}.\n"
+    "  Install the Debian package 'fonts-dejavu-core' (scripts/setup installs it),\n"
+    "  or name the files with -DARKIOSK_FONT=... -DARKIOSK_BOLD_FONT=...")
+endif()
+
 arkiosk_module(render KIND render
   SOURCES
     src/compositor.cpp
@@ -22,10 +35,12 @@ arkiosk_module(render KIND render
     src/mesh.cpp
     src/model_depth_source.cpp
     src/scene.cpp
+    src/text_overlay.cpp
     src/video_frame.cpp
     src/video_textures.cpp
     src/world_view.cpp
   MODULES core world
-  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader)
+  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader PkgConfig::STB)
 target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
+target_compile_definitions(arkiosk_render PRIVATE ARKIOSK_FONT="${ARKIOSK_FONT}" ARKIOSK_BOLD_FONT="${ARKIOSK_BOLD_FONT}")
 set(ARKIOSK_SHADER_DIR "${CMAKE_CURRENT_SOURCE_DIR}/shaders" PARENT_SCOPE)
