@@ -207,6 +207,17 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   set_tests_properties(hil_manipulation PROPERTIES TIMEOUT 180
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
+# The field-calibration flows end to end: emulated buttons (libgpiod), tracker (hidapi)
+# and target camera in one process, the stored results against the emulation's truth.
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
+  add_executable(hil_field_calibration_test hil/field_calibration_hil_test.cpp)
+  target_link_libraries(hil_field_calibration_test PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::hil_camera
+                        arkiosk::app arkiosk::tracker arkiosk::gpio GTest::gtest_main arkiosk_project_options)
+  target_compile_definitions(hil_field_calibration_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
+  add_test(NAME hil_field_calibration COMMAND umockdev-wrapper $<TARGET_FILE:hil_field_calibration_test>)
+  set_tests_properties(hil_field_calibration PROPERTIES TIMEOUT 600
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME hil_tracker_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/tracker_cli_test.sh"
@@ -217,6 +228,15 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
   set_tests_properties(hil_tracker_cli PROPERTIES TIMEOUT 120
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
+
+# The real arkiosk process in its field menu, with the test-only in-process emulation.
+if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
+  add_test(NAME hil_field_cli
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/field_cli_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
+            "${PROJECT_SOURCE_DIR}/hil/trajectories")
+  set_tests_properties(hil_field_cli PROPERTIES TIMEOUT 300
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1:strict_string_checks=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
 # The report descriptor through an independent HID parser (hid-tools, in .venv-tools).
@@ -255,6 +275,8 @@ arkiosk_unit_test(physics_model_world_test SOURCES physics/model_world_test.cpp 
 
 # The field menu's state machine (issue 8), without drawing or devices.
 arkiosk_unit_test(app_menu_test SOURCES app/menu_test.cpp LIBS arkiosk::app)
+# The app's side of the field flows (issue 8) without devices, SIGKILL during saves included.
+arkiosk_unit_test(app_field_calibration_test SOURCES app/field_calibration_test.cpp LIBS arkiosk::app arkiosk::calib)
 # The menu drawn over the table scene at 1080p (llvmpipe): a screenshot of every screen in
 # build/<preset>/artifacts/menu/, read back by tesseract and measured (cap height, contrast).
 arkiosk_unit_test(app_menu_drawing_test SOURCES app/menu_drawing_test.cpp

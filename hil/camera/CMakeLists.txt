@@ -3,4 +3,5 @@ arkiosk_module(hil_camera KIND hil
   SOURCES
     src/camera_server.cpp
     src/emulated_camera.cpp
+    src/target_camera.cpp
   MODULES core camera render)

@@ -4,6 +4,8 @@ arkiosk_module(app KIND app
     src/camera_commands.cpp
     src/cli.cpp
     src/drop_command.cpp
+    src/field_calibration.cpp
+    src/field_command.cpp
     src/manipulation.cpp
     src/menu.cpp
     src/menu_drawing.cpp
@@ -12,6 +14,7 @@ arkiosk_module(app KIND app
     src/scene_physics.cpp
     src/self_check.cpp
     src/settings.cpp
+    src/test_emulation_unavailable.cpp
     src/tracker_commands.cpp
   MODULES core calib world render physics tracker display camera gpio
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)

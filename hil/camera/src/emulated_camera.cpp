@@ -1,8 +1,7 @@
 #include "arkiosk/hil_camera/emulated_camera.hpp"
 
-#include <thread>
-
 #include "arkiosk/render/world_view.hpp"
+#include "frame_pacing.hpp"
 
 namespace arkiosk::hil {
 
@@ -49,14 +48,8 @@ void EmulatedCamera::follow(CameraPath path) { state_->path = std::move(path); }
 
 Result<camera::CapturedFrame> EmulatedCamera::next(TimeNs timeout_ns) {
   State& s = *state_;
-  if (s.rate_hz > 0) {
-    const TimeNs due = s.start_ns + s_to_ns(static_cast<double>(s.sequence) / s.rate_hz);
-    const TimeNs now = monotonic_ns();
-    if (due - now > timeout_ns) {
-      std::this_thread::sleep_for(std::chrono::nanoseconds(timeout_ns));
-      return fail(Errc::timeout, describe() + ": the next frame is not due yet");
-    }
-    if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
+  if (auto due = detail::wait_for_frame(s.start_ns, s.sequence, s.rate_hz, timeout_ns, describe()); !due) {
+    return tl::unexpected(due.error());
   }
   // The capture instant: the pose is the one at this time, and so is the timestamp.
   const TimeNs captured_ns = monotonic_ns();

@@ -12,6 +12,7 @@
 #include "arkiosk/app/calibration_commands.hpp"
 #include "arkiosk/app/camera_commands.hpp"
 #include "arkiosk/app/drop_command.hpp"
+#include "arkiosk/app/field_command.hpp"
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/self_check.hpp"
 #include "arkiosk/app/settings.hpp"
@@ -199,6 +200,7 @@ int run_cli(int argc, char** argv) {
   auto* register_ = app.add_subcommand("register", "register the tracker and real objects to the world");
   register_->require_subcommand(1);
   add_calibration_commands(*calibrate, *register_, set_action);
+  add_field_command(*calibrate, set_action);
 
   auto* tracker = app.add_subcommand("tracker", "the 6D tracker: list, info, stream, record");
   tracker->require_subcommand(1);

@@ -232,31 +232,13 @@ extern "C" void request_stop(int) { stop_requested = true; }
 
 // Shows the scene for r.frames frames and returns the timing as JSON.
 Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
-  const std::string backend = pick(r.display, s.display_backend);
   auto scene = render::load_named_scene(r.scene, ARKIOSK_SOURCE_SCENES);
   if (!scene) return tl::unexpected(scene.error());
   const ImageSize size = scene->size;
-  // A window or KMS output makes its own GL context current; files use a headless one.
-  std::unique_ptr<render::HeadlessGl> headless;
-  Result<std::unique_ptr<display::Display>> out = fail(Errc::invalid_argument, "");
-  if (backend == "headless") {
-    auto gl = render::HeadlessGl::create();
-    if (!gl) return tl::unexpected(gl.error());
-    headless = std::move(*gl);
-    out = display::open_headless({size, pick(r.frames_pattern, s.display_frames), pick(r.video, s.display_video),
-                                  s.display_fps});
-  } else if (backend == "window") {
-    display::WindowOptions w;
-    w.size = size;
-    out = display::open_window(w);
-  } else if (backend == "kms") {
-    out = display::open_kms({pick(r.device, s.display_device), pick(r.connector, s.display_connector),
-                             pick(r.display_mode, s.display_mode), 1000});
-  } else {
-    return tl::unexpected(Error{Errc::invalid_argument, "--display must be kms, window or headless, not '" + backend + "'"});
-  }
-  if (!out) return tl::unexpected(out.error());
-  display::Display& screen = **out;
+  DisplayChoice choice{r.display, r.device, r.connector, r.display_mode, r.frames_pattern, r.video};
+  auto output = open_display(choice, size, s);
+  if (!output) return tl::unexpected(output.error());
+  display::Display& screen = *output->display;
   auto loaded = load(std::move(*scene), nullptr);
   if (!loaded) return tl::unexpected(loaded.error());
   Loaded& l = *loaded;
@@ -335,6 +317,32 @@ int render_show(const RenderRequest& r, const Settings& s) {
 }
 
 }  // namespace
+
+Result<OpenedDisplay> open_display(const DisplayChoice& c, ImageSize size, const Settings& s) {
+  const std::string backend = pick(c.backend, s.display_backend);
+  // A window or KMS output makes its own GL context current; files use a headless one.
+  OpenedDisplay opened;
+  Result<std::unique_ptr<display::Display>> out = fail(Errc::invalid_argument, "");
+  if (backend == "headless") {
+    auto gl = render::HeadlessGl::create();
+    if (!gl) return tl::unexpected(gl.error());
+    opened.headless = std::move(*gl);
+    out = display::open_headless({size, pick(c.frames_pattern, s.display_frames), pick(c.video, s.display_video),
+                                  s.display_fps});
+  } else if (backend == "window") {
+    display::WindowOptions w;
+    w.size = size;
+    out = display::open_window(w);
+  } else if (backend == "kms") {
+    out = display::open_kms({pick(c.device, s.display_device), pick(c.connector, s.display_connector),
+                             pick(c.mode, s.display_mode), 1000});
+  } else {
+    return fail(Errc::invalid_argument, "--display must be kms, window or headless, not '" + backend + "'");
+  }
+  if (!out) return tl::unexpected(out.error());
+  opened.display = std::move(*out);
+  return opened;
+}
 
 Result<nlohmann::json> show_over_camera(const std::string& scene, const std::string& camera, int frames,
                                         const std::string& frames_pattern, const Settings& s) {

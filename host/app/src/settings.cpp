@@ -77,6 +77,45 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
   schema.add_real("gravity.x", &s.gravity_x, -1e3, 1e3, "gravity's direction, x (any length but zero)");
   schema.add_real("gravity.y", &s.gravity_y, -1e3, 1e3, "gravity's direction, y");
   schema.add_real("gravity.z", &s.gravity_z, -1e3, 1e3, "gravity's direction, z");
+  schema.add_string("buttons.chip", &s.buttons_chip, {},
+                    "the buttons' GPIO chip: a name, path or number (gpiochip0, /dev/gpiochip0, 0)");
+  schema.add_string("buttons.up", &s.buttons_up, {}, "the Up button's line: its name on the board, or its offset");
+  schema.add_string("buttons.down", &s.buttons_down, {}, "the Down button's line: name or offset");
+  schema.add_string("buttons.ok", &s.buttons_ok, {}, "the OK button's line: name or offset");
+  schema.add_string("buttons.back", &s.buttons_back, {}, "the Back button's line: name or offset");
+  schema.add_bool("buttons.active_low", &s.buttons_active_low,
+                  "a press pulls the lines low (switches to ground with pull-ups)");
+  schema.add_real("buttons.debounce_ms", &s.buttons_debounce_ms, 0.1, 1000.0,
+                  "a level must hold this long after its last edge to count");
+  schema.add_real("buttons.long_press_ms", &s.buttons_long_press_ms, 0.0, 60000.0,
+                  "Back held this long returns to the top menu (0: off)");
+  schema.add_real("buttons.repeat_delay_ms", &s.buttons_repeat_delay_ms, 0.0, 60000.0,
+                  "Up/Down held this long start to repeat (0: off)");
+  schema.add_real("buttons.repeat_interval_ms", &s.buttons_repeat_interval_ms, 10.0, 60000.0,
+                  "Up/Down: one repeat every this long");
+  schema.add_real("menu.countdown_s", &s.menu_countdown_s, 0.0, 60.0,
+                  "pointer calibration: seconds to get ready before the pivot collection");
+  schema.add_integer("menu.camera_views", &s.menu_camera_views, 1, 100,
+                     "camera calibration: views to capture before Solve is offered");
+  schema.add_integer("field.pivot_poses", &s.field_pivot_poses, 10, 10000,
+                     "pointer calibration: distinct poses to collect");
+  schema.add_real("field.distinct_deg", &s.field_distinct_deg, 0.1, 45.0,
+                  "pointer calibration: a pose is kept when it is this far from every pose kept");
+}
+
+gpio::ButtonsConfig buttons_config(const Settings& s) {
+  gpio::ButtonsConfig c;
+  const std::string* lines[] = {&s.buttons_up, &s.buttons_down, &s.buttons_ok, &s.buttons_back};
+  for (std::size_t i = 0; i < gpio::kButtonCount; ++i) {
+    c.lines[i] = {s.buttons_chip, *lines[i], s.buttons_active_low};
+    c.timing[i].debounce_ms = s.buttons_debounce_ms;
+  }
+  for (gpio::Button b : {gpio::Button::up, gpio::Button::down}) {
+    c.timing[static_cast<std::size_t>(b)].repeat_delay_ms = s.buttons_repeat_delay_ms;
+    c.timing[static_cast<std::size_t>(b)].repeat_interval_ms = s.buttons_repeat_interval_ms;
+  }
+  c.timing[static_cast<std::size_t>(gpio::Button::back)].long_press_ms = s.buttons_long_press_ms;
+  return c;
 }
 
 Status validate_settings(const Settings& s, std::string_view source) {
@@ -92,6 +131,11 @@ Status validate_settings(const Settings& s, std::string_view source) {
   if (s.gravity_x == 0.0 && s.gravity_y == 0.0 && s.gravity_z == 0.0) {
     return fail(Errc::invalid_argument, std::string(source) + ": gravity.x, gravity.y and gravity.z are all 0: "
                                                               "gravity needs a direction, such as 0, 1, 0 on the screen");
+  }
+  for (const gpio::ButtonTiming& t : buttons_config(s).timing) {
+    if (auto ok = gpio::check_timing(t); !ok) {
+      return fail(Errc::invalid_argument, std::string(source) + ": [buttons]: " + ok.error().message);
+    }
   }
   return {};
 }

@@ -84,9 +84,7 @@ void find_charuco(const cv::Mat& gray, const TargetSpec& spec,
   d.found = true;
 }
 
-}  // namespace
-
-Result<Detection> detect_target(const std::filesystem::path& image, const TargetSpec& spec) {
+Result<Detection> detect_in(const cv::Mat& gray, const TargetSpec& spec, std::string name) {
   if (auto ok = check_spec(spec); !ok) return tl::unexpected(ok.error());
   cv::Ptr<cv::aruco::Dictionary> dictionary;
   if (spec.kind == TargetSpec::Kind::charuco) {
@@ -94,16 +92,7 @@ Result<Detection> detect_target(const std::filesystem::path& image, const Target
     if (!found) return tl::unexpected(found.error());
     dictionary = *found;
   }
-  std::error_code ec;
-  if (!std::filesystem::exists(image, ec)) {
-    return fail(Errc::not_found, image.string() + ": no such image");
-  }
-  const cv::Mat gray = cv::imread(image.string(), cv::IMREAD_GRAYSCALE);
-  if (gray.empty()) {
-    return fail(Errc::io, image.string() + ": cannot read it as an image (PNG, JPEG, ...)");
-  }
   Detection d;
-  d.view.name = image.filename().string();
   d.size = {gray.cols, gray.rows};
   try {
     if (spec.kind == TargetSpec::Kind::chessboard) {
@@ -112,9 +101,45 @@ Result<Detection> detect_target(const std::filesystem::path& image, const Target
       find_charuco(gray, spec, dictionary, d);
     }
   } catch (const cv::Exception& e) {
-    return fail(Errc::invalid_argument, image.string() + ": target detection failed: " + e.what());
+    return fail(Errc::invalid_argument, name + ": target detection failed: " + e.what());
   }
+  d.view.name = std::move(name);
   return d;
+}
+
+}  // namespace
+
+Result<Detection> detect_target(const std::filesystem::path& image, const TargetSpec& spec) {
+  if (auto ok = check_spec(spec); !ok) return tl::unexpected(ok.error());
+  std::error_code ec;
+  if (!std::filesystem::exists(image, ec)) {
+    return fail(Errc::not_found, image.string() + ": no such image");
+  }
+  const cv::Mat gray = cv::imread(image.string(), cv::IMREAD_GRAYSCALE);
+  if (gray.empty()) {
+    return fail(Errc::io, image.string() + ": cannot read it as an image (PNG, JPEG, ...)");
+  }
+  auto d = detect_in(gray, spec, image.string());
+  if (d) d->view.name = image.filename().string();
+  return d;
+}
+
+Result<Detection> detect_target(const VideoFrame& frame, const TargetSpec& spec, std::string name) {
+  if (frame.is_dmabuf()) {
+    return fail(Errc::invalid_argument, name + ": target detection needs the frame in memory, not a dmabuf");
+  }
+  if (auto ok = check_video_frame(frame); !ok) {
+    return fail(Errc::invalid_argument, name + ": " + ok.error().message);
+  }
+  // Views, not copies: OpenCV only reads them (const_cast for cv::Mat's constructor).
+  auto* first = const_cast<std::uint8_t*>(frame.planes[0].data);
+  const auto stride = static_cast<std::size_t>(frame.planes[0].stride);
+  if (frame.format == PixelFormat::rgb24) {
+    cv::Mat gray;
+    cv::cvtColor(cv::Mat(frame.size.height, frame.size.width, CV_8UC3, first, stride), gray, cv::COLOR_RGB2GRAY);
+    return detect_in(gray, spec, std::move(name));
+  }
+  return detect_in(cv::Mat(frame.size.height, frame.size.width, CV_8UC1, first, stride), spec, std::move(name));
 }
 
 }  // namespace arkiosk::calib

@@ -8,11 +8,27 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "arkiosk/display/display.hpp"
+#include "arkiosk/render/gl_context.hpp"
+
 #include "arkiosk/app/calibration_commands.hpp"  // Action
 
 namespace arkiosk::app {
 
 struct Settings;
+
+// Where frames go, as `render show` and `calibrate field` take it: empty fields fall back
+// to the configured display.* keys.
+struct DisplayChoice {
+  std::string backend, device, connector, mode, frames_pattern, video;
+};
+struct OpenedDisplay {
+  std::unique_ptr<render::HeadlessGl> headless;  // the GL context of a headless display
+  std::unique_ptr<display::Display> display;     // destroy before `headless`
+};
+// Opens the display for frames of `size`. A window or KMS output makes its own GL
+// context current; a headless one gets a surfaceless context, current on this thread.
+Result<OpenedDisplay> open_display(const DisplayChoice& choice, ImageSize size, const Settings& s);
 
 // The scene composited over `frames` frames of a camera source (as `render show
 // --camera`), written headless to the PNG pattern (empty: display.frames and

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "arkiosk/core/config.hpp"
+#include "arkiosk/gpio/buttons.hpp"
 
 namespace arkiosk::app {
 
@@ -50,7 +51,26 @@ struct Settings {
   std::string physics_points = "hierarchy"; // bbox, vertices, hierarchy
   std::string gravity_frame = "screen";     // screen (the paper's), world (the scene's frame)
   double gravity_x = 0.0, gravity_y = 1.0, gravity_z = 0.0;
+
+  // The menu's four buttons (drivers/gpio): one chip, each line by name or offset.
+  std::string buttons_chip = "gpiochip0";
+  std::string buttons_up = "BTN_UP", buttons_down = "BTN_DOWN", buttons_ok = "BTN_OK", buttons_back = "BTN_BACK";
+  bool buttons_active_low = true;
+  double buttons_debounce_ms = 20.0;
+  double buttons_long_press_ms = 1000.0;   // Back held: to the top menu
+  double buttons_repeat_delay_ms = 500.0;  // Up/Down held: auto-repeat
+  double buttons_repeat_interval_ms = 150.0;
+
+  // The field-calibration flows (app/field_calibration.hpp).
+  double menu_countdown_s = 3.0;        // before the pointer's pivot collection
+  int menu_camera_views = 3;            // views before "Solve" is offered
+  int field_pivot_poses = 60;           // distinct pointer poses to collect
+  double field_distinct_deg = 3.0;      // apart from every pose kept
 };
+
+// The button driver's configuration from the [buttons] table: Up and Down auto-repeat,
+// Back has the long press, OK neither.
+gpio::ButtonsConfig buttons_config(const Settings& settings);
 
 inline constexpr const char* kDefaultConfigPath = "/etc/arkiosk/arkiosk.toml";
 

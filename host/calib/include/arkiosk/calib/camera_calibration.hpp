@@ -18,6 +18,7 @@
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/transform.hpp"
+#include "arkiosk/core/video_frame.hpp"
 
 namespace arkiosk::calib {
 
@@ -99,5 +100,10 @@ struct Detection {
 // Fails on an unreadable image (io/not_found) or a bad spec (invalid_argument); a
 // readable image without the target is a Detection with found == false.
 Result<Detection> detect_target(const std::filesystem::path& image, const TargetSpec& spec);
+
+// The same on a live camera frame in memory (the menu's camera flow): RGB24 is converted
+// to grey, YUV frames give their Y plane as it is. `name` becomes the view's name. Fails
+// (invalid_argument) on a dmabuf frame or a layout check_video_frame() refuses.
+Result<Detection> detect_target(const VideoFrame& frame, const TargetSpec& spec, std::string name);
 
 }  // namespace arkiosk::calib

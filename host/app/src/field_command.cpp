@@ -1,0 +1,262 @@
+#include "arkiosk/app/field_command.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <mutex>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "arkiosk/app/camera_commands.hpp"
+#include "arkiosk/app/field_calibration.hpp"
+#include "arkiosk/app/menu_drawing.hpp"
+#include "arkiosk/app/realtime_loop.hpp"
+#include "arkiosk/app/render_commands.hpp"
+#include "arkiosk/app/settings.hpp"
+#include "arkiosk/app/test_emulation.hpp"
+#include "arkiosk/calib/stored.hpp"
+#include "arkiosk/core/log.hpp"
+#include "arkiosk/gpio/buttons.hpp"
+#include "arkiosk/render/compositor.hpp"
+#include "arkiosk/render/scene.hpp"
+#include "arkiosk/render/text_overlay.hpp"
+#include "arkiosk/tracker/stream.hpp"
+
+namespace arkiosk::app {
+namespace {
+
+auto log() { return logger("field"); }
+
+struct FieldRequest {
+  std::string camera;          // a camera source (open_camera_source); default camera.source
+  std::string scene = "table"; // where the registration's landmarks come from
+  std::string object;          // the real object to register (default: the scene's first)
+  std::string board = "9x6";
+  double square_m = 0.025;
+  double max_s = 0;            // 0: until the menu closes
+  DisplayChoice display;
+  std::string emulate_buttons, emulate_tracker;  // test only
+};
+
+std::atomic<bool> stop_requested{false};
+extern "C" void on_stop_signal(int) { stop_requested = true; }
+
+// What the driver threads hand to the menu's thread.
+template <class T>
+class Inbox {
+ public:
+  void push(const T& v) {
+    const std::lock_guard lock(mutex_);
+    items_.push_back(v);
+  }
+  std::vector<T> take() {
+    const std::lock_guard lock(mutex_);
+    return std::exchange(items_, {});
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<T> items_;
+};
+
+Result<FieldCalibrationSetup> setup_for(const FieldRequest& r, const Settings& s) {
+  FieldCalibrationSetup setup;
+  setup.state_dir = s.state_dir;
+  setup.pivot_poses = s.field_pivot_poses;
+  setup.distinct_deg = s.field_distinct_deg;
+  auto board = calib::parse_board_size(r.board);
+  if (!board) return tl::unexpected(board.error());
+  setup.target.columns = board->first;
+  setup.target.rows = board->second;
+  setup.target.square_m = r.square_m;
+  // The landmarks of the object's model: the scene's world landmarks carried into the
+  // model's frame by its nominal pose (the box's own object files take this later).
+  auto scene = render::load_named_scene(r.scene, ARKIOSK_SOURCE_SCENES);
+  if (!scene) return tl::unexpected(scene.error());
+  const render::SceneObject* object = nullptr;
+  for (const auto& o : scene->real)
+    if (r.object.empty() || o.name == r.object) {
+      object = &o;
+      break;
+    }
+  if (object == nullptr) return fail(Errc::not_found, fmt::format("scene {} has no real object '{}'", r.scene, r.object));
+  setup.object = object->name;
+  for (const auto& l : scene->landmarks) setup.landmarks.push_back({l.name, object->T_world_object.inverse() * l.p_world});
+  // Where the tracker is in the room: the stored registration, else the scene's rig.
+  auto store = StateStore::open(s.state_dir);
+  if (!store) return tl::unexpected(store.error());
+  if (auto stored = calib::load_transform(*store, calib::kTrackerToWorldState)) {
+    setup.T_world_tracker = *stored;
+  } else if (scene->rig) {
+    setup.T_world_tracker = scene->rig->T_world_tracker;
+    log()->info("no stored tracker registration ({}); using scene {}'s rig", stored.error().message, r.scene);
+  } else {
+    log()->warn("no stored tracker registration and no rig in scene {}: the tracker's frame is the world's", r.scene);
+  }
+  return setup;
+}
+
+Intrinsics nominal_intrinsics(ImageSize size, const Settings& s) {
+  Intrinsics k;
+  k.fx = k.fy = 0.5 * size.width / std::tan(0.5 * s.camera_hfov_deg * std::numbers::pi / 180.0);
+  k.cx = 0.5 * (size.width - 1);
+  k.cy = 0.5 * (size.height - 1);
+  return k;
+}
+
+int field_calibration(const FieldRequest& r, const Settings& s) {
+  const auto failed = [](const Error& e) {
+    log()->error("{}", e.message);
+    return 1;
+  };
+  // Declared first so that it goes last: the drivers close before their emulated devices.
+  std::shared_ptr<void> emulation;
+  if (!r.emulate_buttons.empty()) {
+    auto started = start_test_emulation({r.emulate_buttons, r.emulate_tracker});
+    if (!started) return failed(started.error());
+    emulation = std::move(*started);
+  } else if (!r.emulate_tracker.empty()) {
+    log()->error("--test-emulate-tracker goes with --test-emulate-buttons");
+    return 2;
+  }
+  auto setup = setup_for(r, s);
+  if (!setup) return failed(setup.error());
+  auto field = FieldCalibration::create(*setup);
+  if (!field) return failed(field.error());
+  MenuOptions menu_options;
+  menu_options.countdown_s = s.menu_countdown_s;
+  menu_options.min_camera_views = s.menu_camera_views;
+  auto menu = Menu::create(menu_options);
+  if (!menu) return failed(menu.error());
+
+  Inbox<gpio::ButtonEvent> presses;
+  auto buttons = gpio::GpioButtons::open(buttons_config(s), [&presses](const gpio::ButtonEvent& e) { presses.push(e); });
+  if (!buttons) return failed({buttons.error().code, "buttons: " + buttons.error().message});
+  Inbox<PointerSample> samples;
+  tracker::TrackerStream stream({}, [&samples](const tracker::PoseReport& report, TimeNs t, TimeNs) {
+    samples.push(pointer_sample_of(report, t));
+  });
+  auto camera = open_camera_source(r.camera, s);
+  if (!camera) return failed(camera.error());
+  const ImageSize size = (*camera)->size();
+  auto screen = open_display(r.display, size, s);
+  if (!screen) return failed(screen.error());
+  auto compositor = render::Compositor::create(nominal_intrinsics(size, s), size, {s.render_near_m, s.render_far_m});
+  if (!compositor) return failed(compositor.error());
+  auto drawing = MenuDrawing::create(size);
+  if (!drawing) return failed(drawing.error());
+  auto markers = render::TextOverlay::create(size);  // the camera flow's detected corners
+  if (!markers) return failed(markers.error());
+
+  stop_requested = false;
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+  log()->info("field calibration on {} with {}; press OK for the menu", (*screen).display->describe(),
+              (*camera)->describe());
+  const TimeNs start = monotonic_ns();
+  TimeNs last_status = start;
+  std::uint64_t frames = 0, frames_at_status = 0, reports_at_status = 0;
+  std::uint64_t camera_frames_at_status = 0;
+  std::vector<std::string> accepted;
+  bool exit_menu = false;
+  std::optional<camera::CapturedFrame> latest;
+  while (!exit_menu && !stop_requested && !(*screen).display->close_requested()) {
+    const TimeNs now = monotonic_ns();
+    if (r.max_s > 0 && now - start > s_to_ns(r.max_s)) {
+      log()->warn("--max-s {} reached", r.max_s);
+      break;
+    }
+    auto frame = (*camera)->next(200'000'000);
+    if (frame) {
+      latest = std::move(*frame);
+      field->on_camera_frame(latest->image, *menu);
+    } else if (frame.error().code != Errc::timeout) {
+      return failed(frame.error());
+    }
+    for (const gpio::ButtonEvent& e : presses.take()) menu->on_button(e);
+    menu->on_tick(monotonic_ns());
+    for (const PointerSample& p : samples.take()) field->on_pointer(p, *menu);
+    for (auto commands = menu->take_commands(); !commands.empty(); commands = menu->take_commands()) {
+      for (const MenuCommand& c : commands) {
+        log()->info("menu: {}", to_string(c));
+        if (std::holds_alternative<menu::ExitMenu>(c)) exit_menu = true;
+        if (const auto* a = std::get_if<menu::Accept>(&c)) accepted.emplace_back(to_string(a->flow));
+      }
+      field->carry_out(commands, *menu);
+    }
+    if (now - last_status >= 1'000'000'000) {  // the status screen's figures, once a second
+      const double dt = 1e-9 * static_cast<double>(now - last_status);
+      const auto st = stream.stats();
+      const auto cam = (*camera)->status();
+      MenuStatus status;
+      status.tracker_hz = static_cast<double>(st.reports - reports_at_status) / dt;
+      status.tracker_drops = st.lost;
+      status.camera_fps = static_cast<double>(cam.frames - camera_frames_at_status) / dt;
+      status.render_fps = static_cast<double>(frames - frames_at_status) / dt;
+      field->fill_ages(status);
+      menu->on_status(status);
+      reports_at_status = st.reports;
+      camera_frames_at_status = cam.frames;
+      frames_at_status = frames;
+      last_status = now;
+    }
+    render::Frame f;
+    f.occlusion = render::Occlusion::none;
+    if (latest) f.video = latest->image;
+    if (auto ok = (*compositor)->render(f); !ok) return failed(ok.error());
+    const double half = std::max(3.0, size.height / 240.0);
+    for (const Vec2& corner : field->target_corners()) {
+      (*markers)->fill({corner.x() - half, corner.y() - half, 2 * half, 2 * half}, {0.1f, 1.0f, 0.2f, 0.9f});
+    }
+    if (auto ok = (*markers)->draw((*compositor)->framebuffer()); !ok) return failed(ok.error());
+    if (auto ok = (*drawing)->draw(menu->view(), (*compositor)->framebuffer()); !ok) return failed(ok.error());
+    if (auto ok = (*screen).display->present((*compositor)->framebuffer(), size); !ok) return failed(ok.error());
+    ++frames;
+  }
+  stream.stop();
+  (*buttons)->stop();
+  const auto st = stream.stats();
+  nlohmann::json summary = {{"frames", frames},
+                            {"seconds", 1e-9 * static_cast<double>(monotonic_ns() - start)},
+                            {"accepted", accepted},
+                            {"state_dir", s.state_dir},
+                            {"tracker_reports", st.reports},
+                            {"button_events", (*buttons)->stats().events},
+                            {"ended", exit_menu ? "menu closed" : stop_requested ? "signal" : "time or window"}};
+  std::cout << summary.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_field_command(CLI::App& calibrate, const std::function<void(CLI::App*, Action)>& set_action) {
+  auto r = std::make_shared<FieldRequest>();
+  auto* f = calibrate.add_subcommand("field", "the field-calibration menu on the GPIO buttons, over the live video");
+  f->add_option("--camera", r->camera, "the camera source: libcamera[:ID], file:PATH, shm:NAME or emulated "
+                                       "(default: camera.source)");
+  f->add_option("--scene", r->scene, "the scene whose landmarks the registration touches (file or name)")
+      ->capture_default_str();
+  f->add_option("--object", r->object, "the real object to register (default: the scene's first)");
+  f->add_option("--board", r->board, "the chessboard's inner corners, COLUMNSxROWS")->capture_default_str();
+  f->add_option("--square", r->square_m, "the chessboard's square, metres")
+      ->check(CLI::Range(0.001, 1.0))->capture_default_str();
+  f->add_option("--max-s", r->max_s, "stop after this many seconds (0: when the menu is closed)")
+      ->check(CLI::Range(0.0, 1e6));
+  f->add_option("--display", r->display.backend, "kms, window or headless (default: display.backend)");
+  f->add_option("--frames-out", r->display.frames_pattern, "headless: PNG pattern with %d (default: display.frames)");
+  f->add_option("--video", r->display.video, "headless: .mp4, .mkv or .avi to write (default: display.video)");
+  f->add_option("--test-emulate-buttons", r->emulate_buttons,
+                "TEST ONLY: load the emulated GPIO chip into this process and play this button script "
+                "(needs umockdev-wrapper; docs/menu.md)")
+      ->group("Test only");
+  f->add_option("--test-emulate-tracker", r->emulate_tracker,
+                "TEST ONLY: with --test-emulate-buttons, an emulated tracker in this process playing this "
+                "trajectory")
+      ->group("Test only");
+  set_action(f, [r](const Settings& s) { return field_calibration(*r, s); });
+}
+
+}  // namespace arkiosk::app

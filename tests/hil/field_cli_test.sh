@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# The real arkiosk process calibrates the pointer from its field menu: the emulated GPIO
+# chip and tracker are loaded into it by the test-only options (under umockdev-wrapper),
+# and the camera is arkiosk-emulate's, over shared memory. Buttons with 5 ms of contact
+# bounce open the menu, start the pointer flow, accept its verdict and close the menu;
+# the stored tip must be the trajectory's (0, 0, 150) mm within 1 mm.
+# usage: field_cli_test.sh ARKIOSK ARKIOSK_EMULATE TRAJECTORIES_DIR
+set -u
+arkiosk=$1
+emulate=$2
+trajectories=$3
+source "$(dirname "$0")/../lib/cli_assert.sh"
+work=$(mktemp -d)
+trap 'rm -rf "$work" "$out" "$err"' EXIT
+
+cat >"$work/arkiosk.toml" <<TOML
+[state]
+dir = "$work/state"
+[menu]
+countdown_s = 1.0
+TOML
+# Times after the emulators start; the process opens its devices in the first second or
+# two (more under a sanitizer), so the first press comes at 4 s.
+cat >"$work/presses.json" <<'JSON'
+{"presses": [
+  {"button": "ok",   "at_s": 4.0,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "down", "at_s": 4.6,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 5.2,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 18.0, "hold_ms": 80, "bounce_ms": 5},
+  {"button": "back", "at_s": 19.0, "hold_ms": 80, "bounce_ms": 5}
+]}
+JSON
+
+run 0 "a pointer calibration from the field menu, buttons and tracker emulated in the process" -- \
+  "$emulate" --camera table -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
+  --camera emulated --display headless --video "$work/field.mp4" --max-s 60 \
+  --test-emulate-buttons "$work/presses.json" --test-emulate-tracker "$trajectories/pivot-calibration.json"
+cat "$out"
+contains "$err" "TEST EMULATION" "the process says it runs emulated devices"
+contains "$err" "pointer calibration saved" "the accepted pointer calibration was saved"
+json_true "$out" "j['ended'] == 'menu closed' and j['accepted'] == ['pointer']" "it ended when Back closed the menu"
+json_true "$out" "j['button_events'] in (9, 10)" "5 presses and 4 releases (Back's comes after the menu closed), once each, through the real libgpiod"
+python3 - "$work/state/pointer.json" >"$work/tip.json" <<'PY'
+import json, math, sys
+tip = json.load(open(sys.argv[1]))["data"]["tip_in_receiver_m"]
+print(json.dumps({"tip_mm": [1e3 * v for v in tip],
+                  "error_mm": 1e3 * math.dist(tip, [0.0, 0.0, 0.15])}))
+PY
+cat "$work/tip.json"
+json_true "$work/tip.json" "j['error_mm'] < 1.0" "the stored tip is the trajectory's within 1 mm"
+test -s "$work/field.mp4" && echo "ok: the menu's video was written" || { echo "FAIL: no video"; failures=$((failures + 1)); }
+
+run 1 "without umockdev's preload the emulation says what is missing" -- \
+  "$arkiosk" --config "$work/arkiosk.toml" calibrate field --camera emulated --display headless \
+  --test-emulate-buttons "$work/presses.json"
+contains "$err" "umockdev" "the message names umockdev"
+run 1 "a bad button script is named" -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
+  --test-emulate-buttons "$trajectories/pivot-calibration.json"
+contains "$err" "not a button script" "the message says what the file should be"
+finish
