@@ -18,6 +18,7 @@
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/calib/stored.hpp"
+#include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/gpio/buttons.hpp"
 #include "arkiosk/render/compositor.hpp"
@@ -62,7 +63,14 @@ class Inbox {
   std::vector<T> items_;
 };
 
-Result<FieldCalibrationSetup> setup_for(const FieldRequest& r, const Settings& s) {
+// The scene's real object the registration is for (the first one without --object).
+const render::SceneObject* object_of(const render::Scene& scene, const std::string& name) {
+  for (const auto& o : scene.real)
+    if (name.empty() || o.name == name) return &o;
+  return nullptr;
+}
+
+Result<FieldCalibrationSetup> setup_for(const FieldRequest& r, const Settings& s, const render::Scene& scene) {
   FieldCalibrationSetup setup;
   setup.state_dir = s.state_dir;
   setup.pivot_poses = s.field_pivot_poses;
@@ -74,24 +82,17 @@ Result<FieldCalibrationSetup> setup_for(const FieldRequest& r, const Settings& s
   setup.target.square_m = r.square_m;
   // The landmarks of the object's model: the scene's world landmarks carried into the
   // model's frame by its nominal pose (the box's own object files take this later).
-  auto scene = render::load_named_scene(r.scene, ARKIOSK_SOURCE_SCENES);
-  if (!scene) return tl::unexpected(scene.error());
-  const render::SceneObject* object = nullptr;
-  for (const auto& o : scene->real)
-    if (r.object.empty() || o.name == r.object) {
-      object = &o;
-      break;
-    }
+  const render::SceneObject* object = object_of(scene, r.object);
   if (object == nullptr) return fail(Errc::not_found, fmt::format("scene {} has no real object '{}'", r.scene, r.object));
   setup.object = object->name;
-  for (const auto& l : scene->landmarks) setup.landmarks.push_back({l.name, object->T_world_object.inverse() * l.p_world});
+  for (const auto& l : scene.landmarks) setup.landmarks.push_back({l.name, object->T_world_object.inverse() * l.p_world});
   // Where the tracker is in the room: the stored registration, else the scene's rig.
   auto store = StateStore::open(s.state_dir);
   if (!store) return tl::unexpected(store.error());
   if (auto stored = calib::load_transform(*store, calib::kTrackerToWorldState)) {
     setup.T_world_tracker = *stored;
-  } else if (scene->rig) {
-    setup.T_world_tracker = scene->rig->T_world_tracker;
+  } else if (scene.rig) {
+    setup.T_world_tracker = scene.rig->T_world_tracker;
     log()->info("no stored tracker registration ({}); using scene {}'s rig", stored.error().message, r.scene);
   } else {
     log()->warn("no stored tracker registration and no rig in scene {}: the tracker's frame is the world's", r.scene);
@@ -122,7 +123,9 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
     log()->error("--test-emulate-tracker goes with --test-emulate-buttons");
     return 2;
   }
-  auto setup = setup_for(r, s);
+  auto scene = render::load_named_scene(r.scene, ARKIOSK_SOURCE_SCENES);
+  if (!scene) return failed(scene.error());
+  auto setup = setup_for(r, s, *scene);
   if (!setup) return failed(setup.error());
   auto field = FieldCalibration::create(*setup);
   if (!field) return failed(field.error());
@@ -144,8 +147,22 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   const ImageSize size = (*camera)->size();
   auto screen = open_display(r.display, size, s);
   if (!screen) return failed(screen.error());
-  auto compositor = render::Compositor::create(nominal_intrinsics(size, s), size, {s.render_near_m, s.render_far_m});
+  // The landmark to touch and the registered wireframe are drawn from the scene's camera
+  // (as `render show` draws): right for the scene's own emulated camera. Following the
+  // tracked camera is the real-time loop's (issue #9).
+  const bool scene_camera = size.width == scene->size.width && size.height == scene->size.height;
+  if (!scene_camera) {
+    log()->warn("the camera ({}x{}) is not scene {}'s ({}x{}): no landmark or wireframe over the video", size.width,
+                size.height, r.scene, scene->size.width, scene->size.height);
+  }
+  const Intrinsics intrinsics = scene_camera ? scene->intrinsics : nominal_intrinsics(size, s);
+  auto compositor = render::Compositor::create(intrinsics, size, {s.render_near_m, s.render_far_m});
   if (!compositor) return failed(compositor.error());
+  const render::SceneObject& object = *object_of(*scene, r.object);
+  const std::size_t object_mesh = (*compositor)->add_mesh(object.mesh);
+  auto model = CameraModel::create(intrinsics, size);
+  if (!model) return failed(model.error());
+  const Transform T_camera_world = scene->T_world_camera.inverse();
   auto drawing = MenuDrawing::create(size);
   if (!drawing) return failed(drawing.error());
   auto markers = render::TextOverlay::create(size);  // the camera flow's detected corners
@@ -203,16 +220,36 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
       frames_at_status = frames;
       last_status = now;
     }
+    const MenuView view = menu->view();
     render::Frame f;
     f.occlusion = render::Occlusion::none;
     if (latest) f.video = latest->image;
+    if (view.overlay == Overlay::wireframe && scene_camera) {
+      if (auto proposed = field->proposed_object()) {
+        f.real.push_back({object_mesh, T_camera_world * *proposed});
+        f.wireframe_real = true;
+      }
+    }
     if (auto ok = (*compositor)->render(f); !ok) return failed(ok.error());
     const double half = std::max(3.0, size.height / 240.0);
     for (const Vec2& corner : field->target_corners()) {
       (*markers)->fill({corner.x() - half, corner.y() - half, 2 * half, 2 * half}, {0.1f, 1.0f, 0.2f, 0.9f});
     }
+    if (view.overlay == Overlay::landmark && scene_camera && view.landmark >= 0 &&
+        view.landmark < static_cast<int>(scene->landmarks.size())) {
+      // A square ring around the landmark to touch.
+      const Vec3 p = T_camera_world * scene->landmarks[static_cast<std::size_t>(view.landmark)].p_world;
+      if (auto px = model->project(p)) {
+        const double ring = size.height / 40.0, t = std::max(2.0, size.height / 360.0);
+        const render::Colour amber{1.0f, 0.75f, 0.1f, 1.0f};
+        (*markers)->fill({px->x() - ring, px->y() - ring, 2 * ring, t}, amber);
+        (*markers)->fill({px->x() - ring, px->y() + ring - t, 2 * ring, t}, amber);
+        (*markers)->fill({px->x() - ring, px->y() - ring, t, 2 * ring}, amber);
+        (*markers)->fill({px->x() + ring - t, px->y() - ring, t, 2 * ring}, amber);
+      }
+    }
     if (auto ok = (*markers)->draw((*compositor)->framebuffer()); !ok) return failed(ok.error());
-    if (auto ok = (*drawing)->draw(menu->view(), (*compositor)->framebuffer()); !ok) return failed(ok.error());
+    if (auto ok = (*drawing)->draw(view, (*compositor)->framebuffer()); !ok) return failed(ok.error());
     if (auto ok = (*screen).display->present((*compositor)->framebuffer(), size); !ok) return failed(ok.error());
     ++frames;
   }
