@@ -2,8 +2,12 @@
 // emulated GPIO chip with scripted presses and, optionally, the emulated tracker playing
 // a trajectory, on this process's shared umockdev testbed. Linked into `arkiosk` only
 // when ARKIOSK_TEST_EMULATION is on; its definition replaces the weak fallback.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -21,6 +25,14 @@ namespace {
 struct Emulation {
   std::unique_ptr<hil::TrackerEmulator> tracker;
   std::unique_ptr<hil::GpioChipEmulator> chip;
+  // Starts the script once the process has requested all four lines: a press before
+  // that would reach no one (the kernel queues events only for a requested line).
+  std::thread starter;
+  std::atomic<bool> stopping{false};
+  ~Emulation() {
+    stopping = true;
+    if (starter.joinable()) starter.join();
+  }
 };
 
 Result<std::vector<hil::ScriptedPress>> load_presses(const std::filesystem::path& path) {
@@ -43,19 +55,33 @@ Result<std::vector<hil::ScriptedPress>> load_presses(const std::filesystem::path
     if (known == std::end(kButtons)) return fail(Errc::parse, where + ".button: one of up, down, ok, back");
     hil::ScriptedPress press;
     press.line = static_cast<unsigned>(known - std::begin(kButtons));
-    const auto number = [&](const char* key, double fallback, double& out) {
+    for (const auto& [key, value] : p.items()) {
+      if (key != "button" && key != "at_s" && key != "hold_ms" && key != "bounce_ms") {
+        return fail(Errc::parse, where + ": unknown key '" + key + "' (button, at_s, hold_ms, bounce_ms)");
+      }
+    }
+    const auto number = [&](const char* key, double fallback, double most, double& out) {
       const auto& v = p.contains(key) ? p[key] : nlohmann::json(fallback);
-      if (!v.is_number() || !(v.get<double>() >= 0) || v.get<double>() > 3600e3) return false;
+      if (!v.is_number() || !(v.get<double>() >= 0) || v.get<double>() > most) return false;
       out = v.get<double>();
       return true;
     };
     double at_s = 0;
-    if (!number("at_s", -1, at_s)) return fail(Errc::parse, where + ".at_s: seconds from the start, 0 or more");
-    if (!number("hold_ms", 80, press.hold_ms) || press.hold_ms <= 0) {
-      return fail(Errc::parse, where + ".hold_ms: a positive number of milliseconds");
+    if (!number("at_s", -1, 3600, at_s)) return fail(Errc::parse, where + ".at_s: seconds, from 0 to 3600");
+    if (!number("hold_ms", 80, 60e3, press.hold_ms) || press.hold_ms <= 0) {
+      return fail(Errc::parse, where + ".hold_ms: milliseconds, more than 0 and at most 60000");
     }
-    if (!number("bounce_ms", 0, press.bounce_ms)) return fail(Errc::parse, where + ".bounce_ms: 0 or more ms");
+    // Real contacts chatter for a few ms; more is a broken switch, and its edges add up.
+    if (!number("bounce_ms", 0, 50, press.bounce_ms) || press.bounce_ms >= press.hold_ms) {
+      return fail(Errc::parse, where + ".bounce_ms: milliseconds, from 0 to 50 and less than hold_ms");
+    }
     press.at_ms = 1e3 * at_s;
+    for (const hil::ScriptedPress& earlier : presses) {
+      if (earlier.line == press.line && press.at_ms < earlier.at_ms + earlier.hold_ms + earlier.bounce_ms &&
+          earlier.at_ms < press.at_ms + press.hold_ms + press.bounce_ms) {
+        return fail(Errc::parse, where + ": overlaps an earlier press of the same button");
+      }
+    }
     presses.push_back(press);
   }
   return presses;
@@ -80,7 +106,14 @@ Result<std::shared_ptr<void>> start_test_emulation(const TestEmulation& emulatio
   auto chip = hil::GpioChipEmulator::start();
   if (!chip) return tl::unexpected(chip.error());
   e->chip = std::move(*chip);
-  e->chip->play(std::move(*presses));
+  e->starter = std::thread([raw = e.get(), script = std::move(*presses)]() mutable {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (!raw->stopping && raw->chip->counters().requests < 4) {
+      if (std::chrono::steady_clock::now() > deadline) return;  // the buttons never opened
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (!raw->stopping) raw->chip->play(std::move(script));
+  });
   logger("hil")->warn("TEST EMULATION: buttons from {}{} (never on a real box)", emulation.buttons_script.string(),
                       emulation.tracker_trajectory.empty()
                           ? std::string()

@@ -194,8 +194,10 @@ TEST(FieldCalibration, KillingTheProcessDuringSavesLeavesThePreviousCalibrationI
   const std::string camera_before = slurp(dir / "camera.json");
   std::mt19937 random(20261213);
   int torn = 0, new_seen = 0, old_seen = 0, inside_save = 0;
-  constexpr int kTrials = 40;
-  for (int trial = 0; trial < kTrials; ++trial) {
+  // At least 40 kills, and on until 5 of them came inside a save (fast storage makes a
+  // save's window short), at most 400.
+  int trials = 0;
+  for (int trial = 0; trial < 400 && (trial < 40 || inside_save < 5); ++trial, ++trials) {
     int ready[2];
     ASSERT_EQ(::pipe(ready), 0);
     const pid_t child = ::fork();
@@ -246,7 +248,7 @@ TEST(FieldCalibration, KillingTheProcessDuringSavesLeavesThePreviousCalibrationI
     new_seen += is_b;
     EXPECT_EQ(slurp(dir / "camera.json"), camera_before) << "a save of the pointer touched the camera's document";
   }
-  std::printf("%d kills, %d inside a save: %d torn, %d left the first tip, %d the second\n", kTrials, inside_save,
+  std::printf("%d kills, %d inside a save: %d torn, %d left the first tip, %d the second\n", trials, inside_save,
               torn, old_seen, new_seen);
   EXPECT_GT(inside_save, 0) << "no kill came during a save: the test proved nothing";
   EXPECT_EQ(torn, 0);

@@ -19,15 +19,15 @@ dir = "$work/state"
 [menu]
 countdown_s = 1.0
 TOML
-# Times after the emulators start; the process opens its devices in the first second or
-# two (more under a sanitizer), so the first press comes at 4 s.
+# Times from when the process's button driver has opened its four lines (the emulation
+# waits for that before it plays the script).
 cat >"$work/presses.json" <<'JSON'
 {"presses": [
-  {"button": "ok",   "at_s": 4.0,  "hold_ms": 80, "bounce_ms": 5},
-  {"button": "down", "at_s": 4.6,  "hold_ms": 80, "bounce_ms": 5},
-  {"button": "ok",   "at_s": 5.2,  "hold_ms": 80, "bounce_ms": 5},
-  {"button": "ok",   "at_s": 18.0, "hold_ms": 80, "bounce_ms": 5},
-  {"button": "back", "at_s": 19.0, "hold_ms": 80, "bounce_ms": 5}
+  {"button": "ok",   "at_s": 1.0,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "down", "at_s": 1.6,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 2.2,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 15.0, "hold_ms": 80, "bounce_ms": 5},
+  {"button": "back", "at_s": 16.0, "hold_ms": 80, "bounce_ms": 5}
 ]}
 JSON
 
@@ -57,4 +57,8 @@ contains "$err" "umockdev" "the message names umockdev"
 run 1 "a bad button script is named" -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
   --test-emulate-buttons "$trajectories/pivot-calibration.json"
 contains "$err" "not a button script" "the message says what the file should be"
+echo '{"presses": [{"button": "ok", "at_s": 1, "hold": 500}]}' >"$work/typo.json"
+run 1 "an unknown key in a press is named" -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
+  --test-emulate-buttons "$work/typo.json"
+contains "$err" "unknown key 'hold'" "the message names the key"
 finish

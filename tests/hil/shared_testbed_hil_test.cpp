@@ -137,7 +137,12 @@ void run_together(bool tracker_first) {
   auto stream = std::make_unique<tracker::TrackerStream>(at_1khz());
   ASSERT_NO_FATAL_FAILURE(expect_streaming(*stream, 200));
   ASSERT_NO_FATAL_FAILURE(expect_both_working(*chip, **buttons, rec, *stream, Button::ok));
-  EXPECT_EQ(stream->stats().lost, tracker->counters().overflowed);
+  {
+    // Read in this order: a report the stream saw lost was dropped before, so lost can
+    // only trail the emulated kernel's overflow count while reports still flow.
+    const auto lost = stream->stats().lost;
+    EXPECT_LE(lost, tracker->counters().overflowed) << "every report lost was one the queue dropped";
+  }
 
   // The tracker goes and comes back; the buttons do not notice.
   tracker->unplug();

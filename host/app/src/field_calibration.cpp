@@ -220,6 +220,13 @@ void FieldCalibration::on_pointer(const PointerSample& sample, Menu& menu) {
 
 void FieldCalibration::record_landmark(int index, Menu& menu) {
   if (flow_ != Flow::registration || index < 0 || index >= static_cast<int>(touched_.size())) return;
+  // The touch window up to the newest sample; none when the tracker has gone quiet
+  // (nothing for kStale), rather than a position from before.
+  constexpr TimeNs kStale = 500'000'000;
+  if (recent_.empty() || monotonic_ns() - recent_.back().t_ns > kStale) {
+    menu.on_notice("No pointer fix: hold the tip on the landmark and press OK again");
+    return;
+  }
   Vec3 sum = Vec3::Zero();
   int n = 0;
   for (const PointerSample& s : recent_) {
@@ -364,8 +371,11 @@ void FieldCalibration::factory_reset(Menu& menu) {
   const auto stamp = std::chrono::duration_cast<std::chrono::seconds>(
                          std::chrono::system_clock::now().time_since_epoch())
                          .count();
-  const fs::path aside = store_.directory() / fmt::format("factory-reset-{}", stamp);
+  // A folder of its own, even for two resets in one second: a rename must never replace
+  // what an earlier reset moved aside.
   std::error_code ec;
+  fs::path aside = store_.directory() / fmt::format("factory-reset-{}", stamp);
+  for (int n = 2; fs::exists(aside, ec); ++n) aside = store_.directory() / fmt::format("factory-reset-{}-{}", stamp, n);
   int moved = 0;
   for (std::string_view name : kDocuments) {
     for (const std::string& n : {std::string(name), good_name(name)}) {

@@ -113,6 +113,17 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
     log()->error("{}", e.message);
     return 1;
   };
+  // A signal from here on stops the loop and lets everything close in order; the
+  // default handlers come back on the way out.
+  stop_requested = false;
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+  struct RestoreSignals {
+    ~RestoreSignals() {
+      std::signal(SIGTERM, SIG_DFL);
+      std::signal(SIGINT, SIG_DFL);
+    }
+  } restore_signals;
   // Declared first so that it goes last: the drivers close before their emulated devices.
   std::shared_ptr<void> emulation;
   if (!r.emulate_buttons.empty()) {
@@ -150,10 +161,11 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   // The landmark to touch and the registered wireframe are drawn from the scene's camera
   // (as `render show` draws): right for the scene's own emulated camera. Following the
   // tracked camera is the real-time loop's (issue #9).
-  const bool scene_camera = size.width == scene->size.width && size.height == scene->size.height;
+  const bool emulated = (r.camera.empty() ? s.camera_source : r.camera) == "emulated";
+  const bool scene_camera = emulated && size.width == scene->size.width && size.height == scene->size.height;
   if (!scene_camera) {
-    log()->warn("the camera ({}x{}) is not scene {}'s ({}x{}): no landmark or wireframe over the video", size.width,
-                size.height, r.scene, scene->size.width, scene->size.height);
+    log()->warn("the camera ({}, {}x{}) is not scene {}'s emulated camera: no landmark or wireframe over the video",
+                (*camera)->describe(), size.width, size.height, r.scene);
   }
   const Intrinsics intrinsics = scene_camera ? scene->intrinsics : nominal_intrinsics(size, s);
   auto compositor = render::Compositor::create(intrinsics, size, {s.render_near_m, s.render_far_m});
@@ -168,9 +180,6 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   auto markers = render::TextOverlay::create(size);  // the camera flow's detected corners
   if (!markers) return failed(markers.error());
 
-  stop_requested = false;
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGINT, on_stop_signal);
   log()->info("field calibration on {} with {}; press OK for the menu", (*screen).display->describe(),
               (*camera)->describe());
   const TimeNs start = monotonic_ns();

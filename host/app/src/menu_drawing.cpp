@@ -126,8 +126,9 @@ struct Painter {
     if (!cut || last == c.rend()) return;
     std::string& line = last->lines.back();
     while (!line.empty() && o.advance(body_font, line + "\u2026") > width) {
-      line.pop_back();
+      // One whole UTF-8 character off the end: its continuation bytes, then its lead byte.
       while (!line.empty() && (static_cast<unsigned char>(line.back()) & 0xC0) == 0x80) line.pop_back();
+      if (!line.empty()) line.pop_back();
     }
     line += "\u2026";
   }

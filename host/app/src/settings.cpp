@@ -95,8 +95,8 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
                   "Up/Down: one repeat every this long");
   schema.add_real("menu.countdown_s", &s.menu_countdown_s, 0.0, 60.0,
                   "pointer calibration: seconds to get ready before the pivot collection");
-  schema.add_integer("menu.camera_views", &s.menu_camera_views, 1, 100,
-                     "camera calibration: views to capture before Solve is offered");
+  schema.add_integer("menu.camera_views", &s.menu_camera_views, 3, 100,
+                     "camera calibration: views to capture before Solve is offered (the planar solve needs 3)");
   schema.add_integer("field.pivot_poses", &s.field_pivot_poses, 10, 10000,
                      "pointer calibration: distinct poses to collect");
   schema.add_real("field.distinct_deg", &s.field_distinct_deg, 0.1, 45.0,

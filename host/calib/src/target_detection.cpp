@@ -47,11 +47,13 @@ Status check_spec(const TargetSpec& spec) {
   return {};
 }
 
-void find_chessboard(const cv::Mat& gray, const TargetSpec& spec, Detection& d) {
+// live: a camera frame, where most frames may hold no board; OpenCV's fast check then
+// gives up in milliseconds instead of searching for hundreds.
+void find_chessboard(const cv::Mat& gray, const TargetSpec& spec, bool live, Detection& d) {
   const cv::Size pattern(spec.columns, spec.rows);
   std::vector<cv::Point2f> corners;
-  if (!cv::findChessboardCorners(gray, pattern, corners,
-                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | (live ? cv::CALIB_CB_FAST_CHECK : 0);
+  if (!cv::findChessboardCorners(gray, pattern, corners, flags)) {
     return;
   }
   cv::cornerSubPix(gray, corners, cv::Size(11, 11), cv::Size(-1, -1),
@@ -84,7 +86,7 @@ void find_charuco(const cv::Mat& gray, const TargetSpec& spec,
   d.found = true;
 }
 
-Result<Detection> detect_in(const cv::Mat& gray, const TargetSpec& spec, std::string name) {
+Result<Detection> detect_in(const cv::Mat& gray, const TargetSpec& spec, std::string name, bool live) {
   if (auto ok = check_spec(spec); !ok) return tl::unexpected(ok.error());
   cv::Ptr<cv::aruco::Dictionary> dictionary;
   if (spec.kind == TargetSpec::Kind::charuco) {
@@ -96,7 +98,7 @@ Result<Detection> detect_in(const cv::Mat& gray, const TargetSpec& spec, std::st
   d.size = {gray.cols, gray.rows};
   try {
     if (spec.kind == TargetSpec::Kind::chessboard) {
-      find_chessboard(gray, spec, d);
+      find_chessboard(gray, spec, live, d);
     } else {
       find_charuco(gray, spec, dictionary, d);
     }
@@ -119,7 +121,7 @@ Result<Detection> detect_target(const std::filesystem::path& image, const Target
   if (gray.empty()) {
     return fail(Errc::io, image.string() + ": cannot read it as an image (PNG, JPEG, ...)");
   }
-  auto d = detect_in(gray, spec, image.string());
+  auto d = detect_in(gray, spec, image.string(), false);
   if (d) d->view.name = image.filename().string();
   return d;
 }
@@ -137,9 +139,9 @@ Result<Detection> detect_target(const VideoFrame& frame, const TargetSpec& spec,
   if (frame.format == PixelFormat::rgb24) {
     cv::Mat gray;
     cv::cvtColor(cv::Mat(frame.size.height, frame.size.width, CV_8UC3, first, stride), gray, cv::COLOR_RGB2GRAY);
-    return detect_in(gray, spec, std::move(name));
+    return detect_in(gray, spec, std::move(name), true);
   }
-  return detect_in(cv::Mat(frame.size.height, frame.size.width, CV_8UC1, first, stride), spec, std::move(name));
+  return detect_in(cv::Mat(frame.size.height, frame.size.width, CV_8UC1, first, stride), spec, std::move(name), true);
 }
 
 }  // namespace arkiosk::calib

@@ -16,7 +16,8 @@
 //   registration  the landmarks of the object's model, one by one: OK records the
 //                 pointer's tip in the world (the stored pointer tip, carried by the
 //                 newest pointer pose, through T_world_tracker), averaged over the
-//                 touch window; Solve runs calib::register_points (Eq. 3).
+//                 touch window up to the newest sample (none when the tracker has sent
+//                 nothing for 0.5 s); Solve runs calib::register_points (Eq. 3).
 //
 // Accept saves the result through the state store (atomic: a power cut during the save
 // leaves the previous document whole); Reject drops it and changes nothing on disk.

@@ -18,7 +18,9 @@ namespace arkiosk::app {
 struct TestEmulation {
   // {"presses": [{"button": "ok", "at_s": 1.0, "hold_ms": 80, "bounce_ms": 5}, ...]}: the
   // four buttons on an emulated gpiochip0 (lines BTN_UP, BTN_DOWN, BTN_OK, BTN_BACK, the
-  // [buttons] defaults), pressed at these times after the emulator starts.
+  // [buttons] defaults), pressed at these times after the process has requested all
+  // four lines (when its button driver opened). bounce_ms up to 50, below hold_ms;
+  // presses of one button may not overlap; unknown keys are refused.
   std::filesystem::path buttons_script;
   // Optional: a tracker trajectory (hil/trajectories, the arkiosk-trajectory format)
   // played by an emulated tracker in this process.
