@@ -581,6 +581,37 @@ TEST(MenuDrawing, ScalesWithTheFrameHeight) {
   EXPECT_GT(big.height, 500);  // the top menu's nine items
 }
 
+TEST(MenuDrawing, ABandWithTooMuchTextStaysBelowTheCentre) {
+  // A landmark screen (a band along the bottom) with far more body and hint than fit:
+  // the band must still leave the upper half of the picture, where the objects are.
+  ensure_context();
+  const ImageSize size{1280, 720};
+  Intrinsics intrinsics;
+  intrinsics.fx = intrinsics.fy = size.height;
+  intrinsics.cx = size.width / 2.0;
+  intrinsics.cy = size.height / 2.0;
+  auto c = render::Compositor::create(intrinsics, size, {0.1, 10});
+  ASSERT_TRUE(c);
+  auto d = MenuDrawing::create(size);
+  ASSERT_TRUE(d) << d.error().message;
+  MenuView view;
+  view.screen = Screen::registration_touch;
+  view.title = "Register object";
+  view.overlay = Overlay::landmark;
+  for (int i = 0; i < 20; ++i) view.body.push_back("Touch the café's table corner, then hold it still " + std::to_string(i));
+  for (int i = 0; i < 40; ++i) view.hint += "a long notice from the app, é ";
+  view.legend = "OK: record  Back: cancel";
+  ASSERT_TRUE((*c)->render({}));  // black
+  ASSERT_TRUE((*d)->draw(view, (*c)->framebuffer()));
+  std::vector<std::uint8_t> rgba = (*c)->read_rgba();
+  cv::Mat image(size.height, size.width, CV_8UC4, rgba.data()), grey, lit;
+  cv::cvtColor(image, grey, cv::COLOR_RGBA2GRAY);
+  cv::findNonZero(grey, lit);
+  const cv::Rect band = cv::boundingRect(lit);
+  EXPECT_GE(band.y, size.height / 2) << "the band reaches above the centre: " << band;
+  EXPECT_GT(band.height, 100) << "and it is there";
+}
+
 // ---------------------------------------------------------------------------------
 // The text overlay itself.
 

@@ -109,12 +109,13 @@ struct Painter {
     c.push_back({Block::Kind::text, Style::legend, std::move(lines), 0});
   }
 
-  // A column taller than `room` (a long message from the app) loses its last body
-  // lines; the last one kept ends in an ellipsis.
-  void fit(Column& c, double room, double width) const {
+  // A column taller than `room` (a long message from the app) loses its last lines of
+  // the style given (the body; the band's side column: the hint); the last one kept ends
+  // in an ellipsis.
+  void fit(Column& c, double room, double width, Style cut_style) const {
     const auto last_body = [&] {
       return std::find_if(c.rbegin(), c.rend(),
-                          [](const Block& b) { return b.kind == Block::Kind::text && b.style == Style::body; });
+                          [&](const Block& b) { return b.kind == Block::Kind::text && b.style == cut_style; });
     };
     bool cut = false;
     for (auto last = last_body(); height(c) > room && last != c.rend(); last = last_body()) {
@@ -232,7 +233,8 @@ Status MenuDrawing::draw(const MenuView& view, unsigned framebuffer) {
   if (!view.legend.empty()) p.add_legend(tail, view.legend, inner);
 
   const double room = (band ? frame.height / 2.0 - margin : frame.height - 2.0 * margin) - 2 * pad;
-  p.fit(main, room, inner);
+  p.fit(main, room, inner, Style::body);
+  if (band) p.fit(side, room, inner, Style::hint);  // a long notice must not lift the band
   const double height = std::round(std::max(p.height(main), p.height(side)) + 2 * pad);
   const double left = margin, top = band ? frame.height - margin - height : margin;
   o.fill({left, top, width, height}, kPanel);
