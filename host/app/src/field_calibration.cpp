@@ -328,22 +328,27 @@ void FieldCalibration::accept(Flow flow, Menu& menu) {
 }
 
 void FieldCalibration::save_last_good(Menu& menu) {
-  int copied = 0;
+  // Every current document is read first, so an unreadable one leaves the last-good set
+  // as it was rather than half replaced.
+  std::vector<std::pair<std::string, StateDocument>> set;
   for (std::size_t i = 0; i < kDocuments.size(); ++i) {
     if (!store_.exists(kDocuments[i])) continue;
     auto doc = store_.load(kDocuments[i], kKinds[i]);
     if (!doc) {
-      menu.on_notice(fmt::format("Save failed: {}", doc.error().message));
+      menu.on_notice(fmt::format("Save failed, nothing changed: {}", doc.error().message));
       return;
     }
-    if (auto ok = store_.save(good_name(kDocuments[i]), *doc); !ok) {
-      menu.on_notice(fmt::format("Save failed: {}", ok.error().message));
-      return;
-    }
-    ++copied;
+    set.emplace_back(good_name(kDocuments[i]), std::move(*doc));
   }
-  log()->info("{} calibration document(s) kept as the last good set", copied);
-  menu.on_notice(copied ? fmt::format("Saved as last good: {} calibration(s)", copied) : "No calibration to save yet");
+  for (std::size_t k = 0; k < set.size(); ++k) {
+    if (auto ok = store_.save(set[k].first, set[k].second); !ok) {
+      menu.on_notice(fmt::format("Save failed after {} of {}: {}", k, set.size(), ok.error().message));
+      return;
+    }
+  }
+  log()->info("{} calibration document(s) kept as the last good set", set.size());
+  menu.on_notice(set.empty() ? "No calibration to save yet"
+                             : fmt::format("Saved as last good: {} calibration(s)", set.size()));
 }
 
 void FieldCalibration::restore_last_good(Menu& menu) {
