@@ -230,6 +230,22 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
+# The appliance (`arkiosk run`) with its tracker plugged in late: it comes up, says what
+# is missing on screen, picks the tracker up, and stops on SIGTERM within 1 s (the
+# sanitizer builds, several times slower a frame, within 5 s).
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+  if(ARKIOSK_SANITIZE)
+    set(_arkiosk_stop_bound 5)
+  else()
+    set(_arkiosk_stop_bound 1)
+  endif()
+  add_test(NAME hil_run_cli
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/run_cli_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
+            "${CMAKE_BINARY_DIR}/artifacts/run" ${_arkiosk_stop_bound})
+  set_tests_properties(hil_run_cli PROPERTIES TIMEOUT 300
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
+
 # The real arkiosk process in its field menu, with the test-only in-process emulation.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
   add_test(NAME hil_field_cli
@@ -273,6 +289,11 @@ arkiosk_unit_test(physics_gravity_test SOURCES physics/gravity_test.cpp physics/
   LIBS arkiosk::physics)
 arkiosk_unit_test(physics_model_world_test SOURCES physics/model_world_test.cpp LIBS arkiosk::physics)
 
+# The appliance's device watch (retries, the missing-device lines) and its calibration
+# restored from the state store, with the scene standing in for what is missing.
+arkiosk_unit_test(app_device_watch_test SOURCES app/device_watch_test.cpp LIBS arkiosk::app)
+arkiosk_unit_test(app_calibration_state_test SOURCES app/calibration_state_test.cpp LIBS arkiosk::app arkiosk::calib)
+target_compile_definitions(app_calibration_state_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 # The field menu's state machine (issue 8), without drawing or devices.
 arkiosk_unit_test(app_menu_test SOURCES app/menu_test.cpp LIBS arkiosk::app)
 # The app's side of the field flows (issue 8) without devices, SIGKILL during saves included.

@@ -5,7 +5,9 @@
 //
 // The emulator runs here without umockdev's preload; the command runs with it
 // (LD_PRELOAD, UMOCKDEV_DIR), so its real hidapi finds the emulated device.
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <functional>
 #include <iostream>
@@ -25,12 +27,19 @@
 #include "arkiosk/hil_camera/camera_server.hpp"
 #include "arkiosk/render/scene.hpp"
 
+namespace {
+// A stop asked of the emulator is passed on to the command (the appliance under test
+// must see the service manager's SIGTERM itself), once.
+std::atomic<int> stop_signal{0};
+extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"Serve an emulated arkiosk tracker (USB HID through umockdev) to COMMAND",
                "arkiosk-emulate"};
   arkiosk::hil::EmulatorOptions options;
   options.in_process = false;
-  double unplug_at = -1, replug_at = -1;
+  double unplug_at = -1, replug_at = -1, plug_at = -1;
   std::string trajectory_file, camera_scene;
   double camera_rate = 30.0;
   std::vector<std::string> command;
@@ -55,6 +64,10 @@ int main(int argc, char** argv) {
                  "unplug the tracker this many seconds after the client's first report");
   app.add_option("--replug-at", replug_at,
                  "plug it back in this many seconds after the client's first report");
+  // Timed from the command's start: the tracker is not there when the command starts.
+  app.add_option("--plug-at", plug_at,
+                 "start with the tracker unplugged and plug it in this many seconds after COMMAND starts")
+      ->check(CLI::Range(0.0, 3600.0));
   app.add_option("command", command, "the program to run against the tracker")->required();
   try {
     app.parse(argc, argv);
@@ -114,8 +127,15 @@ int main(int argc, char** argv) {
               << (scene->rig ? ", riding on the camera receiver" : ", standing still") << "\n";
   }
   const std::string root = (*emulator)->root_dir();
-  std::cerr << "arkiosk-emulate: tracker " << options.serial << " at /dev/hidraw0 (testbed "
-            << root << ")\n";
+  if (plug_at >= 0) {
+    (*emulator)->unplug();
+    std::cerr << "arkiosk-emulate: tracker " << options.serial << " unplugged; plugging it in " << plug_at
+              << " s after the command starts (testbed " << root << ")\n";
+  } else {
+    std::cerr << "arkiosk-emulate: tracker " << options.serial << " at /dev/hidraw0 (testbed " << root << ")\n";
+  }
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
 
   const pid_t child = ::fork();
   if (child < 0) {
@@ -136,12 +156,22 @@ int main(int argc, char** argv) {
     ::_exit(127);
   }
 
+  const auto started = std::chrono::steady_clock::now();
   std::optional<std::chrono::steady_clock::time_point> first_report;
-  bool unplugged = false, replugged = false;
+  bool unplugged = false, replugged = false, plugged = plug_at < 0, forwarded = false;
   int status = 0;
   while (::waitpid(child, &status, WNOHANG) == 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
     const auto now = std::chrono::steady_clock::now();
+    if (const int sig = stop_signal.load(); sig != 0 && !forwarded) {
+      ::kill(child, sig);
+      forwarded = true;
+    }
+    if (!plugged && std::chrono::duration<double>(now - started).count() >= plug_at) {
+      (*emulator)->replug();
+      plugged = true;
+      std::cerr << "arkiosk-emulate: plugged in " << plug_at << " s after the command started\n";
+    }
     if (!first_report) {
       if ((*emulator)->counters().delivered == 0) continue;
       first_report = now;

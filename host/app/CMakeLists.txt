@@ -1,8 +1,11 @@
 arkiosk_module(app KIND app
   SOURCES
+    src/appliance.cpp
     src/calibration_commands.cpp
+    src/calibration_state.cpp
     src/camera_commands.cpp
     src/cli.cpp
+    src/device_watch.cpp
     src/drop_command.cpp
     src/field_calibration.cpp
     src/field_command.cpp
@@ -14,6 +17,7 @@ arkiosk_module(app KIND app
     src/scene_physics.cpp
     src/self_check.cpp
     src/settings.cpp
+    src/test_emulation_options.cpp
     src/test_emulation_unavailable.cpp
     src/tracker_commands.cpp
   MODULES core calib world render physics tracker display camera gpio

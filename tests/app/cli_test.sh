@@ -65,14 +65,22 @@ assert all(abs(c['world'][2] - 0.75) < 0.002 for o in ('block', 'ball', 'bottle'
 " "$out" && echo "ok: the demo drops the block, the ball and the bottle onto the table top (z = 0.75 m)" \
   || { echo "FAIL: the demo's drops"; failures=$((failures + 1)); }
 
-expect 1 "run with the libcamera source and no camera fails" -- run
-contains "$err" 'camera (camera.source = "libcamera"): no camera is attached (libcamera found none)' "saying so"
+state=$(mktemp -d)
+printf '[state]\ndir = "%s"\n' "$state" >"$state/run.toml"
+expect 0 "run with no camera comes up, says so and keeps looking" -- --config "$state/run.toml" run --display headless --max-s 2.5
+contains "$err" 'camera missing: no camera is attached (libcamera found none); retrying every 1 s' "naming what is missing"
+contains "$err" 'calibration: pointer: not calibrated; manipulation off' "saying what is not calibrated"
+contains "$out" '"ended": "--max-s"' "and ends when asked"
 frames=$(mktemp -d)
 "$arkiosk" render show --scene "$data/render/scene.json" --display headless --frames 1 --frames-out "$frames/f-%d.png" >/dev/null 2>&1
-printf '[camera]\nsource = "file"\nfile = "%s/f-0.png"\n' "$frames" >"$frames/file.toml"
-expect 1 "run with a working camera: the loop is not built yet and says so" -- --config "$frames/file.toml" run
-contains "$err" "not available in this build yet" "honestly"
-contains "$err" "issue #9" "naming the issue that brings it"
+size=$(python3 -c "import json,sys; c=json.load(open(sys.argv[1]))['camera']; print(c['width'], c['height'])" "$data/render/scene.json")
+printf '[camera]\nsource = "file"\nfile = "%s/f-0.png"\nwidth = %s\nheight = %s\n[state]\ndir = "%s"\n' \
+  "$frames" ${size% *} ${size#* } "$state" >"$frames/file.toml"
+expect 0 "run with a working camera renders its frames" -- --config "$frames/file.toml" run --display headless \
+  --max-s 2.5 --frames-out "$frames/run-%d.png"
+contains "$err" "camera: file $frames/f-0.png" "opening the camera"
+test -s "$frames/run-0.png" && echo "ok: and writes them" || { echo "FAIL: no frame written"; failures=$((failures + 1)); }
+rm -rf "$state"
 rm -rf "$frames"
 
 finish

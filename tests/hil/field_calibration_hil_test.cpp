@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "arkiosk/app/field_calibration.hpp"
+#include "arkiosk/app/inbox.hpp"
 #include "arkiosk/app/menu.hpp"
 #include "arkiosk/app/realtime_loop.hpp"
 #include "arkiosk/calib/stored.hpp"
@@ -87,24 +88,6 @@ class PointerScript {
  private:
   mutable std::mutex mutex_;
   std::function<Transform(double)> pose_;
-};
-
-// Thread-safe inbox for the drivers' listener threads.
-template <class T>
-class Inbox {
- public:
-  void push(const T& v) {
-    const std::lock_guard lock(mutex_);
-    items_.push_back(v);
-  }
-  std::vector<T> take() {
-    const std::lock_guard lock(mutex_);
-    return std::exchange(items_, {});
-  }
-
- private:
-  std::mutex mutex_;
-  std::vector<T> items_;
 };
 
 class FieldRig : public ::testing::Test {
@@ -268,8 +251,8 @@ class FieldRig : public ::testing::Test {
   Transform T_world_table_ = Transform::Identity();
   std::optional<app::FieldCalibration> field_;
   std::optional<app::Menu> menu_;
-  Inbox<gpio::ButtonEvent> button_inbox_;
-  Inbox<app::PointerSample> sample_inbox_;
+  app::Inbox<gpio::ButtonEvent> button_inbox_;
+  app::Inbox<app::PointerSample> sample_inbox_;
   std::array<int, gpio::kButtonCount> presses_{};
   int frames_ = 0, last_seen_frame_ = -1;
   std::vector<std::string> log_;

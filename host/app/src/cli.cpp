@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include "arkiosk/app/appliance.hpp"
 #include "arkiosk/app/calibration_commands.hpp"
 #include "arkiosk/app/camera_commands.hpp"
 #include "arkiosk/app/drop_command.hpp"
@@ -146,23 +147,6 @@ int command_demo(const Settings& settings, const DemoRequest& demo) {
   return ok ? kOk : kFailed;
 }
 
-int not_yet(const std::string& verb, const std::string& issue) {
-  logger("app")->error("'arkiosk {}' is not available in this build yet; it arrives with {}",
-                       verb, issue);
-  return kFailed;
-}
-
-// The devices come first: a kiosk whose camera is missing says so before anything else.
-int command_run(const Settings& settings) {
-  auto camera = open_camera_source("", settings);
-  if (!camera) {
-    logger("app")->error("camera (camera.source = \"{}\"): {}", settings.camera_source, camera.error().message);
-    return kFailed;
-  }
-  logger("app")->info("camera: {}", (*camera)->describe());
-  return not_yet("run", "the appliance (issue #9)");
-}
-
 }  // namespace
 
 int run_cli(int argc, char** argv) {
@@ -193,7 +177,7 @@ int run_cli(int argc, char** argv) {
       ->capture_default_str();
   demo_cmd->add_option("--frames-out", demo->frames_out, "write the composited frames as PNGs (a pattern with %d)");
   set_action(demo_cmd, [demo](const Settings& s) { return command_demo(s, *demo); });
-  set_action(app.add_subcommand("run", "run the kiosk on the configured devices"), command_run);
+  add_run_command(app, set_action);
 
   auto* calibrate = app.add_subcommand("calibrate", "calibrate the camera and the pointer");
   calibrate->require_subcommand(1);

@@ -90,22 +90,6 @@ nlohmann::json drop_json(const DropOutcome& o, const DropRequest& r) {
 
 namespace {
 
-// The configured collision test and gravity (settings' [physics] and [gravity]).
-Result<DropRequest> configured_request(const render::Scene& scene, const Settings& settings) {
-  DropRequest r;
-  auto kind = point_set_kind(settings.physics_points);
-  if (!kind) return tl::unexpected(kind.error());
-  r.points = *kind;
-  r.collision.tolerance_m = settings.physics_tolerance_m;
-  r.collision.vote_fraction = settings.physics_vote_fraction;
-  r.collision.out_of_view =
-      settings.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
-  const Vec3 g(settings.gravity_x, settings.gravity_y, settings.gravity_z);
-  // The world's down carried into screen space (the camera's axes).
-  r.gravity.gravity_screen = settings.gravity_frame == "world" ? Vec3(scene.T_world_camera.linear().transpose() * g) : g;
-  return r;
-}
-
 void log_outcome(const std::string& object, const DropOutcome& o) {
   const auto& res = o.result;
   const Vec3& p = o.T_world_rest.translation();
@@ -121,11 +105,27 @@ void log_outcome(const std::string& object, const DropOutcome& o) {
 
 }  // namespace
 
+// The configured collision test and gravity (settings' [physics] and [gravity]).
+Result<DropRequest> drop_request(const render::Scene& scene, const Settings& settings) {
+  DropRequest r;
+  auto kind = point_set_kind(settings.physics_points);
+  if (!kind) return tl::unexpected(kind.error());
+  r.points = *kind;
+  r.collision.tolerance_m = settings.physics_tolerance_m;
+  r.collision.vote_fraction = settings.physics_vote_fraction;
+  r.collision.out_of_view =
+      settings.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
+  const Vec3 g(settings.gravity_x, settings.gravity_y, settings.gravity_z);
+  // The world's down carried into screen space (the camera's axes).
+  r.gravity.gravity_screen = settings.gravity_frame == "world" ? Vec3(scene.T_world_camera.linear().transpose() * g) : g;
+  return r;
+}
+
 Result<nlohmann::json> drop_all(const std::string& name, const Settings& settings,
                                 const std::optional<Vec3>& gravity_world) {
   auto scene = render::load_named_scene(name, ARKIOSK_SOURCE_SCENES);
   if (!scene) return tl::unexpected(scene.error());
-  auto r = configured_request(*scene, settings);
+  auto r = drop_request(*scene, settings);
   if (!r) return tl::unexpected(r.error());
   if (gravity_world) r->gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *gravity_world;
   r->gravity.max_steps = 5000;
@@ -182,7 +182,7 @@ int command_drop(const DropArgs& a, const Settings& settings) {
   };
   auto scene = render::load_named_scene(a.scene, ARKIOSK_SOURCE_SCENES);
   if (!scene) return failed(scene.error());
-  auto configured = configured_request(*scene, settings);
+  auto configured = drop_request(*scene, settings);
   if (!configured) return failed(configured.error());
   DropRequest r = *configured;
   r.object = a.object;

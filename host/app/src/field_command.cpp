@@ -10,8 +10,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "arkiosk/app/calibration_state.hpp"
 #include "arkiosk/app/camera_commands.hpp"
 #include "arkiosk/app/field_calibration.hpp"
+#include "arkiosk/app/inbox.hpp"
 #include "arkiosk/app/menu_drawing.hpp"
 #include "arkiosk/app/realtime_loop.hpp"
 #include "arkiosk/app/render_commands.hpp"
@@ -39,51 +41,33 @@ struct FieldRequest {
   double square_m = 0.025;
   double max_s = 0;            // 0: until the menu closes
   DisplayChoice display;
-  std::string emulate_buttons, emulate_tracker;  // test only
+  TestEmulation emulation;     // test only
 };
 
 std::atomic<bool> stop_requested{false};
 extern "C" void on_stop_signal(int) { stop_requested = true; }
 
-// What the driver threads hand to the menu's thread.
-template <class T>
-class Inbox {
- public:
-  void push(const T& v) {
-    const std::lock_guard lock(mutex_);
-    items_.push_back(v);
-  }
-  std::vector<T> take() {
-    const std::lock_guard lock(mutex_);
-    return std::exchange(items_, {});
-  }
+}  // namespace
 
- private:
-  std::mutex mutex_;
-  std::vector<T> items_;
-};
-
-// The scene's real object the registration is for (the first one without --object).
-const render::SceneObject* object_of(const render::Scene& scene, const std::string& name) {
+const render::SceneObject* real_object(const render::Scene& scene, const std::string& name) {
   for (const auto& o : scene.real)
     if (name.empty() || o.name == name) return &o;
   return nullptr;
 }
 
-Result<FieldCalibrationSetup> setup_for(const FieldRequest& r, const Settings& s, const render::Scene& scene) {
+Result<FieldCalibrationSetup> field_setup(const Settings& s, const render::Scene& scene, const std::string& object_name,
+                                          const std::string& board_size, double square_m) {
   FieldCalibrationSetup setup;
   setup.state_dir = s.state_dir;
   setup.pivot_poses = s.field_pivot_poses;
   setup.distinct_deg = s.field_distinct_deg;
-  auto board = calib::parse_board_size(r.board);
+  auto board = calib::parse_board_size(board_size);
   if (!board) return tl::unexpected(board.error());
   setup.target.columns = board->first;
   setup.target.rows = board->second;
-  setup.target.square_m = r.square_m;
-  // The landmarks of the object's model: the scene's world landmarks carried into the
-  // model's frame by its nominal pose (the box's own object files take this later).
-  const render::SceneObject* object = object_of(scene, r.object);
-  if (object == nullptr) return fail(Errc::not_found, fmt::format("scene {} has no real object '{}'", r.scene, r.object));
+  setup.target.square_m = square_m;
+  const render::SceneObject* object = real_object(scene, object_name);
+  if (object == nullptr) return fail(Errc::not_found, fmt::format("the scene has no real object '{}'", object_name));
   setup.object = object->name;
   for (const auto& l : scene.landmarks) setup.landmarks.push_back({l.name, object->T_world_object.inverse() * l.p_world});
   // Where the tracker is in the room: the stored registration, else the scene's rig.
@@ -93,20 +77,14 @@ Result<FieldCalibrationSetup> setup_for(const FieldRequest& r, const Settings& s
     setup.T_world_tracker = *stored;
   } else if (scene.rig) {
     setup.T_world_tracker = scene.rig->T_world_tracker;
-    log()->info("no stored tracker registration ({}); using scene {}'s rig", stored.error().message, r.scene);
+    log()->info("no stored tracker registration ({}); using the scene's rig", stored.error().message);
   } else {
-    log()->warn("no stored tracker registration and no rig in scene {}: the tracker's frame is the world's", r.scene);
+    log()->warn("no stored tracker registration and no rig in the scene: the tracker's frame is the world's");
   }
   return setup;
 }
 
-Intrinsics nominal_intrinsics(ImageSize size, const Settings& s) {
-  Intrinsics k;
-  k.fx = k.fy = 0.5 * size.width / std::tan(0.5 * s.camera_hfov_deg * std::numbers::pi / 180.0);
-  k.cx = 0.5 * (size.width - 1);
-  k.cy = 0.5 * (size.height - 1);
-  return k;
-}
+namespace {
 
 int field_calibration(const FieldRequest& r, const Settings& s) {
   const auto failed = [](const Error& e) {
@@ -125,18 +103,11 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
     }
   } restore_signals;
   // Declared first so that it goes last: the drivers close before their emulated devices.
-  std::shared_ptr<void> emulation;
-  if (!r.emulate_buttons.empty()) {
-    auto started = start_test_emulation({r.emulate_buttons, r.emulate_tracker});
-    if (!started) return failed(started.error());
-    emulation = std::move(*started);
-  } else if (!r.emulate_tracker.empty()) {
-    log()->error("--test-emulate-tracker goes with --test-emulate-buttons");
-    return 2;
-  }
+  auto emulation = start_test_emulation_if_asked(r.emulation);
+  if (!emulation) return failed(emulation.error());
   auto scene = render::load_named_scene(r.scene, ARKIOSK_SOURCE_SCENES);
   if (!scene) return failed(scene.error());
-  auto setup = setup_for(r, s, *scene);
+  auto setup = field_setup(s, *scene, r.object, r.board, r.square_m);
   if (!setup) return failed(setup.error());
   auto field = FieldCalibration::create(*setup);
   if (!field) return failed(field.error());
@@ -167,10 +138,10 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
     log()->warn("the camera ({}, {}x{}) is not scene {}'s emulated camera: no landmark or wireframe over the video",
                 (*camera)->describe(), size.width, size.height, r.scene);
   }
-  const Intrinsics intrinsics = scene_camera ? scene->intrinsics : nominal_intrinsics(size, s);
+  const Intrinsics intrinsics = scene_camera ? scene->intrinsics : nominal_intrinsics(size, s.camera_hfov_deg);
   auto compositor = render::Compositor::create(intrinsics, size, {s.render_near_m, s.render_far_m});
   if (!compositor) return failed(compositor.error());
-  const render::SceneObject& object = *object_of(*scene, r.object);
+  const render::SceneObject& object = *real_object(*scene, r.object);
   const std::size_t object_mesh = (*compositor)->add_mesh(object.mesh);
   auto model = CameraModel::create(intrinsics, size);
   if (!model) return failed(model.error());
@@ -291,17 +262,8 @@ void add_field_command(CLI::App& calibrate, const std::function<void(CLI::App*, 
       ->check(CLI::Range(0.001, 1.0))->capture_default_str();
   f->add_option("--max-s", r->max_s, "stop after this many seconds (0: when the menu is closed)")
       ->check(CLI::Range(0.0, 1e6));
-  f->add_option("--display", r->display.backend, "kms, window or headless (default: display.backend)");
-  f->add_option("--frames-out", r->display.frames_pattern, "headless: PNG pattern with %d (default: display.frames)");
-  f->add_option("--video", r->display.video, "headless: .mp4, .mkv or .avi to write (default: display.video)");
-  f->add_option("--test-emulate-buttons", r->emulate_buttons,
-                "TEST ONLY: load the emulated GPIO chip into this process and play this button script "
-                "(needs umockdev-wrapper; docs/menu.md)")
-      ->group("Test only");
-  f->add_option("--test-emulate-tracker", r->emulate_tracker,
-                "TEST ONLY: with --test-emulate-buttons, an emulated tracker in this process playing this "
-                "trajectory")
-      ->group("Test only");
+  add_display_options(*f, r->display);
+  add_test_emulation_options(*f, r->emulation);
   set_action(f, [r](const Settings& s) { return field_calibration(*r, s); });
 }
 

@@ -318,6 +318,12 @@ int render_show(const RenderRequest& r, const Settings& s) {
 
 }  // namespace
 
+void add_display_options(CLI::App& command, DisplayChoice& choice) {
+  command.add_option("--display", choice.backend, "kms, window or headless (default: display.backend)");
+  command.add_option("--frames-out", choice.frames_pattern, "headless: PNG pattern with %d (default: display.frames)");
+  command.add_option("--video", choice.video, "headless: .mp4, .mkv or .avi to write (default: display.video)");
+}
+
 Result<OpenedDisplay> open_display(const DisplayChoice& c, ImageSize size, const Settings& s) {
   const std::string backend = pick(c.backend, s.display_backend);
   // A window or KMS output makes its own GL context current; files use a headless one.

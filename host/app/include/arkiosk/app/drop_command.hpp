@@ -21,6 +21,8 @@
 
 namespace arkiosk::app {
 
+struct Settings;
+
 enum class DropWorld { depth, model };
 
 struct DropRequest {
@@ -42,6 +44,9 @@ struct DropOutcome {
   std::size_t points = 0;   // test points (depth) or triangles (model)
 };
 
+// The request the configuration makes ([physics], [gravity]: the world's down carried
+// into the scene camera's axes when gravity.frame is world); its object is for the caller.
+Result<DropRequest> drop_request(const render::Scene& scene, const Settings& settings);
 // `depth` is the map from the scene's camera, needed for DropWorld::depth.
 Result<DropOutcome> drop_object(const render::Scene& scene, const DropRequest& request, const DepthMap* depth);
 

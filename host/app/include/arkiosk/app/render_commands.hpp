@@ -26,6 +26,8 @@ struct OpenedDisplay {
   std::unique_ptr<render::HeadlessGl> headless;  // the GL context of a headless display
   std::unique_ptr<display::Display> display;     // destroy before `headless`
 };
+// A verb's --display, --frames-out and --video options into `choice`.
+void add_display_options(CLI::App& command, DisplayChoice& choice);
 // Opens the display for frames of `size`. A window or KMS output makes its own GL
 // context current; a headless one gets a surfaceless context, current on this thread.
 Result<OpenedDisplay> open_display(const DisplayChoice& choice, ImageSize size, const Settings& s);

@@ -66,6 +66,14 @@ struct Settings {
   int menu_camera_views = 3;            // views before "Solve" is offered
   int field_pivot_poses = 60;           // distinct pointer poses to collect
   double field_distinct_deg = 3.0;      // apart from every pose kept
+  // What the appliance knows of the real world (`arkiosk run`): the registered real
+  // models and the virtual objects, as a scene file or one of the paper's scenes.
+  std::string world_scene = "table";
+  std::string world_object = "table";   // the real object the field registration registers
+  std::string world_manipulate;         // the virtual object the pointer moves ("": the scene's first)
+  // The appliance's own rhythm.
+  double appliance_status_interval_s = 10.0;  // a status line in the log this often
+  double appliance_retry_s = 1.0;             // a missing device is looked for again this often
 };
 
 // The button driver's configuration from the [buttons] table: Up and Down auto-repeat,

@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <memory>
 
+#include <CLI/CLI.hpp>
+
 #include "arkiosk/core/error.hpp"
 
 namespace arkiosk::app {
@@ -26,6 +28,12 @@ struct TestEmulation {
   // played by an emulated tracker in this process.
   std::filesystem::path tracker_trajectory;
 };
+
+// A verb's test-only options for it: --test-emulate-buttons SCRIPT and
+// --test-emulate-tracker TRAJECTORY (which needs the first), in the help's "Test only" group.
+void add_test_emulation_options(CLI::App& command, TestEmulation& emulation);
+// What the options asked for: nothing (null) without a button script.
+Result<std::shared_ptr<void>> start_test_emulation_if_asked(const TestEmulation& emulation);
 
 // Starts the emulators; they run until the handle is dropped (after the drivers that
 // use them are closed). Fails naming the file or the device that did not come up.

@@ -1,0 +1,699 @@
+#include "arkiosk/app/appliance.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "arkiosk/app/calibration_state.hpp"
+#include "arkiosk/app/camera_commands.hpp"
+#include "arkiosk/app/device_watch.hpp"
+#include "arkiosk/app/drop_command.hpp"
+#include "arkiosk/app/field_calibration.hpp"
+#include "arkiosk/app/field_command.hpp"
+#include "arkiosk/app/inbox.hpp"
+#include "arkiosk/app/menu_drawing.hpp"
+#include "arkiosk/app/realtime_loop.hpp"
+#include "arkiosk/app/render_commands.hpp"
+#include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/app/settings.hpp"
+#include "arkiosk/app/test_emulation.hpp"
+#include "arkiosk/core/log.hpp"
+#include "arkiosk/gpio/buttons.hpp"
+#include "arkiosk/physics/collision_world.hpp"
+#include "arkiosk/render/compositor.hpp"
+#include "arkiosk/render/model_depth_source.hpp"
+#include "arkiosk/render/text_overlay.hpp"
+#include "arkiosk/tracker/stream.hpp"
+
+namespace arkiosk::app {
+namespace {
+
+auto log() { return logger("run"); }
+
+constexpr TimeNs kFrameWaitNs = 100'000'000;     // a stop is seen within this while the camera runs
+constexpr TimeNs kCameraStallNs = 2'000'000'000; // no frame this long: the camera is lost
+constexpr std::string_view kPreferencesState = "preferences";
+
+struct RunRequest {
+  std::string camera;  // a camera source (open_camera_source); default camera.source
+  double max_s = 0;    // 0: until a signal
+  DisplayChoice display;
+  TestEmulation emulation;  // test only
+};
+
+std::atomic<bool> stop_requested{false};
+extern "C" void on_run_stop_signal(int) { stop_requested = true; }
+
+render::Occlusion occlusion_of(OcclusionChoice c) {
+  switch (c) {
+    case OcclusionChoice::model: return render::Occlusion::model;
+    case OcclusionChoice::depth: return render::Occlusion::depth;
+    case OcclusionChoice::off: return render::Occlusion::none;
+  }
+  return render::Occlusion::model;
+}
+render::OutputMode output_of(OutputChoice c) {
+  switch (c) {
+    case OutputChoice::composite: return render::OutputMode::composite;
+    case OutputChoice::luma_key: return render::OutputMode::luma_key;
+    case OutputChoice::alpha_key: return render::OutputMode::alpha_key;
+  }
+  return render::OutputMode::composite;
+}
+std::optional<OcclusionChoice> occlusion_named(std::string_view s) {
+  if (s == "model") return OcclusionChoice::model;
+  if (s == "depth") return OcclusionChoice::depth;
+  if (s == "none" || s == "off") return OcclusionChoice::off;
+  return std::nullopt;
+}
+std::optional<OutputChoice> output_named(std::string_view s) {
+  if (s == "composite") return OutputChoice::composite;
+  if (s == "luma" || s == "luma_key") return OutputChoice::luma_key;
+  if (s == "alpha" || s == "alpha_key") return OutputChoice::alpha_key;
+  return std::nullopt;
+}
+
+// Runs `fn` on a thread of its own and waits: what renders on a headless GL context of
+// its own (the registered models' depth map) must not meet the display's current one.
+template <class Fn>
+auto off_this_thread(Fn fn) -> decltype(fn()) {
+  std::optional<decltype(fn())> out;
+  std::thread([&] { out.emplace(fn()); }).join();
+  return std::move(*out);
+}
+
+// The scene with the registered poses of its real objects.
+render::Scene registered_scene(const render::Scene& scene, const CalibrationState& c) {
+  render::Scene s = scene;
+  for (std::size_t i = 0; i < s.real.size() && i < c.T_world_real.size(); ++i) s.real[i].T_world_object = c.T_world_real[i];
+  return s;
+}
+
+// The pointer moving one virtual object: the real-time loop over the registered models'
+// depth map, seen from the scene's camera.
+struct Interaction {
+  std::unique_ptr<physics::DepthCollider> collider;
+  std::unique_ptr<physics::PointSet> points;
+  std::unique_ptr<physics::DepthWorld> world;
+  std::unique_ptr<RealtimeLoop> loop;
+};
+
+Result<std::unique_ptr<Interaction>> start_interaction(const render::Scene& scene, const DepthMap& depth,
+                                                       const render::SceneObject& object, const CalibrationState& c,
+                                                       const Settings& s) {
+  auto out = std::make_unique<Interaction>();
+  auto collider = physics::DepthCollider::create(scene.intrinsics, depth);
+  if (!collider) return tl::unexpected(collider.error());
+  out->collider = std::make_unique<physics::DepthCollider>(std::move(*collider));
+  auto kind = point_set_kind(s.physics_points);
+  if (!kind) return tl::unexpected(kind.error());
+  auto points = point_set_of(object.mesh, *kind);
+  if (!points) return tl::unexpected(points.error());
+  out->points = std::make_unique<physics::PointSet>(std::move(*points));
+  ManipulationSetup setup;
+  setup.tip_in_receiver = *c.tip_in_receiver;
+  setup.T_world_tracker = c.T_world_tracker;
+  setup.T_world_camera = scene.T_world_camera;
+  setup.collision.tolerance_m = s.physics_tolerance_m;
+  setup.collision.vote_fraction = s.physics_vote_fraction;
+  setup.collision.out_of_view =
+      s.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
+  auto m = Manipulator::create(*out->collider, *out->points, setup, object.T_world_object);
+  if (!m) return tl::unexpected(m.error());
+  auto world = physics::DepthWorld::create(*out->collider, *out->points, setup.collision);
+  if (!world) return tl::unexpected(world.error());
+  out->world = std::make_unique<physics::DepthWorld>(std::move(*world));
+  auto bounds = physics::bounds_of(vertices_of(object.mesh));
+  if (!bounds) return tl::unexpected(bounds.error());
+  LoopOptions options;
+  const Vec3 g(s.gravity_x, s.gravity_y, s.gravity_z);
+  options.gravity.gravity_screen = s.gravity_frame == "world" ? Vec3(scene.T_world_camera.linear().transpose() * g) : g;
+  auto loop = RealtimeLoop::start(*m, out->world.get(), {*bounds, centroid_of(object.mesh)}, options);
+  if (!loop) return tl::unexpected(loop.error());
+  out->loop = std::move(*loop);
+  return out;
+}
+
+// Drop objects (paper, 6.2): every virtual object but the pointer's let go where it is,
+// settled on a thread of its own against the depth map; the render loop shows them where
+// they come to rest. It looks at `cancel` between objects, so a stop waits for one at most.
+class DropJob {
+ public:
+  DropJob(render::Scene scene, DepthMap depth, DropRequest request, std::vector<std::size_t> objects,
+          std::vector<Transform> starts)
+      : thread_([this, scene = std::move(scene), depth = std::move(depth), request, objects, starts]() mutable {
+          for (std::size_t k = 0; k < objects.size() && !cancel_; ++k) {
+            request.object = scene.virtual_objects[objects[k]].name;
+            request.T_world_start = starts[k];
+            auto o = drop_object(scene, request, &depth);
+            const std::lock_guard lock(mutex_);
+            if (o) {
+              rests_.emplace_back(objects[k], o->T_world_rest);
+              lines_.push_back(fmt::format("{}: {} after {} steps", request.object, physics::to_string(o->result.stop),
+                                           o->result.steps));
+            } else {
+              lines_.push_back(fmt::format("{}: {}", request.object, o.error().message));
+            }
+          }
+          done_ = true;
+        }) {}
+  ~DropJob() {
+    cancel_ = true;
+    thread_.join();
+  }
+  bool done() const { return done_; }
+  std::vector<std::pair<std::size_t, Transform>> rests() const {
+    const std::lock_guard lock(mutex_);
+    return rests_;
+  }
+  std::vector<std::string> lines() const {
+    const std::lock_guard lock(mutex_);
+    return lines_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<std::pair<std::size_t, Transform>> rests_;
+  std::vector<std::string> lines_;
+  std::atomic<bool> cancel_{false}, done_{false};
+  std::thread thread_;  // last: it starts once the members above exist
+};
+
+class Appliance {
+ public:
+  Appliance(const RunRequest& r, const Settings& s) : request_(r), s_(s) {}
+  int run();
+
+ private:
+  int failed(const Error& e) {
+    log()->error("{}", e.message);
+    return 1;
+  }
+  Status set_up();
+  void watch_devices(TimeNs now);
+  void next_frame(TimeNs now);
+  void carry_out(std::vector<MenuCommand> commands);
+  Status reload_calibration();
+  void update_status(TimeNs now);
+  void log_status(TimeNs now);
+  Status draw();
+  void save_preferences();
+
+  RunRequest request_;
+  Settings s_;
+  ImageSize size_;
+  render::Scene scene_;      // as the scene file has it
+  render::Scene registered_; // with the calibration's real poses
+  std::optional<StateStore> store_;
+  CalibrationState calibration_;
+  DepthMap collision_depth_;  // the registered models from the scene's camera
+  std::size_t manipulated_ = 0;
+  std::vector<Transform> T_world_virtual_;  // where each virtual object is now
+
+  std::shared_ptr<void> emulation_;  // test only; declared first of the devices, so it goes last
+  DeviceWatch camera_watch_{"Camera", 0}, tracker_watch_{"Tracker", 0}, buttons_watch_{"Buttons", 0};
+  std::unique_ptr<camera::FrameSource> camera_;
+  TimeNs last_frame_ns_ = 0;
+  std::optional<camera::CapturedFrame> latest_;
+  Inbox<gpio::ButtonEvent> presses_;
+  std::unique_ptr<gpio::GpioButtons> buttons_;
+  Inbox<PointerSample> samples_;
+  std::mutex loop_mutex_;               // guards loop_ against the tracker's listener
+  RealtimeLoop* loop_ = nullptr;
+  std::unique_ptr<Interaction> interaction_;
+  std::unique_ptr<tracker::TrackerStream> stream_;
+  std::unique_ptr<DropJob> drop_;
+
+  std::optional<Menu> menu_;
+  std::optional<FieldCalibration> field_;
+  OcclusionChoice occlusion_ = OcclusionChoice::model;
+  OutputChoice output_ = OutputChoice::composite;
+
+  std::optional<OpenedDisplay> screen_;
+  std::unique_ptr<render::Compositor> compositor_;
+  std::vector<std::size_t> real_meshes_, virtual_meshes_;
+  std::optional<CameraModel> model_;
+  std::unique_ptr<MenuDrawing> drawing_;
+  std::unique_ptr<render::TextOverlay> overlay_;
+  std::size_t banner_font_ = 0;
+  DepthMap occlusion_depth_;
+  bool camera_tracked_ = false;
+  Transform T_world_camera_ = Transform::Identity();
+
+  TimeNs start_ns_ = 0, last_menu_status_ns_ = 0, last_log_ns_ = 0;
+  std::uint64_t frames_ = 0, frames_at_status_ = 0, reports_at_status_ = 0, camera_frames_at_status_ = 0;
+  std::uint64_t frames_at_log_ = 0;
+  std::uint64_t camera_frames_ = 0;
+  std::string ended_ = "signal";
+};
+
+Status Appliance::set_up() {
+  size_ = {s_.camera_width, s_.camera_height};
+  const TimeNs retry = s_to_ns(s_.appliance_retry_s);
+  camera_watch_ = DeviceWatch("Camera", retry);
+  tracker_watch_ = DeviceWatch("Tracker", retry);
+  buttons_watch_ = DeviceWatch("Buttons", retry);
+  tracker_watch_.down(monotonic_ns(), "no tracker found yet");
+  auto emulation = start_test_emulation_if_asked(request_.emulation);
+  if (!emulation) return tl::unexpected(emulation.error());
+  emulation_ = std::move(*emulation);
+  auto scene = render::load_named_scene(s_.world_scene, ARKIOSK_SOURCE_SCENES);
+  if (!scene) return fail(scene.error().code, "world.scene: " + scene.error().message);
+  scene_ = std::move(*scene);
+  if (scene_.virtual_objects.empty()) return fail(Errc::invalid_argument, "world.scene has no virtual objects");
+  manipulated_ = scene_.virtual_objects.size();
+  for (std::size_t i = 0; i < scene_.virtual_objects.size(); ++i)
+    if (s_.world_manipulate.empty() || scene_.virtual_objects[i].name == s_.world_manipulate) {
+      manipulated_ = i;
+      break;
+    }
+  if (manipulated_ == scene_.virtual_objects.size())
+    return fail(Errc::not_found, fmt::format("world.manipulate: the scene has no virtual object '{}'", s_.world_manipulate));
+  for (const auto& o : scene_.virtual_objects) T_world_virtual_.push_back(o.T_world_object);
+  auto store = StateStore::open(s_.state_dir);
+  if (!store) return fail(store.error().code, "state.dir: " + store.error().message);
+  store_ = std::move(*store);
+  if (auto prefs = store_->load(kPreferencesState, "appliance_preferences")) {
+    if (auto o = occlusion_named(prefs->data.value("occlusion", ""))) occlusion_ = *o;
+    if (auto o = output_named(prefs->data.value("output", ""))) output_ = *o;
+    log()->info("preferences restored: occlusion {}, output {}", to_string(occlusion_), to_string(output_));
+  } else {
+    if (auto o = occlusion_named(s_.render_occlusion)) occlusion_ = *o;
+    if (auto o = output_named(s_.render_output)) output_ = *o;
+  }
+  auto setup = field_setup(s_, scene_, s_.world_object, "9x6", 0.025);
+  if (!setup) return tl::unexpected(setup.error());
+  auto field = FieldCalibration::create(*setup);
+  if (!field) return tl::unexpected(field.error());
+  field_.emplace(std::move(*field));
+  MenuOptions menu_options;
+  menu_options.countdown_s = s_.menu_countdown_s;
+  menu_options.min_camera_views = s_.menu_camera_views;
+  menu_options.occlusion = occlusion_;
+  menu_options.output = output_;
+  auto menu = Menu::create(menu_options);
+  if (!menu) return tl::unexpected(menu.error());
+  menu_.emplace(std::move(*menu));
+
+  // The tracker's reader thread: it finds the tracker when it comes and reconnects by itself.
+  stream_ = std::make_unique<tracker::TrackerStream>(
+      tracker::StreamOptions{}, [this](const tracker::PoseReport& report, TimeNs t, TimeNs) {
+        const PointerSample p = pointer_sample_of(report, t);
+        samples_.push(p);
+        const std::lock_guard lock(loop_mutex_);
+        if (loop_ != nullptr) loop_->offer(p);
+      });
+
+  auto screen = open_display(request_.display, size_, s_);
+  if (!screen) return tl::unexpected(screen.error());
+  screen_.emplace(std::move(*screen));
+  if (auto ok = reload_calibration(); !ok) return ok;
+  auto drawing = MenuDrawing::create(size_);
+  if (!drawing) return tl::unexpected(drawing.error());
+  drawing_ = std::move(*drawing);
+  auto overlay = render::TextOverlay::create(size_);
+  if (!overlay) return tl::unexpected(overlay.error());
+  overlay_ = std::move(*overlay);
+  auto font = overlay_->add_font({render::default_bold_font(), std::max(12.0, size_.height / 32.0)});
+  if (!font) return tl::unexpected(font.error());
+  banner_font_ = *font;
+  return {};
+}
+
+// The calibration from the store, and everything built on it: the compositor at the
+// camera's intrinsics, the registered models' depth map, the real-time loop.
+Status Appliance::reload_calibration() {
+  calibration_ = restore_calibration(*store_, scene_, size_, s_.camera_hfov_deg, s_.world_object);
+  for (const auto& note : calibration_.notes) log()->info("calibration: {}", note);
+  registered_ = registered_scene(scene_, calibration_);
+  auto compositor = render::Compositor::create(calibration_.intrinsics, size_, {s_.render_near_m, s_.render_far_m});
+  if (!compositor) return tl::unexpected(compositor.error());
+  compositor_ = std::move(*compositor);
+  real_meshes_.clear();
+  virtual_meshes_.clear();
+  for (const auto& o : scene_.real) real_meshes_.push_back(compositor_->add_mesh(o.mesh));
+  for (const auto& o : scene_.virtual_objects) virtual_meshes_.push_back(compositor_->add_mesh(o.mesh));
+  auto model = CameraModel::create(calibration_.intrinsics, size_);
+  if (!model) return tl::unexpected(model.error());
+  model_.emplace(*model);
+
+  {
+    const std::lock_guard lock(loop_mutex_);
+    loop_ = nullptr;
+  }
+  interaction_.reset();
+  auto depth = off_this_thread([this] { return scene_depth_map(registered_, std::nullopt); });
+  if (!depth) return tl::unexpected(depth.error());
+  collision_depth_ = std::move(*depth);
+  if (calibration_.tip_in_receiver) {
+    render::SceneObject object = scene_.virtual_objects[manipulated_];
+    object.T_world_object = T_world_virtual_[manipulated_];
+    auto interaction = start_interaction(registered_, collision_depth_, object, calibration_, s_);
+    if (!interaction) {
+      log()->warn("manipulation off: {}", interaction.error().message);
+    } else {
+      interaction_ = std::move(*interaction);
+      const std::lock_guard lock(loop_mutex_);
+      loop_ = interaction_->loop.get();
+      log()->info("the pointer moves {} ({}), checked against {}", object.name, interaction_->loop->stats().scheduling,
+                  interaction_->world->describe());
+    }
+  }
+  return {};
+}
+
+void Appliance::watch_devices(TimeNs now) {
+  if (camera_watch_.due(now)) {
+    auto camera = open_camera_source(request_.camera, s_);
+    if (!camera) {
+      camera_watch_.down(now, camera.error().message);
+      if (camera_watch_.attempts() == 1) log()->warn("camera missing: {}; retrying every {} s", camera_watch_.why(), s_.appliance_retry_s);
+    } else if ((*camera)->size().width != size_.width || (*camera)->size().height != size_.height) {
+      camera_watch_.down(now, fmt::format("{} gives {}x{} frames, camera.width and camera.height say {}x{}",
+                                          (*camera)->describe(), (*camera)->size().width, (*camera)->size().height,
+                                          size_.width, size_.height));
+      if (camera_watch_.attempts() == 1) log()->error("camera refused: {}", camera_watch_.why());
+    } else {
+      camera_ = std::move(*camera);
+      camera_watch_.up(now);
+      last_frame_ns_ = now;
+      log()->info("camera: {} (frame {})", camera_->describe(), frames_);
+    }
+  }
+  if (buttons_watch_.due(now)) {
+    auto buttons = gpio::GpioButtons::open(buttons_config(s_), [this](const gpio::ButtonEvent& e) { presses_.push(e); });
+    if (!buttons) {
+      buttons_watch_.down(now, buttons.error().message);
+      if (buttons_watch_.attempts() == 1) log()->warn("buttons missing: {}; retrying every {} s", buttons_watch_.why(), s_.appliance_retry_s);
+    } else {
+      buttons_ = std::move(*buttons);
+      buttons_watch_.up(now);
+      log()->info("buttons: open on {} (frame {})", s_.buttons_chip, frames_);
+    }
+  }
+  // The tracker's reader thread looks for it itself; this only follows what it says.
+  const tracker::StreamStats st = stream_->stats();
+  if (st.connected && !tracker_watch_.present()) {
+    tracker_watch_.up(now);
+    log()->info("tracker: connected, {} (frame {})", st.device ? st.device->serial : std::string("?"), frames_);
+  } else if (!st.connected && tracker_watch_.present()) {
+    tracker_watch_.down(now, st.disconnect_reason.empty() ? st.status : st.disconnect_reason);
+    log()->warn("tracker: lost ({}) (frame {})", tracker_watch_.why(), frames_);
+  } else if (!st.connected && !st.status.empty() && st.status != tracker_watch_.why()) {
+    tracker_watch_.down(now, st.status);
+  }
+}
+
+void Appliance::next_frame(TimeNs now) {
+  if (!camera_) {
+    // No camera: the screen still runs, at the display's rate, to say what is missing.
+    std::this_thread::sleep_for(std::chrono::duration<double>(1.0 / s_.display_fps));
+    return;
+  }
+  auto frame = camera_->next(kFrameWaitNs);
+  if (frame) {
+    latest_ = std::move(*frame);
+    last_frame_ns_ = monotonic_ns();
+    ++camera_frames_;
+    field_->on_camera_frame(latest_->image, *menu_);
+    return;
+  }
+  const bool stalled = frame.error().code == Errc::timeout && now - last_frame_ns_ > kCameraStallNs;
+  if (frame.error().code != Errc::timeout || stalled) {
+    const std::string why = stalled ? "no frame for 2 s" : frame.error().message;
+    log()->warn("camera lost: {} (frame {})", why, frames_);
+    latest_.reset();
+    camera_.reset();
+    camera_watch_.down(now, why);
+  }
+}
+
+void Appliance::save_preferences() {
+  const StateDocument doc{"appliance_preferences", 1, 0,
+                          {{"occlusion", std::string(to_string(occlusion_))}, {"output", std::string(to_string(output_))}}};
+  if (auto ok = store_->save(kPreferencesState, doc); !ok) {
+    log()->error("preferences not saved: {}", ok.error().message);
+    menu_->on_notice("Not saved: " + ok.error().message);
+  }
+}
+
+void Appliance::carry_out(std::vector<MenuCommand> commands) {
+  bool reload = false;
+  for (const MenuCommand& c : commands) {
+    log()->info("menu: {}", to_string(c));
+    if (std::holds_alternative<menu::Accept>(c) || std::holds_alternative<menu::RestoreLastGood>(c) ||
+        std::holds_alternative<menu::FactoryReset>(c))
+      reload = true;
+    if (const auto* o = std::get_if<menu::SetOcclusion>(&c)) {
+      occlusion_ = o->mode;
+      save_preferences();
+    } else if (const auto* out = std::get_if<menu::SetOutput>(&c)) {
+      output_ = out->mode;
+      save_preferences();
+    } else if (std::holds_alternative<menu::DropObjects>(c)) {
+      if (drop_ && !drop_->done()) {
+        menu_->on_notice("Already dropping");
+        continue;
+      }
+      auto request = drop_request(registered_, s_);
+      if (!request) {
+        menu_->on_notice("Cannot drop: " + request.error().message);
+        continue;
+      }
+      request->gravity.max_steps = 5000;
+      std::vector<std::size_t> objects;
+      std::vector<Transform> starts;
+      for (std::size_t i = 0; i < scene_.virtual_objects.size(); ++i) {
+        if (i == manipulated_ && interaction_) continue;  // the real-time loop's own
+        objects.push_back(i);
+        starts.push_back(T_world_virtual_[i]);
+      }
+      drop_ = std::make_unique<DropJob>(registered_, collision_depth_, *request, objects, starts);
+      menu_->on_notice("Dropping...");
+    }
+  }
+  field_->carry_out(commands, *menu_);
+  if (reload) {
+    if (auto ok = reload_calibration(); !ok) log()->error("calibration not reloaded: {}", ok.error().message);
+  }
+}
+
+void Appliance::update_status(TimeNs now) {
+  if (now - last_menu_status_ns_ < 1'000'000'000) return;
+  const double dt = 1e-9 * static_cast<double>(now - last_menu_status_ns_);
+  const auto st = stream_->stats();
+  MenuStatus status;
+  status.tracker_hz = static_cast<double>(st.reports - reports_at_status_) / dt;
+  status.tracker_drops = st.lost;
+  status.camera_fps = static_cast<double>(camera_frames_ - camera_frames_at_status_) / dt;
+  status.render_fps = static_cast<double>(frames_ - frames_at_status_) / dt;
+  if (interaction_) {
+    const auto j = interaction_->loop->stats().jitter;
+    status.loop_jitter_p99_us = j.p99_us;
+    status.loop_jitter_max_us = j.max_us;
+  }
+  field_->fill_ages(status);
+  menu_->on_status(status);
+  reports_at_status_ = st.reports;
+  camera_frames_at_status_ = camera_frames_;
+  frames_at_status_ = frames_;
+  last_menu_status_ns_ = now;
+}
+
+void Appliance::log_status(TimeNs now) {
+  if (now - last_log_ns_ < s_to_ns(s_.appliance_status_interval_s)) return;
+  const double dt = 1e-9 * static_cast<double>(now - last_log_ns_);
+  const auto st = stream_->stats();
+  std::string missing;
+  for (const DeviceWatch* w : {&camera_watch_, &tracker_watch_, &buttons_watch_})
+    if (!w->present()) missing += (missing.empty() ? "" : ", ") + w->name();
+  std::string loop = "off";
+  if (interaction_) {
+    const LoopStats ls = interaction_->loop->stats();
+    loop = fmt::format("{} ticks, jitter p99 {:.0f} us, max {:.0f} us", ls.ticks, ls.jitter.p99_us, ls.jitter.max_us);
+  }
+  log()->info("status: render {:.1f} fps; camera {}; tracker {} ({} reports, {} lost); buttons {}; loop {}; "
+              "camera pose {}; occlusion {}, output {}; missing: {}",
+              static_cast<double>(frames_ - frames_at_log_) / dt, camera_ ? camera_->status().state : "missing",
+              st.connected ? "connected" : "missing", st.reports, st.lost, buttons_ ? "open" : "missing", loop,
+              camera_tracked_ ? "tracked" : "the scene's", to_string(occlusion_), to_string(output_),
+              missing.empty() ? "nothing" : missing);
+  frames_at_log_ = frames_;
+  last_log_ns_ = now;
+}
+
+Status Appliance::draw() {
+  // Where the camera is: its receiver's pose at the frame's time, through the mount.
+  T_world_camera_ = scene_.T_world_camera;
+  camera_tracked_ = false;
+  if (latest_ && calibration_.T_rcv_camera && tracker_watch_.present()) {
+    const tracker::PoseHistory& history = stream_->history(tracker::Receiver::camera);
+    std::optional<Transform> T = history.pose_at(latest_->t_ns);
+    // A frame newer than the newest report (it came first): that report, if it is fresh.
+    if (!T)
+      if (auto newest = history.latest(monotonic_ns(), 50'000'000); newest && newest->valid) T = newest->T;
+    if (T) {
+      T_world_camera_ = calibration_.T_world_tracker * *T * *calibration_.T_rcv_camera;
+      camera_tracked_ = true;
+    }
+  }
+  const Transform T_camera_world = T_world_camera_.inverse();
+  if (interaction_) {
+    ObjectPose pose;
+    if (interaction_->loop->latest(pose)) T_world_virtual_[manipulated_] = pose.T_world_object.transform();
+  }
+  if (drop_ && drop_->done()) {
+    for (const auto& [i, T] : drop_->rests()) T_world_virtual_[i] = T;
+    for (const auto& line : drop_->lines()) log()->info("drop: {}", line);
+    menu_->on_notice("Objects at rest");
+    drop_.reset();
+  }
+
+  const MenuView view = menu_->view();
+  render::Frame f;
+  f.occlusion = occlusion_of(occlusion_);
+  f.mode = output_of(output_);
+  f.edges = s_.render_edges == "soft" ? render::OcclusionEdge::soft : render::OcclusionEdge::hard;
+  f.depth_bias_per_m = s_.render_depth_bias_per_m;
+  f.soft.ramp_fraction = s_.render_soft_ramp;
+  if (latest_) f.video = latest_->image;
+  for (std::size_t i = 0; i < registered_.real.size(); ++i) {
+    const auto& o = registered_.real[i];
+    f.real.push_back({real_meshes_[i], T_camera_world * o.T_world_object, o.colour, false, o.material});
+  }
+  for (std::size_t i = 0; i < scene_.virtual_objects.size(); ++i) {
+    const auto& o = scene_.virtual_objects[i];
+    f.virtual_objects.push_back({virtual_meshes_[i], T_camera_world * T_world_virtual_[i], o.colour,
+                                 s_.render_show_bounds, o.material});
+  }
+  f.wireframe_real = s_.render_wireframe_real;
+  if (view.overlay == Overlay::wireframe) {
+    // The registration's verdict: the proposed pose of the object as lines over the video.
+    if (auto proposed = field_->proposed_object()) {
+      if (const auto* object = real_object(scene_, s_.world_object)) {
+        const std::size_t k = static_cast<std::size_t>(object - scene_.real.data());
+        f.real = {{real_meshes_[k], T_camera_world * *proposed, object->colour, false, object->material}};
+        f.wireframe_real = true;
+        f.occlusion = render::Occlusion::model;
+      }
+    }
+  }
+  if (f.occlusion == render::Occlusion::depth) {
+    // The paper's depth map of the registered models, re-rendered from this frame's pose:
+    // one seen from elsewhere would hide the wrong pixels once the camera moves.
+    auto depth = render::artificial_depth_map(*compositor_, f.real);
+    if (!depth) return tl::unexpected(depth.error());
+    occlusion_depth_ = std::move(*depth);
+    f.depth = &occlusion_depth_;
+  }
+  if (auto ok = compositor_->render(f); !ok) return ok;
+
+  const double half = std::max(3.0, size_.height / 240.0);
+  for (const Vec2& corner : field_->target_corners())
+    overlay_->fill({corner.x() - half, corner.y() - half, 2 * half, 2 * half}, {0.1f, 1.0f, 0.2f, 0.9f});
+  if (view.overlay == Overlay::landmark && view.landmark >= 0 &&
+      view.landmark < static_cast<int>(scene_.landmarks.size())) {
+    const Vec3 p = T_camera_world * scene_.landmarks[static_cast<std::size_t>(view.landmark)].p_world;
+    if (auto px = model_->project(p)) {
+      const double ring = size_.height / 40.0, t = std::max(2.0, size_.height / 360.0);
+      const render::Colour amber{1.0f, 0.75f, 0.1f, 1.0f};
+      overlay_->fill({px->x() - ring, px->y() - ring, 2 * ring, t}, amber);
+      overlay_->fill({px->x() - ring, px->y() + ring - t, 2 * ring, t}, amber);
+      overlay_->fill({px->x() - ring, px->y() - ring, t, 2 * ring}, amber);
+      overlay_->fill({px->x() + ring - t, px->y() - ring, t, 2 * ring}, amber);
+    }
+  }
+  // What is missing, in a red band along the top, over everything but the menu.
+  const DeviceWatch* watches[] = {&camera_watch_, &tracker_watch_, &buttons_watch_};
+  const auto lines = missing_lines(watches);
+  if (!lines.empty()) {
+    const render::FontMetrics& m = overlay_->metrics(banner_font_);
+    const double pad = m.cap_height * 0.6, width = size_.width - 2 * pad;
+    std::vector<std::string> wrapped;
+    for (const auto& line : lines)
+      for (auto& w : overlay_->wrap(banner_font_, line, width - 2 * pad)) wrapped.push_back(std::move(w));
+    overlay_->fill({pad, pad, width, 2 * pad + static_cast<double>(wrapped.size()) * m.line_height}, {0.55f, 0.0f, 0.0f, 0.92f});
+    for (std::size_t i = 0; i < wrapped.size(); ++i)
+      overlay_->text(banner_font_, 2 * pad, pad * 1.5 + m.ascent + static_cast<double>(i) * m.line_height, wrapped[i], {1, 1, 1, 1});
+  }
+  if (auto ok = overlay_->draw(compositor_->framebuffer()); !ok) return ok;
+  if (auto ok = drawing_->draw(view, compositor_->framebuffer()); !ok) return ok;
+  return screen_->display->present(compositor_->framebuffer(), size_);
+}
+
+int Appliance::run() {
+  stop_requested = false;
+  std::signal(SIGTERM, on_run_stop_signal);
+  std::signal(SIGINT, on_run_stop_signal);
+  struct RestoreSignals {
+    ~RestoreSignals() {
+      std::signal(SIGTERM, SIG_DFL);
+      std::signal(SIGINT, SIG_DFL);
+    }
+  } restore_signals;
+  if (auto ok = set_up(); !ok) return failed(ok.error());
+  log()->info("running on {}; world {}; state in {}", screen_->display->describe(), s_.world_scene, s_.state_dir);
+  start_ns_ = last_menu_status_ns_ = last_log_ns_ = monotonic_ns();
+  while (!stop_requested && !screen_->display->close_requested()) {
+    const TimeNs now = monotonic_ns();
+    if (request_.max_s > 0 && now - start_ns_ > s_to_ns(request_.max_s)) {
+      ended_ = "--max-s";
+      break;
+    }
+    watch_devices(now);
+    next_frame(now);
+    for (const gpio::ButtonEvent& e : presses_.take()) menu_->on_button(e);
+    menu_->on_tick(monotonic_ns());
+    for (const PointerSample& p : samples_.take()) field_->on_pointer(p, *menu_);
+    for (auto commands = menu_->take_commands(); !commands.empty(); commands = menu_->take_commands())
+      carry_out(std::move(commands));
+    update_status(now);
+    log_status(now);
+    if (auto ok = draw(); !ok) return failed(ok.error());
+    ++frames_;
+  }
+  if (screen_->display->close_requested()) ended_ = "window closed";
+  const TimeNs stopping = monotonic_ns();
+  drop_.reset();
+  {
+    const std::lock_guard lock(loop_mutex_);
+    loop_ = nullptr;
+  }
+  stream_->stop();
+  if (buttons_) buttons_->stop();
+  interaction_.reset();
+  const auto st = stream_->stats();
+  nlohmann::json summary = {{"frames", frames_},
+                            {"seconds", 1e-9 * static_cast<double>(monotonic_ns() - start_ns_)},
+                            {"ended", ended_},
+                            {"stop_ms", 1e-6 * static_cast<double>(monotonic_ns() - stopping)},
+                            {"tracker_reports", st.reports},
+                            {"tracker_connects", st.connects},
+                            {"camera_frames", camera_frames_},
+                            {"button_events", buttons_ ? buttons_->stats().events : 0},
+                            {"state_dir", s_.state_dir}};
+  std::cout << summary.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action) {
+  auto r = std::make_shared<RunRequest>();
+  auto* c = app.add_subcommand("run", "run the kiosk on the configured devices (the appliance)");
+  c->add_option("--camera", r->camera, "the camera source: libcamera[:ID], file:PATH, shm:NAME or emulated "
+                                       "(default: camera.source)");
+  c->add_option("--max-s", r->max_s, "stop after this many seconds (0: on SIGTERM or SIGINT)")->check(CLI::Range(0.0, 1e7));
+  add_display_options(*c, r->display);
+  add_test_emulation_options(*c, r->emulation);
+  set_action(c, [r](const Settings& s) { return Appliance(*r, s).run(); });
+}
+
+}  // namespace arkiosk::app

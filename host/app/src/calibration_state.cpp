@@ -1,0 +1,96 @@
+#include "arkiosk/app/calibration_state.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "arkiosk/calib/stored.hpp"
+
+namespace arkiosk::app {
+
+Intrinsics nominal_intrinsics(ImageSize size, double hfov_deg) {
+  Intrinsics k;
+  k.fx = k.fy = 0.5 * size.width / std::tan(0.5 * hfov_deg * std::numbers::pi / 180.0);
+  k.cx = 0.5 * (size.width - 1);
+  k.cy = 0.5 * (size.height - 1);
+  return k;
+}
+
+namespace {
+
+// "not calibrated" for a missing document; its error for one that cannot be read.
+std::string why_not(const StateStore& store, std::string_view name, const Error& e) {
+  return store.exists(name) ? fmt::format("unreadable ({})", e.message) : std::string("not calibrated");
+}
+
+}  // namespace
+
+CalibrationState restore_calibration(const StateStore& store, const render::Scene& scene, ImageSize size,
+                                     double hfov_deg, const std::string& object) {
+  CalibrationState c;
+  int stored = 0;
+  const bool scene_size = scene.size.width == size.width && scene.size.height == size.height;
+  if (auto cam = calib::load_camera(store); cam && cam->size.width == size.width && cam->size.height == size.height) {
+    c.intrinsics = cam->intrinsics;
+    c.notes.push_back(fmt::format("camera: stored (fx {:.1f}, fy {:.1f} px)", c.intrinsics.fx, c.intrinsics.fy));
+    ++stored;
+  } else {
+    const std::string why = cam ? fmt::format("stored for {}x{}, not {}x{}", cam->size.width, cam->size.height,
+                                              size.width, size.height)
+                                : why_not(store, calib::kCameraState, cam.error());
+    c.intrinsics = scene_size ? scene.intrinsics : nominal_intrinsics(size, hfov_deg);
+    c.notes.push_back(fmt::format("camera: {}; using {}", why, scene_size ? "the scene's camera" : "nominal intrinsics"));
+  }
+  if (auto T = calib::load_transform(store, calib::kTrackerToWorldState)) {
+    c.T_world_tracker = *T;
+    c.notes.push_back("tracker in the world: stored");
+    ++stored;
+  } else {
+    if (scene.rig) c.T_world_tracker = scene.rig->T_world_tracker;
+    c.notes.push_back(fmt::format("tracker in the world: {}; using {}", why_not(store, calib::kTrackerToWorldState, T.error()),
+                                  scene.rig ? "the scene's rig" : "the world's frame"));
+  }
+  if (auto T = calib::load_transform(store, calib::kCameraMountState)) {
+    c.T_rcv_camera = *T;
+    c.notes.push_back("camera mount: stored");
+    ++stored;
+  } else {
+    if (scene.rig) c.T_rcv_camera = scene.rig->T_rcv_camera;
+    c.notes.push_back(fmt::format("camera mount: {}; {}", why_not(store, calib::kCameraMountState, T.error()),
+                                  scene.rig ? "using the scene's rig" : "the camera stands at the scene's pose"));
+  }
+  if (auto tip = calib::load_pointer_tip(store)) {
+    c.tip_in_receiver = *tip;
+    c.notes.push_back(fmt::format("pointer: stored (tip {:.1f} mm from the receiver)", 1e3 * tip->norm()));
+    ++stored;
+  } else {
+    c.notes.push_back(fmt::format("pointer: {}; manipulation off", why_not(store, calib::kPointerState, tip.error())));
+  }
+  for (const auto& o : scene.real) c.T_world_real.push_back(o.T_world_object);
+  auto doc = store.load(calib::kObjectState, "object_registration");
+  auto T = calib::load_transform(store, calib::kObjectState);
+  if (doc && T) {
+    std::string name = object;
+    if (auto it = doc->data.find("quality"); it != doc->data.end() && it->is_object() && it->contains("object") &&
+                                              (*it)["object"].is_string())
+      name = (*it)["object"].get<std::string>();
+    std::size_t i = 0;
+    while (i < scene.real.size() && !(name.empty() || scene.real[i].name == name)) ++i;
+    if (i < scene.real.size()) {
+      c.T_world_real[i] = *T;
+      c.notes.push_back(fmt::format("{}: registered (stored)", scene.real[i].name));
+      ++stored;
+    } else {
+      c.notes.push_back(fmt::format("object registration: stored for '{}', which the scene does not have; using "
+                                    "the scene's poses", name));
+    }
+  } else {
+    c.notes.push_back(fmt::format("object registration: {}; using the scene's poses",
+                                  why_not(store, calib::kObjectState, doc ? T.error() : doc.error())));
+  }
+  c.all_stored = stored == 5;
+  return c;
+}
+
+}  // namespace arkiosk::app

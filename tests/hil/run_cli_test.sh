@@ -1,0 +1,100 @@
+#!/usr/bin/env bash
+# `arkiosk run`, the appliance, started with its tracker unplugged: arkiosk-emulate serves
+# the emulated camera (the table scene) and a tracker that is plugged in 4 s after the
+# appliance starts. The real process must come up anyway, say "Tracker missing" on
+# screen (read back from its frames by tesseract), pick the tracker up when it is
+# plugged in (the frames after it no longer say so), and stop on SIGTERM (sent to the
+# emulator, which passes it on) within the bound, exiting 0 with its summary. Once the
+# tracker is there, the camera's pose must come from its camera receiver.
+# usage: run_cli_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR STOP_BOUND_S
+set -u
+arkiosk=$1
+emulate=$2
+artifacts=$3
+bound_s=$4
+source "$(dirname "$0")/../lib/cli_assert.sh"
+work=$(mktemp -d)
+trap 'rm -rf "$work" "$out" "$err"' EXIT
+mkdir -p "$artifacts" "$work/frames"
+rm -f "$artifacts"/*.png
+
+cat >"$work/arkiosk.toml" <<TOML
+[state]
+dir = "$work/state"
+[camera]
+source = "emulated"
+width = 1280
+height = 720
+[display]
+backend = "headless"
+frames = "$work/frames/f-%05d.png"
+[appliance]
+status_interval_s = 1.0
+[world]
+scene = "table"
+TOML
+
+"$emulate" --camera table --plug-at 4 -- "$arkiosk" --config "$work/arkiosk.toml" run >"$out" 2>"$err" &
+pid=$!
+# The frame on which the tracker was first there, from the log.
+connected=""
+for _ in $(seq 1 1200); do
+  connected=$(sed -n 's/.*tracker: connected, .* (frame \([0-9]*\)).*/\1/p' "$err" | head -1)
+  [ -n "$connected" ] && break
+  kill -0 "$pid" 2>/dev/null || break
+  sleep 0.1
+done
+if [ -z "$connected" ]; then
+  echo "FAIL: the appliance never picked the tracker up"; tail -20 "$err"; kill -TERM "$pid" 2>/dev/null; wait "$pid"
+  exit 1
+fi
+echo "ok: the tracker was picked up on frame $connected"
+# Ten frames with the tracker there, then the stop.
+after=$((connected + 10))
+for _ in $(seq 1 600); do
+  [ -e "$work/frames/$(printf 'f-%05d.png' "$after")" ] && break
+  sleep 0.1
+done
+# And a status line that says the camera's pose now comes from the tracker.
+for _ in $(seq 1 300); do
+  grep -q "camera pose tracked" "$err" && break
+  sleep 0.1
+done
+t0=$(date +%s.%N)
+kill -TERM "$pid"
+wait "$pid"
+rc=$?
+t1=$(date +%s.%N)
+cat "$out"
+stop_s=$(python3 -c "print(f'{$t1 - $t0:.3f}')")
+echo "SIGTERM to exit: $stop_s s (bound $bound_s s)"
+[ "$rc" -eq 0 ] && echo "ok: it exited 0 on SIGTERM" || { echo "FAIL: exit $rc on SIGTERM"; tail -20 "$err"; failures=$((failures + 1)); }
+python3 -c "import sys; sys.exit(0 if $stop_s < $bound_s else 1)" && echo "ok: within $bound_s s" \
+  || { echo "FAIL: it took $stop_s s to stop"; failures=$((failures + 1)); }
+json_true "$out" "j['ended'] == 'signal' and j['tracker_connects'] >= 1 and j['camera_frames'] > 0" \
+  "its summary: stopped by the signal, with the tracker connected and camera frames shown"
+contains "$err" "camera: shm" "the emulated camera came up at the start"
+contains "$err" "status: render" "it logged its status at a steady interval"
+contains "$err" "camera pose tracked" "once the tracker is there, the camera's pose comes from its camera receiver"
+
+# The screen before and after the plug, read back by OCR.
+before=$((connected - 1))
+read_frame() {  # FRAME NAME: keeps the frame as an artifact and prints what OCR reads on it
+  local png=$work/frames/$(printf 'f-%05d.png' "$1")
+  cp "$png" "$artifacts/$2.png"
+  OMP_THREAD_LIMIT=1 tesseract "$png" stdout -l eng --psm 3 2>/dev/null | tr '\n' ' '
+}
+text_before=$(read_frame "$before" "tracker-missing")
+text_after=$(read_frame "$after" "tracker-present")
+echo "frame $before reads: $text_before"
+echo "frame $after reads: $text_after"
+case "$text_before" in
+  *"Tracker missing"*) echo "ok: before the plug the screen says the tracker is missing" ;;
+  *) echo "FAIL: frame $before does not say 'Tracker missing'"; failures=$((failures + 1)) ;;
+esac
+case "$text_after" in
+  *"Tracker missing"*) echo "FAIL: frame $after still says 'Tracker missing'"; failures=$((failures + 1)) ;;
+  *"missing"*) echo "ok: after the plug the tracker is no longer named (the buttons still are: no GPIO chip here)" ;;
+  *) echo "FAIL: frame $after names nothing missing, but there are no buttons here"; failures=$((failures + 1)) ;;
+esac
+finish
