@@ -106,7 +106,7 @@ target_compile_definitions(app_drop_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_
 add_test(NAME app_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
-# The demo draws (the composite, the drops' depth map) with llvmpipe.
+# The self-check draws (the composite, the drops' depth map) with llvmpipe.
 set_tests_properties(app_cli PROPERTIES TIMEOUT 120 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 add_test(NAME app_calibration_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/calibration_cli_test.sh" $<TARGET_FILE:arkiosk>
@@ -234,16 +234,30 @@ endif()
 # is missing on screen, picks the tracker up, and stops on SIGTERM within 1 s (the
 # sanitizer builds, several times slower a frame, within 5 s).
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+  # The sanitizer builds also take longer to come up: the tracker is plugged in later.
   if(ARKIOSK_SANITIZE)
     set(_arkiosk_stop_bound 5)
+    set(_arkiosk_plug_at 15)
   else()
     set(_arkiosk_stop_bound 1)
+    set(_arkiosk_plug_at 4)
   endif()
   add_test(NAME hil_run_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/run_cli_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
-            "${CMAKE_BINARY_DIR}/artifacts/run" ${_arkiosk_stop_bound})
+            "${CMAKE_BINARY_DIR}/artifacts/run" ${_arkiosk_stop_bound} ${_arkiosk_plug_at})
   set_tests_properties(hil_run_cli PROPERTIES TIMEOUT 300
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
+
+# `arkiosk demo --headless --out DIR` (the README's first command): every figure's PNG
+# and every scene's video, from the real appliance on the emulated devices. Its story is
+# timed for a build at full speed (the lamp is grabbed 5 s after the emulated tracker
+# starts), so the sanitizer builds, several times slower to come up, leave it out.
+if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
+  add_test(NAME hil_demo_cli
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/demo_cli_test.sh" $<TARGET_FILE:arkiosk> "${CMAKE_BINARY_DIR}/artifacts/demo")
+  set_tests_properties(hil_demo_cli PROPERTIES TIMEOUT 600
+    ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>;ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
 # The real arkiosk process in its field menu, with the test-only in-process emulation.
@@ -292,6 +306,7 @@ arkiosk_unit_test(physics_model_world_test SOURCES physics/model_world_test.cpp 
 # The appliance's device watch (retries, the missing-device lines) and its calibration
 # restored from the state store, with the scene standing in for what is missing.
 arkiosk_unit_test(app_device_watch_test SOURCES app/device_watch_test.cpp LIBS arkiosk::app)
+arkiosk_unit_test(app_snapshots_test SOURCES app/snapshots_test.cpp LIBS arkiosk::app)
 arkiosk_unit_test(app_calibration_state_test SOURCES app/calibration_state_test.cpp LIBS arkiosk::app arkiosk::calib)
 target_compile_definitions(app_calibration_state_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 # The field menu's state machine (issue 8), without drawing or devices.

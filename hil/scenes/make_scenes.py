@@ -209,3 +209,81 @@ write("wall", scene(
                {"name": "wall mark right", "world": [1.0, 1.55, 1.0]},
                {"name": "wall mark top", "world": [0.0, 1.55, 2.0]}],
     trajectories={"object": "../trajectories/carry-object.json"}))
+
+
+# --- the demo's motions (`arkiosk demo`): the camera held still at its receiver's start
+# pose (so the rig above still holds), and for Fig. 6.1 the pointer carrying the lamp
+# into the wall. Poses are the receivers' in the tracker's frame; the pointer receiver
+# keeps the tracker's orientation, its tip DEMO_TIP below it along z (what the demo's
+# pointer calibration says).
+DEMO_TIP = [0.0, 0.0, 0.15]
+
+
+def write_trajectory(name, doc):
+    with open(os.path.join(HERE, "..", "trajectories", name), "w") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+
+
+def look_at(eye, target):
+    """The camera (x right, y down, z forward) at eye, looking at target, its x level."""
+    f = [t - e for t, e in zip(target, eye)]
+    n = math.sqrt(sum(c * c for c in f))
+    f = [c / n for c in f]
+    r = [f[1], -f[0], 0.0]  # f x (0, 0, 1)
+    n = math.sqrt(sum(c * c for c in r))
+    r = [c / n for c in r]
+    d = [f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]]  # f x r
+    m = [[r[i], d[i], f[i]] for i in range(3)]
+    return normalised(quat_from_matrix(m)), list(eye)
+
+
+def still_camera_at(scene_doc, eye, target):
+    """The static camera-receiver key (tracker frame) that puts the scene's rig camera at eye."""
+    rig_doc = scene_doc["rig"]
+    world_tracker = (rig_doc["tracker_in_world"]["quaternion_wxyz"], rig_doc["tracker_in_world"]["translation_m"])
+    receiver_camera = (rig_doc["camera_in_receiver"]["quaternion_wxyz"], rig_doc["camera_in_receiver"]["translation_m"])
+    q, p = compose(compose(inverse(world_tracker), look_at(eye, target)), inverse(receiver_camera))
+    q = normalised(q)
+    return {"type": "static", "position": [round(c, 6) for c in p], "quaternion": [round(c, 6) for c in q]}
+
+
+def demo_trajectories():
+    with open(os.path.join(HERE, "doorway.json")) as f:
+        doorway = json.load(f)
+    with open(os.path.join(HERE, "wall.json")) as f:
+        wall = json.load(f)
+    # Fig. 5.2 seen from the front left and above, so that the doorway's right jamb hides
+    # the part of the sofa already through it.
+    write_trajectory("still-doorway.json", {
+        "format": "arkiosk-trajectory", "version": 1,
+        "about": "Fig. 5.2: the camera held still, front left of the doorway; written by hil/scenes/make_scenes.py",
+        "camera": still_camera_at(doorway, [-1.5, -1.6, 2.0], [0.2, 1.4, 0.6]),
+        "object": {"type": "static", "position": [0.2, 0.0, 1.0], "quaternion": [1, 0, 0, 0]},
+        "pointer": {"type": "static", "position": [0.5, 0.0, 0.5], "quaternion": [1, 0, 0, 0]}})
+    rig_pose = wall["rig"]["tracker_in_world"]
+    tracker_world = inverse((rig_pose["quaternion_wxyz"], rig_pose["translation_m"]))
+    lamp_at = wall["virtual"][0]["pose_in_world"]["translation_m"]
+    grab = [lamp_at[0], lamp_at[1], lamp_at[2] + 0.8]  # the lamp's pole
+    t0 = 5.0  # the appliance is up well before (sanitizer builds included)
+    path = [(0.0, grab), (t0, grab), (t0 + 0.2, [grab[0], grab[1], grab[2] + 0.05]),
+            (t0 + 2.2, [grab[0], grab[1] + 0.6, grab[2] + 0.05]), (t0 + 4.0, [grab[0], grab[1] + 0.6, grab[2] + 0.05])]
+    keys = []
+    for t, tip_world in path:
+        tip = quat_rotate(tracker_world[0], tip_world)
+        tip = [a + b for a, b in zip(tip, tracker_world[1])]
+        receiver = [a - b for a, b in zip(tip, DEMO_TIP)]
+        keys.append({"t": t, "position": [round(c, 6) for c in receiver], "quaternion": [1, 0, 0, 0]})
+    # Fig. 6.1 from the side, so that the lamp is seen against the wall it cannot enter.
+    write_trajectory("carry-lamp.json", {
+        "format": "arkiosk-trajectory", "version": 1,
+        "about": ("Fig. 6.1: the pointer grabs the lamp by its pole at 5 s, lifts it 5 cm and carries it 0.6 m toward "
+                  "the wall (which stops it after 0.37 m), and lets go at 7.5 s; the camera still, to the side. Tip "
+                  f"{DEMO_TIP} m in the pointer receiver. Written by hil/scenes/make_scenes.py"),
+        "camera": still_camera_at(wall, [-2.4, -0.6, 1.7], [0.3, 1.3, 0.9]),
+        "object": {"type": "static", "position": [0.2, 0.0, 1.0], "quaternion": [1, 0, 0, 0]},
+        "pointer": {"type": "keyframes", "keys": keys},
+        "button": [[t0, t0 + 2.5]]})
+
+
+demo_trajectories()

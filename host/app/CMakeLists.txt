@@ -5,6 +5,7 @@ arkiosk_module(app KIND app
     src/calibration_state.cpp
     src/camera_commands.cpp
     src/cli.cpp
+    src/demo_command.cpp
     src/device_watch.cpp
     src/drop_command.cpp
     src/field_calibration.cpp
@@ -16,6 +17,7 @@ arkiosk_module(app KIND app
     src/render_commands.cpp
     src/scene_physics.cpp
     src/self_check.cpp
+    src/snapshots.cpp
     src/settings.cpp
     src/test_emulation_options.cpp
     src/test_emulation_unavailable.cpp

@@ -13,7 +13,7 @@ expect() {
 }
 
 expect 0 "--help" -- --help
-for sub in demo run calibrate register tracker camera render config; do
+for sub in demo self-check run calibrate register tracker camera render config; do
   contains "$out" "  $sub " "--help lists '$sub'"
 done
 
@@ -30,7 +30,7 @@ contains "$err" "render.near_m = 5.000000 must be less than render.far_m = 1.000
 expect 2 "a TOML syntax error is refused" -- --config "$data/bad-syntax.toml" config check
 contains "$err" "bad-syntax.toml:1:" "the syntax error names the file and line"
 
-expect 2 "a missing --config file is a usage error" -- --config "$data/absent.toml" demo
+expect 2 "a missing --config file is a usage error" -- --config "$data/absent.toml" self-check
 contains "$err" "absent.toml" "the missing file is named"
 
 expect 2 "an unknown subcommand is a usage error" -- frobnicate
@@ -51,19 +51,19 @@ rm -f "$shown"
 expect 0 "--log-level shows in config show" -- --log-level debug config show
 contains "$out" 'level = "debug"' "the flag is the effective level"
 
-expect 0 "demo passes with the widest allowed clip range" -- --config "$data/extreme-range.toml" demo
-expect 0 "demo passes with a range that does not hold 1 m" -- --config "$data/short-range.toml" demo
+expect 0 "the self-check passes with the widest allowed clip range" -- --config "$data/extreme-range.toml" self-check
+expect 0 "the self-check passes with a range that does not hold 1 m" -- --config "$data/short-range.toml" self-check
 contains "$out" '"step_mm_at_1m": null' "no step is reported for a depth outside the range"
 
-expect 0 "demo runs the self-check" -- --config "$data/good.toml" demo
-contains "$out" "\"ok\": true" "the demo's JSON reports success"
+expect 0 "the self-check runs" -- --config "$data/good.toml" self-check
+contains "$out" "\"ok\": true" "its JSON reports success"
 python3 -c "
 import json, sys
 j = json.load(open(sys.argv[1]))['gravity']
 assert all(j[o]['stop'] == 'resting' and len(j[o]['contacts']) == 3 for o in ('block', 'ball', 'bottle')), j
 assert all(abs(c['world'][2] - 0.75) < 0.002 for o in ('block', 'ball', 'bottle') for c in j[o]['contacts'])
-" "$out" && echo "ok: the demo drops the block, the ball and the bottle onto the table top (z = 0.75 m)" \
-  || { echo "FAIL: the demo's drops"; failures=$((failures + 1)); }
+" "$out" && echo "ok: the self-check drops the block, the ball and the bottle onto the table top (z = 0.75 m)" \
+  || { echo "FAIL: the self-check's drops"; failures=$((failures + 1)); }
 
 state=$(mktemp -d)
 printf '[state]\ndir = "%s"\n' "$state" >"$state/run.toml"

@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # `arkiosk run`, the appliance, started with its tracker unplugged: arkiosk-emulate serves
-# the emulated camera (the table scene) and a tracker that is plugged in 4 s after the
+# the emulated camera (the table scene) and a tracker that is plugged in PLUG_AT_S after the
 # appliance starts. The real process must come up anyway, say "Tracker missing" on
 # screen (read back from its frames by tesseract), pick the tracker up when it is
 # plugged in (the frames after it no longer say so), and stop on SIGTERM (sent to the
 # emulator, which passes it on) within the bound, exiting 0 with its summary. Once the
 # tracker is there, the camera's pose must come from its camera receiver.
-# usage: run_cli_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR STOP_BOUND_S
+# usage: run_cli_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR STOP_BOUND_S PLUG_AT_S
 set -u
 arkiosk=$1
 emulate=$2
 artifacts=$3
 bound_s=$4
+plug_s=$5
 source "$(dirname "$0")/../lib/cli_assert.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work" "$out" "$err"' EXIT
@@ -34,7 +35,7 @@ status_interval_s = 1.0
 scene = "table"
 TOML
 
-"$emulate" --camera table --plug-at 4 -- "$arkiosk" --config "$work/arkiosk.toml" run >"$out" 2>"$err" &
+"$emulate" --camera table --plug-at "$plug_s" -- "$arkiosk" --config "$work/arkiosk.toml" run >"$out" 2>"$err" &
 pid=$!
 # The frame on which the tracker was first there, from the log.
 connected=""
@@ -49,6 +50,10 @@ if [ -z "$connected" ]; then
   exit 1
 fi
 echo "ok: the tracker was picked up on frame $connected"
+if [ "$connected" -lt 1 ]; then
+  echo "FAIL: it was there from the first frame: the appliance took longer than $plug_s s to come up"
+  kill -TERM "$pid"; wait "$pid"; exit 1
+fi
 # Ten frames with the tracker there, then the stop.
 after=$((connected + 10))
 for _ in $(seq 1 600); do

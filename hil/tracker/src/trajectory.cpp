@@ -179,7 +179,7 @@ Result<Trajectory> parse_trajectory(std::string_view text, std::string_view sour
     }
   }
   for (const auto& [key, value] : root.items()) {
-    static const char* known[] = {"format", "version", "camera", "object", "pointer", "button"};
+    static const char* known[] = {"format", "version", "about", "camera", "object", "pointer", "button"};
     if (std::find(std::begin(known), std::end(known), key) == std::end(known))
       return fail(Errc::invalid_argument, where + ": unknown key '" + key + "'");
   }

@@ -3,12 +3,15 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 #include <optional>
 #include <thread>
 
 #include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <nlohmann/json.hpp>
 
 #include "arkiosk/app/calibration_state.hpp"
@@ -23,6 +26,7 @@
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/scene_physics.hpp"
 #include "arkiosk/app/settings.hpp"
+#include "arkiosk/app/snapshots.hpp"
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/gpio/buttons.hpp"
@@ -46,6 +50,9 @@ struct RunRequest {
   double max_s = 0;    // 0: until a signal
   DisplayChoice display;
   TestEmulation emulation;  // test only
+  std::vector<std::string> snapshots;  // NAME=TRIGGER specs (app/snapshots.hpp)
+  std::string snapshot_dir = ".";
+  bool exit_after_snapshots = false;
 };
 
 std::atomic<bool> stop_requested{false};
@@ -203,7 +210,9 @@ class Appliance {
   Status reload_calibration();
   void update_status(TimeNs now);
   void log_status(TimeNs now);
-  Status draw();
+  Status draw(TimeNs now);
+  void take_snapshots(TimeNs now);
+  void collect_drop(TimeNs now);
   void save_preferences();
 
   RunRequest request_;
@@ -230,6 +239,8 @@ class Appliance {
   std::unique_ptr<Interaction> interaction_;
   std::unique_ptr<tracker::TrackerStream> stream_;
   std::unique_ptr<DropJob> drop_;
+  std::optional<SnapshotSchedule> snapshots_;
+  nlohmann::json snapshots_taken_ = nlohmann::json::object();
 
   std::optional<Menu> menu_;
   std::optional<FieldCalibration> field_;
@@ -261,6 +272,20 @@ Status Appliance::set_up() {
   tracker_watch_ = DeviceWatch("Tracker", retry);
   buttons_watch_ = DeviceWatch("Buttons", retry);
   tracker_watch_.down(monotonic_ns(), "no tracker found yet");
+  std::vector<SnapshotSpec> specs;
+  for (const std::string& text : request_.snapshots) {
+    auto spec = parse_snapshot(text);
+    if (!spec) return tl::unexpected(spec.error());
+    specs.push_back(*spec);
+  }
+  auto schedule = SnapshotSchedule::create(std::move(specs));
+  if (!schedule) return tl::unexpected(schedule.error());
+  snapshots_.emplace(std::move(*schedule));
+  if (!snapshots_->empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(request_.snapshot_dir, ec);
+    if (ec) return fail(Errc::io, fmt::format("--snapshot-dir {}: {}", request_.snapshot_dir, ec.message()));
+  }
   auto emulation = start_test_emulation_if_asked(request_.emulation);
   if (!emulation) return tl::unexpected(emulation.error());
   emulation_ = std::move(*emulation);
@@ -280,15 +305,31 @@ Status Appliance::set_up() {
   auto store = StateStore::open(s_.state_dir);
   if (!store) return fail(store.error().code, "state.dir: " + store.error().message);
   store_ = std::move(*store);
+  if (auto o = occlusion_named(s_.render_occlusion)) occlusion_ = *o;
+  if (auto o = output_named(s_.render_output)) output_ = *o;
   if (auto prefs = store_->load(kPreferencesState, "appliance_preferences")) {
-    if (auto o = occlusion_named(prefs->data.value("occlusion", ""))) occlusion_ = *o;
-    if (auto o = output_named(prefs->data.value("output", ""))) output_ = *o;
-    log()->info("preferences restored: occlusion {}, output {}", to_string(occlusion_), to_string(output_));
-  } else {
-    if (auto o = occlusion_named(s_.render_occlusion)) occlusion_ = *o;
-    if (auto o = output_named(s_.render_output)) output_ = *o;
+    // What the menu chose last time; a value that is not one we know keeps the configured one.
+    const auto named = [&](const char* key) {
+      const auto it = prefs->data.find(key);
+      return it != prefs->data.end() && it->is_string() ? it->get<std::string>() : std::string();
+    };
+    if (!prefs->data.is_object()) {
+      log()->warn("{}: not an object; using the configured modes", store_->path_of(kPreferencesState).string());
+    } else {
+      if (auto o = occlusion_named(named("occlusion"))) occlusion_ = *o;
+      if (auto o = output_named(named("output"))) output_ = *o;
+      log()->info("preferences restored: occlusion {}, output {}", to_string(occlusion_), to_string(output_));
+    }
+  } else if (store_->exists(kPreferencesState)) {
+    log()->warn("preferences not restored ({}); using the configured modes", prefs.error().message);
   }
-  auto setup = field_setup(s_, scene_, s_.world_object, "9x6", 0.025);
+  if (real_object(scene_, s_.world_object) == nullptr) {
+    if (scene_.real.empty()) return fail(Errc::invalid_argument, "world.scene has no real objects");
+    log()->warn("world.object: the scene has no real object '{}'; the registration registers its first, '{}'",
+                s_.world_object, scene_.real.front().name);
+    s_.world_object = scene_.real.front().name;
+  }
+  auto setup = field_setup(s_, scene_, s_.world_object, s_.field_board, s_.field_square_m);
   if (!setup) return tl::unexpected(setup.error());
   auto field = FieldCalibration::create(*setup);
   if (!field) return tl::unexpected(field.error());
@@ -422,6 +463,7 @@ void Appliance::next_frame(TimeNs now) {
     latest_ = std::move(*frame);
     last_frame_ns_ = monotonic_ns();
     ++camera_frames_;
+    snapshots_->on_first_frame(last_frame_ns_);
     field_->on_camera_frame(latest_->image, *menu_);
     return;
   }
@@ -458,7 +500,8 @@ void Appliance::carry_out(std::vector<MenuCommand> commands) {
       output_ = out->mode;
       save_preferences();
     } else if (std::holds_alternative<menu::DropObjects>(c)) {
-      if (drop_ && !drop_->done()) {
+      collect_drop(monotonic_ns());
+      if (drop_) {
         menu_->on_notice("Already dropping");
         continue;
       }
@@ -481,7 +524,10 @@ void Appliance::carry_out(std::vector<MenuCommand> commands) {
   }
   field_->carry_out(commands, *menu_);
   if (reload) {
-    if (auto ok = reload_calibration(); !ok) log()->error("calibration not reloaded: {}", ok.error().message);
+    if (auto ok = reload_calibration(); !ok) {
+      log()->error("calibration not reloaded: {}", ok.error().message);
+      menu_->on_notice("Not in use yet: " + ok.error().message);
+    }
   }
 }
 
@@ -529,16 +575,19 @@ void Appliance::log_status(TimeNs now) {
   last_log_ns_ = now;
 }
 
-Status Appliance::draw() {
+Status Appliance::draw(TimeNs now) {
   // Where the camera is: its receiver's pose at the frame's time, through the mount.
   T_world_camera_ = scene_.T_world_camera;
   camera_tracked_ = false;
   if (latest_ && calibration_.T_rcv_camera && tracker_watch_.present()) {
     const tracker::PoseHistory& history = stream_->history(tracker::Receiver::camera);
     std::optional<Transform> T = history.pose_at(latest_->t_ns);
-    // A frame newer than the newest report (it came first): that report, if it is fresh.
+    // A frame newer than the newest report (the frame came first): that report, if it is
+    // fresh. A gap or a lost fix is not bridged: the scene's pose is used, and said so.
     if (!T)
-      if (auto newest = history.latest(monotonic_ns(), 50'000'000); newest && newest->valid) T = newest->T;
+      if (auto newest = history.latest(monotonic_ns(), 50'000'000);
+          newest && newest->valid && latest_->t_ns >= newest->t_ns)
+        T = newest->T;
     if (T) {
       T_world_camera_ = calibration_.T_world_tracker * *T * *calibration_.T_rcv_camera;
       camera_tracked_ = true;
@@ -547,14 +596,12 @@ Status Appliance::draw() {
   const Transform T_camera_world = T_world_camera_.inverse();
   if (interaction_) {
     ObjectPose pose;
-    if (interaction_->loop->latest(pose)) T_world_virtual_[manipulated_] = pose.T_world_object.transform();
+    if (interaction_->loop->latest(pose)) {
+      T_world_virtual_[manipulated_] = pose.T_world_object.transform();
+      if (pose.held && pose.blocked) snapshots_->on_blocked(now);
+    }
   }
-  if (drop_ && drop_->done()) {
-    for (const auto& [i, T] : drop_->rests()) T_world_virtual_[i] = T;
-    for (const auto& line : drop_->lines()) log()->info("drop: {}", line);
-    menu_->on_notice("Objects at rest");
-    drop_.reset();
-  }
+  collect_drop(now);
 
   const MenuView view = menu_->view();
   render::Frame f;
@@ -573,7 +620,7 @@ Status Appliance::draw() {
     f.virtual_objects.push_back({virtual_meshes_[i], T_camera_world * T_world_virtual_[i], o.colour,
                                  s_.render_show_bounds, o.material});
   }
-  f.wireframe_real = s_.render_wireframe_real;
+  f.wireframe_real = s_.render_wireframe_real || snapshots_->wireframe_due(now);
   if (view.overlay == Overlay::wireframe) {
     // The registration's verdict: the proposed pose of the object as lines over the video.
     if (auto proposed = field_->proposed_object()) {
@@ -625,7 +672,33 @@ Status Appliance::draw() {
   }
   if (auto ok = overlay_->draw(compositor_->framebuffer()); !ok) return ok;
   if (auto ok = drawing_->draw(view, compositor_->framebuffer()); !ok) return ok;
+  take_snapshots(now);
   return screen_->display->present(compositor_->framebuffer(), size_);
+}
+
+// A finished drop: its objects where they came to rest.
+void Appliance::collect_drop(TimeNs now) {
+  if (!drop_ || !drop_->done()) return;
+  for (const auto& [i, T] : drop_->rests()) T_world_virtual_[i] = T;
+  for (const auto& line : drop_->lines()) log()->info("drop: {}", line);
+  menu_->on_notice("Objects at rest");
+  drop_.reset();
+  snapshots_->on_rest(now);
+}
+
+void Appliance::take_snapshots(TimeNs now) {
+  for (const SnapshotSpec& spec : snapshots_->due(now)) {
+    const auto rgba = compositor_->read_rgba();
+    cv::Mat image(size_.height, size_.width, CV_8UC4, const_cast<std::uint8_t*>(rgba.data())), bgra;
+    cv::cvtColor(image, bgra, cv::COLOR_RGBA2BGRA);
+    const std::string path = (std::filesystem::path(request_.snapshot_dir) / (spec.name + ".png")).string();
+    if (!cv::imwrite(path, bgra)) {
+      log()->error("snapshot {}: cannot write {}", spec.name, path);
+      continue;
+    }
+    snapshots_taken_[spec.name] = path;
+    log()->info("snapshot {}: {} (frame {})", spec.name, path, frames_);
+  }
 }
 
 int Appliance::run() {
@@ -647,6 +720,10 @@ int Appliance::run() {
       ended_ = "--max-s";
       break;
     }
+    if (request_.exit_after_snapshots && snapshots_->all_taken()) {
+      ended_ = "snapshots taken";
+      break;
+    }
     watch_devices(now);
     next_frame(now);
     for (const gpio::ButtonEvent& e : presses_.take()) menu_->on_button(e);
@@ -656,7 +733,7 @@ int Appliance::run() {
       carry_out(std::move(commands));
     update_status(now);
     log_status(now);
-    if (auto ok = draw(); !ok) return failed(ok.error());
+    if (auto ok = draw(now); !ok) return failed(ok.error());
     ++frames_;
   }
   if (screen_->display->close_requested()) ended_ = "window closed";
@@ -678,6 +755,7 @@ int Appliance::run() {
                             {"tracker_connects", st.connects},
                             {"camera_frames", camera_frames_},
                             {"button_events", buttons_ ? buttons_->stats().events : 0},
+                            {"snapshots", snapshots_taken_},
                             {"state_dir", s_.state_dir}};
   std::cout << summary.dump(2) << "\n";
   return 0;
@@ -692,6 +770,12 @@ void add_run_command(CLI::App& app, const std::function<void(CLI::App*, Action)>
                                        "(default: camera.source)");
   c->add_option("--max-s", r->max_s, "stop after this many seconds (0: on SIGTERM or SIGINT)")->check(CLI::Range(0.0, 1e7));
   add_display_options(*c, r->display);
+  c->add_option("--snapshot", r->snapshots,
+                "keep a frame as SNAPSHOT_DIR/NAME.png: NAME=SECONDS (after the first camera frame), NAME=rest[+S] "
+                "(after a drop came to rest), NAME=blocked[+S] (after the pointer's object was stopped); ',wireframe' "
+                "draws the real models' wireframe in it. Repeatable");
+  c->add_option("--snapshot-dir", r->snapshot_dir, "where the snapshots go")->capture_default_str();
+  c->add_flag("--exit-after-snapshots", r->exit_after_snapshots, "stop once every snapshot is taken");
   add_test_emulation_options(*c, r->emulation);
   set_action(c, [r](const Settings& s) { return Appliance(*r, s).run(); });
 }

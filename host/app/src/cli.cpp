@@ -12,6 +12,7 @@
 #include "arkiosk/app/appliance.hpp"
 #include "arkiosk/app/calibration_commands.hpp"
 #include "arkiosk/app/camera_commands.hpp"
+#include "arkiosk/app/demo_command.hpp"
 #include "arkiosk/app/drop_command.hpp"
 #include "arkiosk/app/field_command.hpp"
 #include "arkiosk/app/render_commands.hpp"
@@ -66,13 +67,13 @@ std::string millimetres(const nlohmann::json& value) {
   return value.is_number() ? fmt::format("{:.3g} mm", value.get<double>()) : "n/a";
 }
 
-struct DemoRequest {
+struct SelfCheckRequest {
   std::string scene = "table";  // Fig. 5.1: two virtual chairs behind the real table
   std::string frames_out;       // a PNG pattern for the composited frames; empty: none
   int frames = 90;
 };
 
-int command_demo(const Settings& settings, const DemoRequest& demo) {
+int command_self_check(const Settings& settings, const SelfCheckRequest& demo) {
   auto log = logger("app");
   log->info("running the core self-check and streaming the tracker; then the {} scene over the emulated "
             "camera, and its virtual objects dropped under gravity",
@@ -168,16 +169,18 @@ int run_cli(int argc, char** argv) {
     cmd->callback([&action, fn] { action = fn; });
   };
 
-  auto demo = std::make_shared<DemoRequest>();
-  auto* demo_cmd = app.add_subcommand("demo", "run the appliance's main job on its emulated devices");
+  auto demo = std::make_shared<SelfCheckRequest>();
+  auto* demo_cmd = app.add_subcommand("self-check", "check the maths, the state store and the tracker, then composite "
+                                                    "and drop a scene over the emulated camera");
   demo_cmd->add_option("--scene", demo->scene, "the scene composited over the emulated camera")
       ->capture_default_str();
   demo_cmd->add_option("--frames", demo->frames, "how many frames to composite")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   demo_cmd->add_option("--frames-out", demo->frames_out, "write the composited frames as PNGs (a pattern with %d)");
-  set_action(demo_cmd, [demo](const Settings& s) { return command_demo(s, *demo); });
+  set_action(demo_cmd, [demo](const Settings& s) { return command_self_check(s, *demo); });
   add_run_command(app, set_action);
+  add_demo_command(app, set_action);
 
   auto* calibrate = app.add_subcommand("calibrate", "calibrate the camera and the pointer");
   calibrate->require_subcommand(1);

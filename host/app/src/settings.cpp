@@ -101,11 +101,14 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
                      "pointer calibration: distinct poses to collect");
   schema.add_real("field.distinct_deg", &s.field_distinct_deg, 0.1, 45.0,
                   "pointer calibration: a pose is kept when it is this far from every pose kept");
+  schema.add_string("field.board", &s.field_board, {},
+                    "camera calibration (run): the chessboard's inner corners, COLUMNSxROWS");
+  schema.add_real("field.square_m", &s.field_square_m, 0.001, 1.0, "camera calibration (run): the chessboard's square, metres");
   schema.add_string("world.scene", &s.world_scene, {},
                     "the real world the appliance knows (registered real models, virtual objects): a scene file, "
                     "or table, doorway or wall");
   schema.add_string("world.object", &s.world_object, {},
-                    "the real object the field registration registers (empty: the scene's first)");
+                    "the real object the field registration registers (empty, or one the scene lacks: its first)");
   schema.add_string("world.manipulate", &s.world_manipulate, {},
                     "the virtual object the pointer moves (empty: the scene's first)");
   schema.add_real("appliance.status_interval_s", &s.appliance_status_interval_s, 0.5, 3600.0,

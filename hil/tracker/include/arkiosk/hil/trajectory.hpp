@@ -2,7 +2,7 @@
 // Scripted motions for the emulated tracker, from a versioned JSON file:
 //
 // {
-//   "format": "arkiosk-trajectory", "version": 1,
+//   "format": "arkiosk-trajectory", "version": 1, "about": "...",   (about: optional, for people)
 //   "camera":  {"type": "keyframes", "keys": [{"t": 0, "position": [x, y, z],
 //                                              "quaternion": [w, x, y, z]}, ...]},
 //   "object":  {"type": "static", "position": [...], "quaternion": [...]},

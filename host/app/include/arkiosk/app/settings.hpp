@@ -66,10 +66,12 @@ struct Settings {
   int menu_camera_views = 3;            // views before "Solve" is offered
   int field_pivot_poses = 60;           // distinct pointer poses to collect
   double field_distinct_deg = 3.0;      // apart from every pose kept
+  std::string field_board = "9x6";      // the camera flow's chessboard: inner corners, COLUMNSxROWS
+  double field_square_m = 0.025;        // and its square
   // What the appliance knows of the real world (`arkiosk run`): the registered real
   // models and the virtual objects, as a scene file or one of the paper's scenes.
   std::string world_scene = "table";
-  std::string world_object = "table";   // the real object the field registration registers
+  std::string world_object = "table";   // the real object the field registration registers (absent: the first)
   std::string world_manipulate;         // the virtual object the pointer moves ("": the scene's first)
   // The appliance's own rhythm.
   double appliance_status_interval_s = 10.0;  // a status line in the log this often

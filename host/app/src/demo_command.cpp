@@ -1,0 +1,229 @@
+#include "arkiosk/app/demo_command.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <fcntl.h>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "arkiosk/app/settings.hpp"
+#include "arkiosk/calib/stored.hpp"
+#include "arkiosk/core/file.hpp"
+#include "arkiosk/core/log.hpp"
+
+namespace arkiosk::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+auto log() { return logger("demo"); }
+
+// The emulated pointer's tip in its receiver: make_scenes.py's DEMO_TIP, which the
+// demo's trajectories (hil/trajectories/carry-lamp.json) are written for.
+const Vec3 kDemoTip(0.0, 0.0, 0.15);
+
+struct Story {
+  std::string scene;
+  std::string trajectory;                   // in hil/trajectories
+  std::string occlusion = "model";
+  std::vector<std::string> snapshots;       // app/snapshots.hpp specs
+  std::vector<std::string> figures;         // what each snapshot is, for people
+  nlohmann::json presses = nlohmann::json::array();
+  bool pointer_calibrated = false;
+};
+
+// A press on the emulated buttons, with 5 ms of contact bounce, as a technician's.
+nlohmann::json press(const char* button, double at_s) {
+  return {{"button", button}, {"at_s", at_s}, {"hold_ms", 80}, {"bounce_ms", 5}};
+}
+
+std::vector<Story> stories() {
+  Story table;
+  table.scene = "table";
+  table.trajectory = "pivot-calibration.json";
+  table.snapshots = {"fig-5.1=1", "fig-4.1=1.5,wireframe", "fig-6.2=rest+1"};
+  table.figures = {"Fig. 5.1: the real table hides the virtual chairs (model-based occlusion)",
+                   "Fig. 4.1: the registered table's wireframe on its image",
+                   "Fig. 6.2: the block, the ball and the bottle at rest on the table"};
+  // The menu: OK opens it, Down three times to "Drop objects", OK drops, Back closes it.
+  table.presses = {press("ok", 3.0), press("down", 3.5), press("down", 4.0), press("down", 4.5),
+                   press("ok", 5.0), press("back", 5.5)};
+  Story doorway;
+  doorway.scene = "doorway";
+  doorway.trajectory = "still-doorway.json";
+  doorway.occlusion = "depth";
+  doorway.snapshots = {"fig-5.2=1.5"};
+  doorway.figures = {"Fig. 5.2: the virtual sofa through the real doorway (depth-based occlusion)"};
+  Story wall;
+  wall.scene = "wall";
+  wall.trajectory = "carry-lamp.json";
+  wall.snapshots = {"fig-6.1=blocked+0.5"};
+  wall.figures = {"Fig. 6.1: the virtual lamp, carried by the pointer, stopped by the real wall"};
+  wall.pointer_calibrated = true;
+  return {table, doorway, wall};
+}
+
+struct DemoRequest {
+  std::string scene = "all";
+  bool headless = false;
+  std::string out = "arkiosk-demo";
+  double max_s = 90;  // per scene
+};
+
+// arkiosk-emulate: $ARKIOSK_EMULATE, beside this binary, in its build tree, or on PATH.
+std::string find_emulator(const fs::path& self) {
+  if (const char* env = std::getenv("ARKIOSK_EMULATE")) return env;
+  for (const fs::path& p : {self.parent_path() / "arkiosk-emulate",
+                            self.parent_path() / ".." / ".." / "hil" / "tracker" / "arkiosk-emulate"}) {
+    std::error_code ec;
+    if (fs::exists(p, ec)) return p.lexically_normal().string();
+  }
+  return "arkiosk-emulate";
+}
+
+// Runs argv with stdout to `stdout_file`; its exit status (128 + signal when killed).
+int run_child(const std::vector<std::string>& argv, const fs::path& stdout_file) {
+  const pid_t child = ::fork();
+  if (child < 0) return -1;
+  if (child == 0) {
+    const int fd = ::open(stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) ::dup2(fd, STDOUT_FILENO);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    ::execvp(args[0], args.data());
+    std::perror(("arkiosk demo: cannot run " + argv[0]).c_str());
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+Status seed_pointer(const fs::path& state_dir) {
+  auto store = StateStore::open(state_dir);
+  if (!store) return tl::unexpected(store.error());
+  calib::PivotResult pivot;
+  pivot.tip_in_receiver = kDemoTip;
+  return store->save(calib::kPointerState, calib::pointer_document(pivot));
+}
+
+int command_demo(const DemoRequest& r, const Settings& settings) {
+  std::vector<Story> chosen;
+  for (const Story& s : stories())
+    if (r.scene == "all" || r.scene == s.scene) chosen.push_back(s);
+  if (chosen.empty()) {
+    log()->error("--scene must be table, doorway, wall or all, not '{}'", r.scene);
+    return 2;
+  }
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) {
+    log()->error("cannot find this program (/proc/self/exe): {}", ec.message());
+    return 1;
+  }
+  const fs::path out = fs::absolute(r.out);
+  fs::create_directories(out, ec);
+  if (ec) {
+    log()->error("--out {}: {}", out.string(), ec.message());
+    return 1;
+  }
+  char scratch_template[] = "/tmp/arkiosk-demo-XXXXXX";
+  if (::mkdtemp(scratch_template) == nullptr) {
+    log()->error("cannot create a scratch folder under /tmp");
+    return 1;
+  }
+  const fs::path scratch = scratch_template;
+  const bool window = !r.headless && (std::getenv("DISPLAY") != nullptr || std::getenv("WAYLAND_DISPLAY") != nullptr);
+  const std::string emulator = find_emulator(self);
+  const fs::path trajectories = fs::path(ARKIOSK_SOURCE_SCENES) / ".." / "trajectories";
+  log()->info("the paper's story on emulated devices, {}: {} scene(s), figures to {}", window ? "in a window" : "headless",
+              chosen.size(), out.string());
+
+  nlohmann::json figures = nlohmann::json::object(), videos = nlohmann::json::object();
+  bool ok = true;
+  for (const Story& story : chosen) {
+    const fs::path dir = scratch / story.scene;
+    fs::create_directories(dir / "state", ec);
+    if (story.pointer_calibrated) {
+      if (auto seeded = seed_pointer(dir / "state"); !seeded) {
+        log()->error("{}: {}", story.scene, seeded.error().message);
+        ok = false;
+        continue;
+      }
+      log()->info("{}: the demo's state holds the emulated pointer's calibration (tip {:.0f} mm)", story.scene,
+                  1e3 * kDemoTip.norm());
+    }
+    const fs::path video = out / (story.scene + ".mp4");
+    const std::string config = fmt::format(
+        "[log]\nlevel = \"{}\"\n[state]\ndir = \"{}\"\n[camera]\nsource = \"emulated\"\nwidth = 1280\nheight = 720\n"
+        "[render]\nocclusion = \"{}\"\n[display]\nbackend = \"{}\"\nvideo = \"{}\"\n"
+        "[gravity]\nframe = \"world\"\nx = 0.0\ny = 0.0\nz = -1.0\n[world]\nscene = \"{}\"\nobject = \"\"\n"
+        "[appliance]\nstatus_interval_s = 5.0\n",
+        settings.log_level, (dir / "state").string(), story.occlusion, window ? "window" : "headless",
+        window ? std::string() : video.string(), story.scene);
+    if (auto w = write_file_atomically(dir / "arkiosk.toml", config); !w) {
+      log()->error("{}", w.error().message);
+      return 1;
+    }
+    if (auto w = write_file_atomically(dir / "presses.json", nlohmann::json{{"presses", story.presses}}.dump(1)); !w) {
+      log()->error("{}", w.error().message);
+      return 1;
+    }
+    // The camera rides on the same trajectory as the tracker in the run, so the two agree.
+    const std::string trajectory = (trajectories / story.trajectory).lexically_normal().string();
+    std::vector<std::string> argv = {emulator, "--camera", story.scene, "--trajectory", trajectory, "--",
+                                     "umockdev-wrapper", self.string(), "--config", (dir / "arkiosk.toml").string(),
+                                     "run", "--snapshot-dir", out.string(), "--exit-after-snapshots",
+                                     "--max-s", fmt::format("{}", r.max_s),
+                                     "--test-emulate-buttons", (dir / "presses.json").string(),
+                                     "--test-emulate-tracker", trajectory};
+    for (const auto& s : story.snapshots) {
+      argv.push_back("--snapshot");
+      argv.push_back(s);
+    }
+    log()->info("{}: {} ...", story.scene, story.figures.front());
+    const int rc = run_child(argv, dir / "summary.json");
+    auto text = read_file(dir / "summary.json");
+    const auto summary = nlohmann::json::parse(text ? *text : std::string(), nullptr, false);
+    for (std::size_t i = 0; i < story.snapshots.size(); ++i) {
+      const std::string name = story.snapshots[i].substr(0, story.snapshots[i].find('='));
+      if (summary.is_object() && summary.contains("snapshots") && summary["snapshots"].contains(name)) {
+        figures[name] = summary["snapshots"][name];
+        log()->info("{}: {}", story.figures[i], summary["snapshots"][name].get<std::string>());
+      } else {
+        log()->error("{}: {} was not taken (the run exited {})", story.scene, name, rc);
+        ok = false;
+      }
+    }
+    if (!window) videos[story.scene] = video.string();
+    if (rc != 0) ok = false;
+  }
+  fs::remove_all(scratch, ec);
+  std::cout << nlohmann::json{{"figures", figures}, {"videos", videos}, {"out", out.string()}, {"ok", ok}}.dump(2)
+            << "\n";
+  (ok ? log()->info("demo done: the figures and videos are in {}", out.string())
+      : log()->error("demo FAILED: see above"));
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+void add_demo_command(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action) {
+  auto r = std::make_shared<DemoRequest>();
+  auto* c = app.add_subcommand("demo", "the appliance on emulated devices, playing the paper's figures");
+  c->add_option("--scene", r->scene, "table, doorway, wall or all")->capture_default_str();
+  c->add_flag("--headless", r->headless, "write the figures and videos even when a display exists");
+  c->add_option("--out", r->out, "where the figures (fig-*.png) and videos (SCENE.mp4) go")->capture_default_str();
+  c->add_option("--max-s", r->max_s, "give up on a scene after this many seconds")
+      ->check(CLI::Range(5.0, 3600.0))->capture_default_str();
+  set_action(c, [r](const Settings& s) { return command_demo(*r, s); });
+}
+
+}  // namespace arkiosk::app
