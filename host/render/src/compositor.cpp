@@ -520,6 +520,8 @@ Status Compositor::render(const Frame& frame) {
   return {};
 }
 
+void Compositor::finish() { glFinish(); }
+
 std::vector<std::uint8_t> Compositor::read_rgba() {
   const auto w = static_cast<std::size_t>(size_.width), h = static_cast<std::size_t>(size_.height);
   std::vector<std::uint8_t> bottom_up(w * h * 4), out(w * h * 4);

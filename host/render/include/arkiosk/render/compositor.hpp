@@ -91,6 +91,9 @@ class Compositor {
   // fit (a missing video or depth map the frame asks for, an unknown mesh).
   Status render(const Frame& frame);
 
+  // Waits until the GPU has drawn everything asked of it (glFinish): when the frame has
+  // left the renderer, for latency figures.
+  void finish();
   // The frame as RGBA, row 0 at the top (GL's rows are bottom-up; this flips them).
   std::vector<std::uint8_t> read_rgba();
   // The depth buffer converted to camera Z in metres, row 0 at the top; 0 (no data)

@@ -1,0 +1,197 @@
+// End-to-end latency (issue 9): from an emulated tracker report to the frame that first
+// shows the object pose it caused, as that frame leaves the renderer. The whole path
+// runs as in `arkiosk run`: the emulated tracker (the firmware core behind umockdev) ->
+// the real hidapi -> the tracker's reader thread -> the real-time loop (manipulation,
+// every sample collision-checked against the wall scene's depth map) -> the render loop
+// (the wall scene at 1280x720 over a camera picture, model-based occlusion, on this
+// machine's GL) -> glFinish.
+// The pointer holds the lamp and sways it along the wall, so every report moves it.
+//
+// For each frame: latency = (frame finished) - (the time of the newest report the loop
+// had published when the frame began, as the tracker's clock mapping gives it): the age
+// of the pose on screen as the frame leaves, counted once per report shown. Reports come
+// every millisecond, so the newest is always fresh when a frame begins; the reports
+// between two frames are never shown. Two render paces: back to back, and at 30 Hz as a
+// camera paces the appliance. Beside
+// them, in the same runs, the baseline: the tracker path alone (report to pose history,
+// the reader thread's own figure) and the frame's own render time.
+//
+// Run under umockdev's preload: umockdev-wrapper build/default/bench/end_to_end_latency_bench [runs]
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "arkiosk/app/manipulation.hpp"
+#include "arkiosk/app/realtime_loop.hpp"
+#include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/hil/motions.hpp"
+#include "arkiosk/hil/tracker_emulator.hpp"
+#include "arkiosk/physics/collision_world.hpp"
+#include "arkiosk/render/compositor.hpp"
+#include "arkiosk/render/gl_context.hpp"
+#include "arkiosk/render/world_view.hpp"
+#include "arkiosk/tracker/stream.hpp"
+
+namespace {
+
+using namespace arkiosk;
+using namespace arkiosk::app;
+
+double quantile(std::vector<double> v, double f) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(f * static_cast<double>(v.size() - 1))];
+}
+double median(std::vector<double> v) { return quantile(std::move(v), 0.5); }
+
+[[noreturn]] void die(const std::string& why) {
+  std::fprintf(stderr, "end_to_end_latency_bench: %s\n", why.c_str());
+  std::exit(1);
+}
+
+struct RunFigures {
+  double p50 = 0, p99 = 0, render_ms = 0, history_p50 = 0, history_p99 = 0;
+  std::size_t frames = 0;
+};
+
+const Vec3 kTip(0.0, 0.0, 0.12);  // the pointer's tip in its receiver
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
+  const double seconds = 3.0;
+  auto loaded = render::load_named_scene(ARKIOSK_BENCH_SCENES "/wall.json");
+  if (!loaded) die(loaded.error().message);
+  const render::Scene scene = std::move(*loaded);
+  auto lamp_found = find_virtual(scene, "lamp");
+  if (!lamp_found) die(lamp_found.error().message);
+  const render::SceneObject& lamp = **lamp_found;
+  auto depth = scene_depth_map(scene, std::nullopt);  // on its own context, before ours
+  if (!depth) die(depth.error().message);
+  auto collider = physics::DepthCollider::create(scene.intrinsics, *depth);
+  if (!collider) die(collider.error().message);
+  auto points = point_set_of(lamp.mesh, physics::PointSet::Kind::bounding_box);
+  if (!points) die(points.error().message);
+  auto bounds = physics::bounds_of(vertices_of(lamp.mesh));
+  if (!bounds) die(bounds.error().message);
+
+  ManipulationSetup setup;
+  setup.tip_in_receiver = kTip;
+  setup.T_world_tracker = scene.rig ? scene.rig->T_world_tracker : Transform::Identity();
+  setup.T_world_camera = scene.T_world_camera;
+  const Transform T_world_lamp = lamp.T_world_object;
+  const Vec3 grab = T_world_lamp * Vec3(0, 0, 0.8);
+  // Held from the start, swayed 10 cm along the wall (x) at 0.5 Hz: never blocked.
+  const auto motion = [setup, grab](double t) {
+    hil::ReceiverPoses p;
+    p.camera = p.object = Transform::Identity();
+    const Vec3 tip = grab + Vec3(0.1 * std::sin(2 * M_PI * 0.5 * t), 0, 0);
+    p.pointer = setup.T_world_tracker.inverse() * make_transform(Mat3::Identity(), tip - setup.tip_in_receiver);
+    p.pointer_button = true;
+    return p;
+  };
+
+  auto gl = render::HeadlessGl::create();
+  if (!gl) die(gl.error().message);
+  auto compositor = render::Compositor::create(scene.intrinsics, scene.size, scene.clip);
+  if (!compositor) die(compositor.error().message);
+  render::Compositor& c = **compositor;
+  const Transform T_camera_world = scene.T_world_camera.inverse();
+  render::Frame frame;
+  for (const auto& o : scene.real)
+    frame.real.push_back({c.add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour, false, o.material});
+  // The camera's picture as the background, uploaded every frame as a camera frame is:
+  // the emulated camera's view of the real world.
+  auto world_view = render::WorldRenderer::create(scene);
+  if (!world_view) die(world_view.error().message);
+  auto view = (*world_view)->render(scene.T_world_camera);
+  if (!view) die(view.error().message);
+  const render::RgbImage background = std::move(view->colour);
+  frame.video = render::view_of(background);
+  const std::size_t lamp_mesh = c.add_mesh(lamp.mesh);
+  frame.virtual_objects.push_back({lamp_mesh, T_camera_world * T_world_lamp, lamp.colour, false, lamp.material});
+  std::printf("end-to-end latency on %s, the wall scene at %dx%d, %d run(s) of %.0f s per pace\n",
+              (*gl)->renderer().c_str(), scene.size.width, scene.size.height, runs, seconds);
+
+  for (const double pace_hz : {0.0, 30.0}) {
+    std::vector<double> p50s, p99s, renders, hist50, hist99;
+    for (int run = 0; run < runs; ++run) {
+      hil::EmulatorOptions options;
+      options.queue_reports = 1000;
+      auto emulator = hil::TrackerEmulator::start(hil::motion_from(motion), options);
+      if (!emulator) die(emulator.error().message);
+      const std::int64_t origin = (*emulator)->clock_origin_ns();
+      auto m = Manipulator::create(*collider, *points, setup, T_world_lamp);
+      if (!m) die(m.error().message);
+      auto world = physics::DepthWorld::create(*collider, *points, setup.collision);
+      if (!world) die(world.error().message);
+      LoopOptions loop_options;
+      loop_options.settle_on_release = false;
+      auto loop = RealtimeLoop::start(*m, nullptr, {*bounds, centroid_of(lamp.mesh)}, loop_options);
+      if (!loop) die(loop.error().message);
+      RealtimeLoop& rt = **loop;
+      std::mutex mutex;
+      std::vector<double> history_ms;
+      std::atomic<bool> counting{false};
+      // The true time of each report, by the loop's sample time (the host time the
+      // clock mapping gave it): the frame's pose carries that sample time.
+      tracker::TrackerStream stream({}, [&](const tracker::PoseReport& r, TimeNs t, TimeNs read) {
+        rt.offer(pointer_sample_of(r, t));
+        if (counting) {
+          const std::lock_guard lock(mutex);
+          history_ms.push_back(1e-6 * static_cast<double>(read - (origin + r.device_time_us * 1000LL)));
+        }
+      });
+      while (stream.stats().reports < 200) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      counting = true;
+      std::vector<double> latency_ms, render_ms;
+      ObjectPose pose;
+      std::uint64_t shown_samples = 0;
+      const TimeNs start = monotonic_ns(), period = pace_hz > 0 ? TimeNs(1e9 / pace_hz) : 0;
+      TimeNs next = start;
+      while (monotonic_ns() - start < s_to_ns(seconds)) {
+        if (period > 0) {
+          next += period;
+          std::this_thread::sleep_for(std::chrono::nanoseconds(std::max<TimeNs>(0, next - monotonic_ns())));
+        }
+        const TimeNs begin = monotonic_ns();
+        rt.latest(pose);
+        frame.virtual_objects[0].T_camera_object = T_camera_world * pose.T_world_object.transform();
+        if (auto ok = c.render(frame); !ok) die(ok.error().message);
+        c.finish();
+        const TimeNs done = monotonic_ns();
+        render_ms.push_back(1e-6 * static_cast<double>(done - begin));
+        // Only a pose no frame has shown yet: this frame is the first to show it.
+        if (pose.held && pose.samples > shown_samples && pose.sample_t_ns > 0) {
+          latency_ms.push_back(1e-6 * static_cast<double>(done - pose.sample_t_ns));
+          shown_samples = pose.samples;
+        }
+      }
+      counting = false;
+      stream.stop();
+      rt.stop();
+      const std::lock_guard lock(mutex);
+      p50s.push_back(quantile(latency_ms, 0.5));
+      p99s.push_back(quantile(latency_ms, 0.99));
+      renders.push_back(median(render_ms));
+      hist50.push_back(quantile(history_ms, 0.5));
+      hist99.push_back(quantile(history_ms, 0.99));
+      std::printf("  %s run %d: %zu frames, report to frame p50 %.2f ms, p99 %.2f ms; render %.2f ms; "
+                  "report to history p50 %.3f ms, p99 %.3f ms\n",
+                  pace_hz > 0 ? "30 Hz" : "free ", run + 1, latency_ms.size(), p50s.back(), p99s.back(),
+                  renders.back(), hist50.back(), hist99.back());
+    }
+    const double e2e = median(p50s), render = median(renders), history = median(hist50);
+    std::printf("%s: report to frame p50 %.2f ms, p99 %.2f ms (medians of %d runs); baseline in the same runs: "
+                "report to history p50 %.3f ms (x%.0f), p99 %.3f ms; render alone %.2f ms (x%.2f)\n",
+                pace_hz > 0 ? "paced at 30 Hz like a camera" : "frames back to back", e2e, median(p99s), runs,
+                history, e2e / history, median(hist99), render, e2e / render);
+  }
+  return 0;
+}
