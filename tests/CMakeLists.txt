@@ -260,6 +260,19 @@ if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT
     ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>;ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
+# The paper's figures end to end (hil/scenarios): the real appliance on the emulated
+# devices, its outcome checked against the scene's geometry. Timed like the demo, so
+# not in the sanitizer builds.
+if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
+  foreach(_fig 6_1 6_2)
+    add_test(NAME hil_scenario_fig_${_fig}
+      COMMAND bash "${PROJECT_SOURCE_DIR}/hil/scenarios/fig_${_fig}.sh" $<TARGET_FILE:arkiosk>
+              "${CMAKE_BINARY_DIR}/artifacts/scenarios/fig-${_fig}")
+    set_tests_properties(hil_scenario_fig_${_fig} PROPERTIES TIMEOUT 300
+      ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>")
+  endforeach()
+endif()
+
 # The real arkiosk process in its field menu, with the test-only in-process emulation.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
   add_test(NAME hil_field_cli

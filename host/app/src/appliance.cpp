@@ -29,6 +29,7 @@
 #include "arkiosk/app/snapshots.hpp"
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/core/log.hpp"
+#include "arkiosk/core/transform_json.hpp"
 #include "arkiosk/gpio/buttons.hpp"
 #include "arkiosk/physics/collision_world.hpp"
 #include "arkiosk/render/compositor.hpp"
@@ -163,6 +164,7 @@ class DropJob {
             const std::lock_guard lock(mutex_);
             if (o) {
               rests_.emplace_back(objects[k], o->T_world_rest);
+              results_[request.object] = drop_json(*o, request);
               lines_.push_back(fmt::format("{}: {} after {} steps", request.object, physics::to_string(o->result.stop),
                                            o->result.steps));
             } else {
@@ -184,11 +186,16 @@ class DropJob {
     const std::lock_guard lock(mutex_);
     return lines_;
   }
+  nlohmann::json results() const {  // drop_json() by object
+    const std::lock_guard lock(mutex_);
+    return results_;
+  }
 
  private:
   mutable std::mutex mutex_;
   std::vector<std::pair<std::size_t, Transform>> rests_;
   std::vector<std::string> lines_;
+  nlohmann::json results_ = nlohmann::json::object();
   std::atomic<bool> cancel_{false}, done_{false};
   std::thread thread_;  // last: it starts once the members above exist
 };
@@ -241,6 +248,7 @@ class Appliance {
   std::unique_ptr<DropJob> drop_;
   std::optional<SnapshotSchedule> snapshots_;
   nlohmann::json snapshots_taken_ = nlohmann::json::object();
+  nlohmann::json drops_ = nlohmann::json::array();  // each drop's outcomes, for the summary
 
   std::optional<Menu> menu_;
   std::optional<FieldCalibration> field_;
@@ -681,6 +689,7 @@ void Appliance::collect_drop(TimeNs now) {
   if (!drop_ || !drop_->done()) return;
   for (const auto& [i, T] : drop_->rests()) T_world_virtual_[i] = T;
   for (const auto& line : drop_->lines()) log()->info("drop: {}", line);
+  drops_.push_back(drop_->results());
   menu_->on_notice("Objects at rest");
   drop_.reset();
   snapshots_->on_rest(now);
@@ -745,8 +754,14 @@ int Appliance::run() {
   }
   stream_->stop();
   if (buttons_) buttons_->stop();
+  const bool manipulating = interaction_ != nullptr;
   interaction_.reset();
   const auto st = stream_->stats();
+  // Where every virtual object is at the end, for scenarios that check it against the truth.
+  nlohmann::json objects = nlohmann::json::object();
+  for (std::size_t i = 0; i < scene_.virtual_objects.size(); ++i)
+    objects[scene_.virtual_objects[i].name] = {{"pose_in_world", transform_json(T_world_virtual_[i])},
+                                               {"pointer", i == manipulated_ && manipulating}};
   nlohmann::json summary = {{"frames", frames_},
                             {"seconds", 1e-9 * static_cast<double>(monotonic_ns() - start_ns_)},
                             {"ended", ended_},
@@ -756,6 +771,8 @@ int Appliance::run() {
                             {"camera_frames", camera_frames_},
                             {"button_events", buttons_ ? buttons_->stats().events : 0},
                             {"snapshots", snapshots_taken_},
+                            {"drops", drops_},
+                            {"objects", objects},
                             {"state_dir", s_.state_dir}};
   std::cout << summary.dump(2) << "\n";
   return 0;

@@ -146,7 +146,8 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
   log()->info("the paper's story on emulated devices, {}: {} scene(s), figures to {}", window ? "in a window" : "headless",
               chosen.size(), out.string());
 
-  nlohmann::json figures = nlohmann::json::object(), videos = nlohmann::json::object();
+  nlohmann::json figures = nlohmann::json::object(), videos = nlohmann::json::object(),
+                 runs = nlohmann::json::object();
   bool ok = true;
   for (const Story& story : chosen) {
     const fs::path dir = scratch / story.scene;
@@ -203,10 +204,12 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
       }
     }
     if (!window) videos[story.scene] = video.string();
+    runs[story.scene] = summary.is_object() ? summary : nlohmann::json();
     if (rc != 0) ok = false;
   }
   fs::remove_all(scratch, ec);
-  std::cout << nlohmann::json{{"figures", figures}, {"videos", videos}, {"out", out.string()}, {"ok", ok}}.dump(2)
+  std::cout << nlohmann::json{{"figures", figures}, {"videos", videos}, {"runs", runs}, {"out", out.string()}, {"ok", ok}}
+                   .dump(2)
             << "\n";
   (ok ? log()->info("demo done: the figures and videos are in {}", out.string())
       : log()->error("demo FAILED: see above"));
