@@ -209,7 +209,10 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
 endif()
 # The field-calibration flows end to end: emulated buttons (libgpiod), tracker (hidapi)
 # and target camera in one process, the stored results against the emulation's truth.
-if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
+# Not in the TSan build: there the emulated tracker's reads (umockdev's socket round trip,
+# instrumented) fall up to 0.4-0.9 s behind the device, past the flows' timing
+# (docs/testing.md); the ci and asan-ubsan builds run it.
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE STREQUAL "thread")
   add_executable(hil_field_calibration_test hil/field_calibration_hil_test.cpp)
   target_link_libraries(hil_field_calibration_test PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::hil_camera
                         arkiosk::app arkiosk::tracker arkiosk::gpio GTest::gtest_main arkiosk_project_options)
@@ -219,6 +222,10 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+  set(_arkiosk_sanitized "")
+  if(ARKIOSK_SANITIZE)
+    set(_arkiosk_sanitized 1)
+  endif()
   add_test(NAME hil_tracker_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/tracker_cli_test.sh"
             $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate> "${PROJECT_SOURCE_DIR}/hil/trajectories")
@@ -227,7 +234,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   set_tests_properties(hil_camera_cli PROPERTIES TIMEOUT 180
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
   set_tests_properties(hil_tracker_cli PROPERTIES TIMEOUT 120
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+    ENVIRONMENT "ARKIOSK_SANITIZED=${_arkiosk_sanitized};ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
 # The appliance (`arkiosk run`) with its tracker plugged in late: it comes up, says what

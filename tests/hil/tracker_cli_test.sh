@@ -28,7 +28,11 @@ run 0 "stream --json for 1 s" -- "$emulate" --queue 1000 -- "$arkiosk" tracker s
 samples=$(grep -c '"type":"sample"' "$out")
 grep '"type":"stats"' "$out" >"$out.stats"
 json_true "$out.stats" "j['reports'] == $samples and j['reports'] >= 100" "one JSON line per report ($samples)"
-json_true "$out.stats" "abs(j['rate_hz'] - 1000) < 10" "at the device's 1 kHz"
+# A sanitizer build's reader (umockdev's socket round trip per report, instrumented) can
+# fall a little behind the device; the rate is then what it read, not the device's.
+rate_tolerance=10
+[ -n "${ARKIOSK_SANITIZED:-}" ] && rate_tolerance=50
+json_true "$out.stats" "abs(j['rate_hz'] - 1000) < $rate_tolerance" "at the device's 1 kHz (within $rate_tolerance Hz)"
 rm -f "$out.stats"
 contains "$out" '"type":"stats"' "ends with the statistics"
 

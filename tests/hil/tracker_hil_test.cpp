@@ -256,7 +256,13 @@ TEST(TrackerHil, DeviceTimesMapOntoHostTimeDespiteClockDrift) {
     const std::lock_guard lock(mutex);
     error_ms.push_back((double(t) - truth) * 1e-6);
   });
-  std::this_thread::sleep_for(4s);
+  // 4 s of reports; a sanitizer build reads slower and takes longer to have them.
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  for (;;) {
+    std::this_thread::sleep_for(100ms);
+    const std::lock_guard lock(mutex);
+    if (error_ms.size() > 4000 || std::chrono::steady_clock::now() > deadline) break;
+  }
   const std::lock_guard lock(mutex);
   ASSERT_GT(error_ms.size(), 3500u);
   // The mapped time sits above the truth by about the smallest transport delay, which

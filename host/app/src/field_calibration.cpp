@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "arkiosk/app/field_calibration.hpp"
 
 #include <array>
@@ -92,7 +93,12 @@ void FieldCalibration::carry_out(std::span<const MenuCommand> commands, Menu& me
     } else if (std::holds_alternative<menu::CaptureView>(command)) {
       capture_view(menu);
     } else if (std::holds_alternative<menu::StartCollection>(command)) {
-      if (flow_ == Flow::pointer) collecting_ = true;
+      if (flow_ == Flow::pointer) {
+        collecting_ = true;
+        // The countdown's end. The box ticks the menu on CLOCK_MONOTONIC, the samples'
+        // clock; a test may tick it with its own, earlier one.
+        collection_start_ns_ = std::min(monotonic_ns(), menu.now());
+      }
     } else if (const auto* solving = std::get_if<menu::Solve>(&command)) {
       solve(solving->flow, menu);
     } else if (const auto* touch = std::get_if<menu::RecordLandmark>(&command)) {
@@ -208,6 +214,9 @@ void FieldCalibration::on_pointer(const PointerSample& sample, Menu& menu) {
     return;
   }
   if (flow_ != Flow::pointer || !collecting_ || pointer_result_ || !sample.valid) return;
+  // A sample taken before the countdown ended (still queued behind a slow reader) is the
+  // pointer being got ready, not pivoted.
+  if (sample.t_ns < collection_start_ns_) return;
   if (static_cast<int>(poses_.size()) >= setup_.pivot_poses) return;
   const Transform pose = sample.T_tracker_rcv.transform();
   const Quat q(pose.linear());

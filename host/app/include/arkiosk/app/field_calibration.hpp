@@ -9,7 +9,7 @@
 //                 the view (not when every corner is within same_view_px of a view
 //                 already kept: the target was not moved); Solve runs
 //                 calib::calibrate_planar.
-//   pointer       after the countdown, every pointer sample with a tracker fix whose
+//   pointer       after the countdown, every pointer sample taken after it with a tracker fix whose
 //                 orientation differs by distinct_deg from every pose kept so far is
 //                 kept (holding still adds nothing); at pivot_poses poses the menu asks
 //                 for the solve, calib::calibrate_pivot.
@@ -115,6 +115,7 @@ class FieldCalibration {
   std::optional<calib::CameraCalibration> camera_result_;
   // pointer
   bool collecting_ = false;
+  TimeNs collection_start_ns_ = 0;   // samples taken before it are not collected
   std::vector<Transform> poses_;
   std::optional<calib::PivotResult> pointer_result_;
   // registration

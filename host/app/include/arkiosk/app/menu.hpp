@@ -193,6 +193,9 @@ class Menu {
   MenuView view() const;
 
   Screen screen() const { return screen_; }
+  // The newest time it has seen (from buttons and ticks): when a command it just gave
+  // was given, in the clock the app ticks it with.
+  TimeNs now() const { return now_; }
   std::optional<Flow> running() const { return flow_; }  // started and not yet ended
   OcclusionChoice occlusion() const { return occlusion_; }
   OutputChoice output() const { return output_; }
