@@ -5,6 +5,7 @@
 #include <random>
 #include <thread>
 
+#include "arkiosk/app/calibration_state.hpp"
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/depth.hpp"
 #include "arkiosk/core/gl_projection.hpp"
@@ -14,15 +15,6 @@
 
 namespace arkiosk::app {
 namespace {
-
-Intrinsics nominal_intrinsics(const Settings& s) {
-  Intrinsics k;
-  k.fx = k.fy = 0.5 * s.camera_width /
-                std::tan(0.5 * s.camera_hfov_deg * std::numbers::pi / 180.0);
-  k.cx = 0.5 * (s.camera_width - 1);
-  k.cy = 0.5 * (s.camera_height - 1);
-  return k;
-}
 
 // Eq. 1 against the GL projection on points spread through the view frustum.
 nlohmann::json check_projection(const CameraModel& camera, const Mat4& projection,
@@ -117,7 +109,7 @@ nlohmann::json check_tracker() {
 Result<nlohmann::json> run_self_check(const Settings& settings,
                                       const std::filesystem::path& scratch_dir) {
   const ImageSize size{settings.camera_width, settings.camera_height};
-  auto camera = CameraModel::create(nominal_intrinsics(settings), size);
+  auto camera = CameraModel::create(nominal_intrinsics(size, settings.camera_hfov_deg), size);
   if (!camera) return tl::unexpected(camera.error());
   const ClipRange clip{settings.render_near_m, settings.render_far_m};
   auto projection = gl_projection(camera->intrinsics(), size, clip);
