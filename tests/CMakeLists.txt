@@ -1,20 +1,27 @@
 include(GoogleTest)
 
-# arkiosk_unit_test(<name> SOURCES <files> LIBS <targets> [TIMEOUT <seconds per test>]
-#                   [ENVIRONMENT <VAR=value>])
+# ctest runs tests side by side (scripts/test passes -j). A test that measures time or
+# keeps a real-time schedule (threads, emulated devices, a display) runs alone instead,
+# so a neighbour's load cannot fail it: SERIAL here, and the rule at the end of this
+# file for the process-level tests.
+#
+# arkiosk_unit_test(<name> [SERIAL] SOURCES <files> LIBS <targets>
+#                   [TIMEOUT <seconds per test>] [ENVIRONMENT <VAR=value>])
 function(arkiosk_unit_test name)
-  cmake_parse_arguments(T "" "TIMEOUT;ENVIRONMENT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "TIMEOUT;ENVIRONMENT" "SOURCES;LIBS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
+  set(_properties TIMEOUT ${T_TIMEOUT})
+  if(T_SERIAL)
+    list(APPEND _properties RUN_SERIAL TRUE)
+  endif()
+  if(T_ENVIRONMENT)
+    list(APPEND _properties ENVIRONMENT "${T_ENVIRONMENT}")
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main arkiosk_project_options)
-  if(T_ENVIRONMENT)
-    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT}
-                         ENVIRONMENT "${T_ENVIRONMENT}")
-  else()
-    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT})
-  endif()
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES ${_properties})
 endfunction()
 
 # Processes that draw with llvmpipe: under ASan, UBSan's per-thread state of
@@ -29,18 +36,18 @@ arkiosk_unit_test(core_gl_projection_test SOURCES core/gl_projection_test.cpp LI
 arkiosk_unit_test(core_depth_test SOURCES core/depth_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_transform_test SOURCES core/transform_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_config_test SOURCES core/config_test.cpp LIBS arkiosk::core)
-arkiosk_unit_test(core_state_store_test SOURCES core/state_store_test.cpp LIBS arkiosk::core)
-arkiosk_unit_test(core_time_test SOURCES core/time_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_state_store_test SERIAL SOURCES core/state_store_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_time_test SERIAL SOURCES core/time_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_latest_value_test SOURCES core/latest_value_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_spsc_queue_test SOURCES core/spsc_queue_test.cpp LIBS arkiosk::core)
-arkiosk_unit_test(core_periodic_thread_test SOURCES core/periodic_thread_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_periodic_thread_test SERIAL SOURCES core/periodic_thread_test.cpp LIBS arkiosk::core)
 
 # The real GPU path: Mesa's llvmpipe rasterises through the projection (EGL surfaceless).
 arkiosk_unit_test(core_gl_raster_test SOURCES core/gl_raster_test.cpp
   LIBS arkiosk::core PkgConfig::EGL PkgConfig::GLESV2 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
 # The emulated camera's ground truth against a ray cast of the same world (llvmpipe).
-arkiosk_unit_test(hil_emulated_camera_test SOURCES hil/emulated_camera_test.cpp
+arkiosk_unit_test(hil_emulated_camera_test SERIAL SOURCES hil/emulated_camera_test.cpp
   LIBS arkiosk::hil_camera TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 
 # Stereo depth on a synthetic pair and on Middlebury's Aloe pair (opencv-doc).
@@ -55,7 +62,7 @@ arkiosk_unit_test(world_depth_map_io_test SOURCES world/depth_map_io_test.cpp LI
 arkiosk_unit_test(world_depth_source_test SOURCES world/depth_source_test.cpp LIBS arkiosk::world)
 # Rectified stereo depth of the table scene, rendered by the emulated camera from two
 # unrectified cameras, against its ground truth (llvmpipe).
-arkiosk_unit_test(hil_stereo_rig_test SOURCES hil/stereo_rig_test.cpp
+arkiosk_unit_test(hil_stereo_rig_test SERIAL SOURCES hil/stereo_rig_test.cpp
   LIBS arkiosk::hil_camera arkiosk::world TIMEOUT 300
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 target_compile_definitions(hil_stereo_rig_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
@@ -96,7 +103,7 @@ endforeach()
 # The arkiosk command, run as a user would.
 # host/app's physics: Fig. 6.1 (manipulation, the real-time loop) and Fig. 6.2 (drops)
 # on the paper's scenes, their depth maps rendered with llvmpipe.
-arkiosk_unit_test(app_manipulation_test SOURCES app/manipulation_test.cpp physics/allocation_counter.cpp
+arkiosk_unit_test(app_manipulation_test SERIAL SOURCES app/manipulation_test.cpp physics/allocation_counter.cpp
   LIBS arkiosk::app TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 arkiosk_unit_test(app_drop_test SOURCES app/drop_test.cpp LIBS arkiosk::app TIMEOUT 300
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
@@ -297,7 +304,7 @@ add_test(NAME protocol_report_descriptor
   COMMAND bash -c "[ -x \"$0\" ] || { echo \"$0 is missing: run scripts/setup\"; exit 1; }; exec \"$0\" \"$1\" \"$2\""
           "${ARKIOSK_TOOLS_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/hil/check_report_descriptor.py"
           $<TARGET_FILE:print_report_descriptor>)
-arkiosk_unit_test(drivers_tracker_recording_test SOURCES drivers/tracker_recording_test.cpp
+arkiosk_unit_test(drivers_tracker_recording_test SERIAL SOURCES drivers/tracker_recording_test.cpp
   LIBS arkiosk::tracker)
 if(ARKIOSK_WITH_UMOCKDEV)
   arkiosk_unit_test(hil_trajectory_test SOURCES hil/trajectory_test.cpp LIBS arkiosk::hil)
@@ -332,7 +339,7 @@ target_compile_definitions(app_calibration_state_test PRIVATE ARKIOSK_SCENES_DIR
 # The field menu's state machine (issue 8), without drawing or devices.
 arkiosk_unit_test(app_menu_test SOURCES app/menu_test.cpp LIBS arkiosk::app)
 # The app's side of the field flows (issue 8) without devices, SIGKILL during saves included.
-arkiosk_unit_test(app_field_calibration_test SOURCES app/field_calibration_test.cpp LIBS arkiosk::app arkiosk::calib)
+arkiosk_unit_test(app_field_calibration_test SERIAL SOURCES app/field_calibration_test.cpp LIBS arkiosk::app arkiosk::calib)
 # The menu drawn over the table scene at 1080p (llvmpipe): a screenshot of every screen in
 # build/<preset>/artifacts/menu/, read back by tesseract and measured (cap height, contrast).
 arkiosk_unit_test(app_menu_drawing_test SOURCES app/menu_drawing_test.cpp
@@ -340,3 +347,12 @@ arkiosk_unit_test(app_menu_drawing_test SOURCES app/menu_drawing_test.cpp
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 target_compile_definitions(app_menu_drawing_test PRIVATE ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes"
                            ARKIOSK_MENU_ARTIFACTS="${CMAKE_BINARY_DIR}/artifacts/menu")
+
+# The process-level tests that run the appliance, its emulated devices or a display
+# keep real-time schedules: each runs alone (see arkiosk_unit_test's SERIAL above).
+get_property(_arkiosk_tests DIRECTORY PROPERTY TESTS)
+foreach(_test IN LISTS _arkiosk_tests)
+  if(_test MATCHES "^(hil_|app_cli$|app_.*_cli$|drivers_display_window)")
+    set_tests_properties(${_test} PROPERTIES RUN_SERIAL TRUE)
+  endif()
+endforeach()

@@ -20,6 +20,17 @@ namespace arkiosk {
 namespace {
 
 using namespace std::chrono_literals;
+
+// A sanitizer build instruments every read through umockdev's socket round trip and
+// reads slower than 1 kHz on a small CI machine, so its emulated kernel queue fills.
+// There the rate and clock-drift bounds are not what is under test (the ci build
+// asserts them); the sanitized build still checks every pose and that each lost report
+// is one the emulated queue dropped.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
 using tracker::Receiver;
 
 // The scripted motion: hil::pivot_demo (the camera circles, the object stands
@@ -141,10 +152,16 @@ TEST(TrackerHil, StreamsAt1kHzForFiveSecondsWithNoLossAndExactPoses) {
               stream.history(Receiver::pointer).stats().latency_p50_ms,
               stream.history(Receiver::pointer).stats().latency_p99_ms);
   // 5000 slots; the emulated firmware may miss a few when its thread is starved.
-  EXPECT_GE(in_five_seconds, 4950u);
   EXPECT_LE(in_five_seconds, 5000u);
-  EXPECT_EQ(stats.lost, 0u);
-  EXPECT_EQ(emulated.overflowed, 0u);
+  if (kSanitized) {
+    // Every gap the host counted is a report the emulated queue dropped (the queue's
+    // count is read after the host's, so it may hold drops not yet seen as gaps).
+    EXPECT_LE(stats.lost, emulated.overflowed);
+  } else {
+    EXPECT_GE(in_five_seconds, 4950u);
+    EXPECT_EQ(stats.lost, 0u);
+    EXPECT_EQ(emulated.overflowed, 0u);
+  }
   for (auto f : stats.faults) EXPECT_EQ(f, 0u);
 
   // Every pose matches the script at its device time within the wire's resolution:
@@ -242,6 +259,8 @@ TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn
 TEST(TrackerHil, DeviceTimesMapOntoHostTimeDespiteClockDrift) {
   // The emulated device's crystal runs 500 ppm fast: 0.5 ms per second of error if the
   // host trusted the device clock's rate.
+  if (kSanitized) GTEST_SKIP() << "a sanitized reader falls behind 1 kHz, so its delays, not "
+                                  "the drift, set the error; the ci build asserts this";
   hil::EmulatorOptions options;
   options.drift_ppm = 500;
   options.queue_reports = 1000;
