@@ -278,11 +278,12 @@ endif()
 # devices, its outcome checked against the scene's geometry. Timed like the demo, so
 # not in the sanitizer builds.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
-  foreach(_fig 6_1 6_2)
-    add_test(NAME hil_scenario_fig_${_fig}
-      COMMAND bash "${PROJECT_SOURCE_DIR}/hil/scenarios/fig_${_fig}.sh" $<TARGET_FILE:arkiosk>
-              "${CMAKE_BINARY_DIR}/artifacts/scenarios/fig-${_fig}")
-    set_tests_properties(hil_scenario_fig_${_fig} PROPERTIES TIMEOUT 300
+  # One per figure, and one per field flow through `arkiosk run`.
+  foreach(_scenario fig_4_1 fig_5_1 fig_5_2 fig_6_1 fig_6_2 field_pointer field_registration)
+    add_test(NAME hil_scenario_${_scenario}
+      COMMAND bash "${PROJECT_SOURCE_DIR}/hil/scenarios/${_scenario}.sh" $<TARGET_FILE:arkiosk>
+              "${CMAKE_BINARY_DIR}/artifacts/scenarios/${_scenario}")
+    set_tests_properties(hil_scenario_${_scenario} PROPERTIES TIMEOUT 300
       ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>")
   endforeach()
 endif()

@@ -286,4 +286,46 @@ def demo_trajectories():
         "button": [[t0, t0 + 2.5]]})
 
 
+def axis_angle(axis, deg):
+    n = math.sqrt(sum(c * c for c in axis))
+    h = math.radians(deg) / 2
+    return [math.cos(h)] + [math.sin(h) * c / n for c in axis]
+
+
+def registration_trajectory():
+    """The registration flow through `arkiosk run` (hil/scenarios/field_registration.sh):
+    the pointer's tip held on each of the table's landmarks in turn, 3.5 s each at another
+    angle, the camera and the object receiver where pivot-calibration.json has them. The
+    scenario presses OK during each hold: the holds are long because the tracker's script
+    starts with the process and the buttons' once the appliance is up, 1-2 s later."""
+    with open(os.path.join(HERE, "table.json")) as f:
+        table_doc = json.load(f)
+    with open(os.path.join(HERE, "..", "trajectories", "pivot-calibration.json")) as f:
+        pivot = json.load(f)
+    rig_pose = table_doc["rig"]["tracker_in_world"]
+    tracker_world = inverse((rig_pose["quaternion_wxyz"], rig_pose["translation_m"]))
+    keys = []
+    for i, landmark in enumerate(table_doc["landmarks"]):
+        q = normalised(quat_mul(axis_angle([0, 0, 1], 40.0 * i), axis_angle([1, 0, 0], 15.0 + 8.0 * i)))
+        tip = compose(tracker_world, ([1, 0, 0, 0], landmark["world"]))[1]
+        receiver = [a - b for a, b in zip(tip, quat_rotate(q, DEMO_TIP))]
+        hold = {"position": [round(c, 6) for c in receiver], "quaternion": [round(c, 6) for c in q]}
+        t = REGISTRATION_FIRST_TOUCH_S + REGISTRATION_TOUCH_EVERY_S * i
+        keys += [dict(hold, t=t), dict(hold, t=t + REGISTRATION_HOLD_S)]
+    keys.insert(0, dict(keys[0], t=0.0))
+    write_trajectory("register-table.json", {
+        "format": "arkiosk-trajectory", "version": 1,
+        "about": ("The registration flow: the pointer's tip (DEMO_TIP, 0.15 m along z) held "
+                  f"{REGISTRATION_HOLD_S} s on each of the table "
+                  f"scene's {len(table_doc['landmarks'])} landmarks, from {REGISTRATION_FIRST_TOUCH_S} s every "
+                  f"{REGISTRATION_TOUCH_EVERY_S} s. Written by hil/scenes/make_scenes.py"),
+        "camera": pivot["camera"], "object": pivot["object"],
+        "pointer": {"type": "keyframes", "keys": keys}})
+
+
+REGISTRATION_FIRST_TOUCH_S = 4.0
+REGISTRATION_TOUCH_EVERY_S = 4.0
+REGISTRATION_HOLD_S = 3.5
+
 demo_trajectories()
+registration_trajectory()

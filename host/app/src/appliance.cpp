@@ -721,7 +721,8 @@ int Appliance::run() {
     }
   } restore_signals;
   if (auto ok = set_up(); !ok) return failed(ok.error());
-  log()->info("running on {}; world {}; state in {}", screen_->display->describe(), s_.world_scene, s_.state_dir);
+  log()->info("running on {}; world {}; occlusion {}, output {}; state in {}", screen_->display->describe(),
+              s_.world_scene, to_string(occlusion_), to_string(output_), s_.state_dir);
   start_ns_ = last_menu_status_ns_ = last_log_ns_ = monotonic_ns();
   while (!stop_requested && !screen_->display->close_requested()) {
     const TimeNs now = monotonic_ns();

@@ -73,6 +73,7 @@ struct DemoRequest {
   bool headless = false;
   std::string out = "arkiosk-demo";
   double max_s = 90;  // per scene
+  std::string output = "composite";  // render.output: the composite, or a keyed signal
 };
 
 // arkiosk-emulate: $ARKIOSK_EMULATE, beside this binary, in its build tree, or on PATH.
@@ -164,10 +165,10 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
     const fs::path video = out / (story.scene + ".mp4");
     const std::string config = fmt::format(
         "[log]\nlevel = \"{}\"\n[state]\ndir = \"{}\"\n[camera]\nsource = \"emulated\"\nwidth = 1280\nheight = 720\n"
-        "[render]\nocclusion = \"{}\"\n[display]\nbackend = \"{}\"\nvideo = \"{}\"\n"
+        "[render]\nocclusion = \"{}\"\noutput = \"{}\"\n[display]\nbackend = \"{}\"\nvideo = \"{}\"\n"
         "[gravity]\nframe = \"world\"\nx = 0.0\ny = 0.0\nz = -1.0\n[world]\nscene = \"{}\"\nobject = \"\"\n"
         "[appliance]\nstatus_interval_s = 5.0\n",
-        settings.log_level, (dir / "state").string(), story.occlusion, window ? "window" : "headless",
+        settings.log_level, (dir / "state").string(), story.occlusion, r.output, window ? "window" : "headless",
         window ? std::string() : video.string(), story.scene);
     if (auto w = write_file_atomically(dir / "arkiosk.toml", config); !w) {
       log()->error("{}", w.error().message);
@@ -224,6 +225,11 @@ void add_demo_command(CLI::App& app, const std::function<void(CLI::App*, Action)
   c->add_option("--scene", r->scene, "table, doorway, wall or all")->capture_default_str();
   c->add_flag("--headless", r->headless, "write the figures and videos even when a display exists");
   c->add_option("--out", r->out, "where the figures (fig-*.png) and videos (SCENE.mp4) go")->capture_default_str();
+  c->add_option("--output", r->output,
+                 "composite (video and virtual objects), or the keyed signal for a mixer: luma (on "
+                 "black) or alpha (the figures' PNGs keep it)")
+      ->check(CLI::IsMember({"composite", "luma", "alpha"}))
+      ->capture_default_str();
   c->add_option("--max-s", r->max_s, "give up on a scene after this many seconds")
       ->check(CLI::Range(5.0, 3600.0))->capture_default_str();
   set_action(c, [r](const Settings& s) { return command_demo(*r, s); });

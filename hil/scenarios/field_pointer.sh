@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The pointer flow end to end through the appliance (`arkiosk run`), as a technician does
+# it on the box: the emulated buttons (5 ms of contact bounce, through the real libgpiod)
+# open the menu, go down to "Calibrate pointer" and start it while the emulated tracker
+# (the real hidapi under umockdev) pivots the pointer about a fixed point; OK accepts
+# the verdict and Back closes the menu. The truth is the trajectory's: the tip 150 mm
+# along the receiver's z. The stored tip must be within 1 mm of it, the verdict screen
+# must say so, and the appliance must go on rendering after the flow.
+# usage: field_pointer.sh ARKIOSK ARTIFACTS_DIR
+set -u
+source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
+here=$(cd "$(dirname "$0")" && pwd)
+arkiosk=$1 dir=$2
+rm -rf "$dir"
+mkdir -p "$dir"
+emulate=${ARKIOSK_EMULATE:-arkiosk-emulate}
+
+cat >"$dir/arkiosk.toml" <<TOML
+[state]
+dir = "$dir/state"
+[camera]
+source = "emulated"
+width = 1280
+height = 720
+[display]
+backend = "headless"
+video = "$dir/run.mp4"
+[world]
+scene = "table"
+[menu]
+countdown_s = 1.0
+TOML
+# Times from when the process's button driver has opened its four lines.
+cat >"$dir/presses.json" <<'JSON'
+{"presses": [
+  {"button": "ok",   "at_s": 1.0,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "down", "at_s": 1.6,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 2.2,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 15.0, "hold_ms": 80, "bounce_ms": 5},
+  {"button": "back", "at_s": 16.0, "hold_ms": 80, "bounce_ms": 5}
+]}
+JSON
+trajectory="$here/../trajectories/pivot-calibration.json"
+run 0 "the appliance calibrates the pointer from its menu on the emulated devices" -- \
+  "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" \
+  run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=14.5 --snapshot after=18 --exit-after-snapshots \
+  --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
+cp "$out" "$dir/run.json"
+cp "$err" "$dir/run.log"
+contains "$err" "pointer calibration saved" "the accepted pointer calibration was saved"
+json_true "$out" "j['ended'] == 'snapshots taken' and j['button_events'] >= 9" \
+  "5 presses and their releases reached the appliance through the real libgpiod, and it ran on"
+/usr/bin/python3 - "$dir/state/pointer.json" >"$dir/check.json" <<'PY'
+import json, math, sys
+tip = json.load(open(sys.argv[1]))["data"]["tip_in_receiver_m"]
+print(json.dumps({"tip_mm": [1e3 * v for v in tip], "error_mm": 1e3 * math.dist(tip, [0.0, 0.0, 0.15])}))
+PY
+cat "$dir/check.json"
+json_true "$dir/check.json" "j['error_mm'] < 1.0" "the stored tip is the trajectory's within 1 mm"
+verdict=$(OMP_THREAD_LIMIT=1 tesseract "$dir/verdict.png" stdout -l eng --psm 3 2>/dev/null | tr '\n' ' ')
+echo "verdict screen: $verdict"
+case "$verdict" in
+  *"Calibrate pointer"*good*accept*) echo "ok: the verdict screen reads the pointer's error as good, OK to accept" ;;
+  *) echo "FAIL: the verdict screen does not read 'Calibrate pointer ... good ... accept'"; failures=$((failures + 1)) ;;
+esac
+finish

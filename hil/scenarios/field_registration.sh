@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# The registration flow end to end through the appliance (`arkiosk run`): with the
+# pointer calibrated first (`calibrate pointer --live --save` against the emulated
+# tracker), the emulated buttons open the menu, go down to "Register object" and start
+# it; the emulated pointer's tip is held on each of the real table's four landmarks in
+# turn (hil/trajectories/register-table.json, 3.5 s at another angle each time) and OK captures
+# each touch; OK accepts the verdict. The truth is the table scene's: the table at
+# (0, 0.6, 0) m, level. The stored pose must be within 2 mm and 0.5 degrees of it, and
+# the verdict screen (read back by tesseract) must call the fit good.
+# usage: field_registration.sh ARKIOSK ARTIFACTS_DIR
+set -u
+source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
+here=$(cd "$(dirname "$0")" && pwd)
+arkiosk=$1 dir=$2
+rm -rf "$dir"
+mkdir -p "$dir"
+emulate=${ARKIOSK_EMULATE:-arkiosk-emulate}
+
+cat >"$dir/arkiosk.toml" <<TOML
+[state]
+dir = "$dir/state"
+[camera]
+source = "emulated"
+width = 1280
+height = 720
+[display]
+backend = "headless"
+video = "$dir/run.mp4"
+[world]
+scene = "table"
+object = "table"
+TOML
+run 0 "the pointer is calibrated first, against the emulated tracker's pivot" -- \
+  "$emulate" -- "$arkiosk" --config "$dir/arkiosk.toml" calibrate pointer --live 3 --save
+contains "$err" "saved" "the pointer calibration was stored"
+
+# Times from when the process's button driver has opened its four lines, 1-2 s after
+# the tracker's script started; its holds are at 4-7.5, 8-11.5, 12-15.5 and 16-19.5 s.
+cat >"$dir/presses.json" <<'JSON'
+{"presses": [
+  {"button": "ok",   "at_s": 1.0,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "down", "at_s": 1.6,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "down", "at_s": 2.2,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 2.8,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 4.5,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 8.5,  "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 12.5, "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 16.5, "hold_ms": 80, "bounce_ms": 5},
+  {"button": "ok",   "at_s": 19.0, "hold_ms": 80, "bounce_ms": 5},
+  {"button": "back", "at_s": 19.7, "hold_ms": 80, "bounce_ms": 5}
+]}
+JSON
+trajectory="$here/../trajectories/register-table.json"
+run 0 "the appliance registers the table from its menu on the emulated devices" -- \
+  "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" \
+  run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=18 --snapshot after=21.5 --exit-after-snapshots \
+  --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
+cp "$out" "$dir/run.json"
+cp "$err" "$dir/run.log"
+contains "$err" "registration calibration saved" "the accepted registration was saved"
+PYTHONPATH="$here" /usr/bin/python3 - "$dir/state/object.json" "$here/../scenes/table.json" >"$dir/check.json" <<'PY'
+import json, math, sys
+import numpy as np
+from truth import pose
+stored = json.load(open(sys.argv[1]))["data"]["transform"]
+table = next(o for o in json.load(open(sys.argv[2]))["real"] if o["name"] == "table")
+R_true, t_true = pose(table["pose_in_world"])
+R_got, t_got = pose(stored)
+angle = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(R_true.T @ R_got) - 1) / 2))))
+print(json.dumps({"translation_m": list(t_got), "error_mm": 1e3 * float(np.linalg.norm(t_got - t_true)),
+                  "error_deg": angle}))
+PY
+cat "$dir/check.json"
+json_true "$dir/check.json" "j['error_mm'] < 2.0 and j['error_deg'] < 0.5" \
+  "the stored pose is the table's within 2 mm and 0.5 degrees"
+verdict=$(OMP_THREAD_LIMIT=1 tesseract "$dir/verdict.png" stdout -l eng --psm 3 2>/dev/null | tr '\n' ' ')
+echo "verdict screen: $verdict"
+case "$verdict" in
+  *"Register object"*good*accept*) echo "ok: the verdict screen reads the fit as good, OK to accept" ;;
+  *) echo "FAIL: the verdict screen does not read 'Register object ... good ... accept'"; failures=$((failures + 1)) ;;
+esac
+finish

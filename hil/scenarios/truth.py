@@ -1,0 +1,223 @@
+"""Ground truth for the figure scenarios, from the scene files alone.
+
+Casts one ray per pixel through a scene (hil/scenes/*.json) from its camera, against the
+boxes and spheres its objects are made of, in closed form (slab and quadratic tests), and
+projects the real objects' box edges. Nothing here shares code with the appliance, its
+renderer or the emulated camera, so the appliance's frames are checked against an
+independent answer. Needs Debian's python3-numpy and python3-pil (/usr/bin/python3).
+"""
+import json
+import sys
+
+import numpy as np
+from PIL import Image
+
+
+def rotation(q_wxyz):
+    w, x, y, z = (float(c) for c in q_wxyz)
+    n = np.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def pose(p):
+    return rotation(p["quaternion_wxyz"]), np.array(p["translation_m"], dtype=float)
+
+
+def primitives(obj):
+    """(kind, R_world, centre_world, size) for every box and sphere of one object."""
+    R, t = pose(obj["pose_in_world"])
+    mesh = obj["mesh"]
+    parts = mesh["parts"] if "parts" in mesh else [mesh]
+    out = []
+    for part in parts:
+        at = np.array(part.get("at", [0, 0, 0]), dtype=float)
+        centre = R @ at + t
+        if "box" in part:
+            out.append(("box", R, centre, np.array(part["box"], dtype=float) / 2))
+        elif "sphere" in part:
+            out.append(("sphere", R, centre, float(part["sphere"])))
+        else:
+            raise SystemExit(f"truth.py: {obj['name']}: only boxes and spheres are cast")
+    return out
+
+
+class Scene:
+    """A scene seen by its camera: the scene file's pose, or, given a trajectory
+    (hil/trajectories) whose camera receiver is static, that receiver's pose through
+    the scene's rig (tracker in world, camera in receiver), as the appliance tracks it."""
+
+    def __init__(self, path, trajectory=None):
+        self.doc = json.load(open(path))
+        cam = self.doc["camera"]
+        self.width, self.height = int(cam["width"]), int(cam["height"])
+        self.fx, self.fy, self.cx, self.cy = (float(cam[k]) for k in ("fx", "fy", "cx", "cy"))
+        self.R_wc, self.o_w = pose(cam["pose_in_world"])
+        if trajectory:
+            key = json.load(open(trajectory))["camera"]
+            if key.get("type") != "static":
+                raise SystemExit(f"truth.py: {trajectory}: only a static camera is cast")
+            R_wt, t_wt = pose(self.doc["rig"]["tracker_in_world"])
+            R_rc, t_rc = pose(self.doc["rig"]["camera_in_receiver"])
+            R_tr, t_tr = rotation(key["quaternion"]), np.array(key["position"], dtype=float)
+            self.R_wc = R_wt @ R_tr @ R_rc
+            self.o_w = R_wt @ (R_tr @ t_rc + t_tr) + t_wt
+        self.near = float(self.doc["clip"]["near_m"])
+        self.far = float(self.doc["clip"]["far_m"])
+
+    def objects(self, kind):
+        return self.doc.get(kind, [])
+
+    def rays(self):
+        """Every pixel's ray in the world, scaled so that t is the camera's Z."""
+        u, v = np.meshgrid(np.arange(self.width, dtype=float), np.arange(self.height, dtype=float))
+        d_cam = np.stack([(u - self.cx) / self.fx, (v - self.cy) / self.fy, np.ones_like(u)], axis=-1)
+        return d_cam @ self.R_wc.T
+
+    def depth(self, kind):
+        """The Z of the nearest surface of the scene's `kind` ("real" or "virtual") per
+        pixel; inf where the ray meets none inside the clip range."""
+        d = self.rays()
+        best = np.full(d.shape[:2], np.inf)
+        for obj in self.objects(kind):
+            for shape, R, c, size in primitives(obj):
+                t = box_hit(self.o_w, d, R, c, size) if shape == "box" else sphere_hit(self.o_w, d, c, size)
+                t[(t < self.near) | (t > self.far)] = np.inf
+                best = np.minimum(best, t)
+        return best
+
+    def project(self, p_world):
+        """Pixel coordinates and Z of world points (N x 3)."""
+        p = (p_world - self.o_w) @ self.R_wc
+        z = p[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.stack([self.fx * p[:, 0] / z + self.cx, self.fy * p[:, 1] / z + self.cy], axis=-1), z
+
+    def real_edges(self, samples_per_m=2000):
+        """Pixels on the real objects' box edges, in front of the near plane: a boolean
+        image. The renderer's wireframe draws every edge, hidden ones too."""
+        mask = np.zeros((self.height, self.width), dtype=bool)
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+        pairs = [(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(corners[i] != corners[j]) == 1]
+        for obj in self.objects("real"):
+            for shape, R, c, half in primitives(obj):
+                if shape != "box":
+                    continue
+                world = (corners * half) @ R.T + c
+                for i, j in pairs:
+                    n = max(2, int(np.linalg.norm(world[j] - world[i]) * samples_per_m))
+                    s = np.linspace(0, 1, n)[:, None]
+                    px, z = self.project(world[i] + s * (world[j] - world[i]))
+                    keep = z > self.near
+                    uv = np.rint(px[keep]).astype(int)
+                    inside = (uv[:, 0] >= 0) & (uv[:, 0] < self.width) & (uv[:, 1] >= 0) & (uv[:, 1] < self.height)
+                    mask[uv[inside, 1], uv[inside, 0]] = True
+        return mask
+
+
+def box_hit(o, d, R, c, half):
+    o_b = (o - c) @ R
+    d_b = d @ R
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (-half - o_b) / d_b
+        t2 = (half - o_b) / d_b
+    t_near = np.nanmax(np.minimum(t1, t2), axis=-1)
+    t_far = np.nanmin(np.maximum(t1, t2), axis=-1)
+    return np.where((t_far >= t_near) & (t_far > 0), np.where(t_near > 0, t_near, t_far), np.inf)
+
+
+def sphere_hit(o, d, c, r):
+    oc = o - c
+    a = np.sum(d * d, axis=-1)
+    b = 2 * (d @ oc)
+    disc = b * b - 4 * a * (oc @ oc - r * r)
+    root = np.sqrt(np.maximum(disc, 0))
+    t0, t1 = (-b - root) / (2 * a), (-b + root) / (2 * a)
+    t = np.where(t0 > 0, t0, t1)
+    return np.where((disc >= 0) & (t > 0), t, np.inf)
+
+
+def dilate(mask, radius):
+    out = mask.copy()
+    for dy in range(-radius, radius + 1):
+        for dx in range(-radius, radius + 1):
+            shifted = np.zeros_like(mask)
+            ys = slice(max(dy, 0), mask.shape[0] + min(dy, 0))
+            xs = slice(max(dx, 0), mask.shape[1] + min(dx, 0))
+            yd = slice(max(-dy, 0), mask.shape[0] + min(-dy, 0))
+            xd = slice(max(-dx, 0), mask.shape[1] + min(-dx, 0))
+            shifted[ys, xs] = mask[yd, xd]
+            out |= shifted
+    return out
+
+
+def boundary(mask):
+    return mask ^ dilate(mask, 1) | mask ^ ~dilate(~mask, 1)
+
+
+def keyed(png):
+    """The appliance's alpha-keyed snapshot: where a virtual object (or an overlay) is."""
+    image = np.asarray(Image.open(png).convert("RGBA"))
+    return image[:, :, 3] > 127
+
+
+def occlusion_check(scene_path, png, trajectory=None, band_px=2):
+    """The virtual objects' visible pixels in the snapshot against the cast truth: the
+    virtual surface nearer than the real one. Disagreement is counted only outside a
+    band of band_px around the truth's edges (rasterisation and soft edges live there)."""
+    scene = Scene(scene_path, trajectory)
+    real, virtual = scene.depth("real"), scene.depth("virtual")
+    truth = virtual < real
+    hidden = np.isfinite(virtual) & ~truth
+    got = keyed(png)
+    if got.shape != truth.shape:
+        raise SystemExit(f"truth.py: {png} is {got.shape[1]}x{got.shape[0]}, the scene's camera "
+                         f"{truth.shape[1]}x{truth.shape[0]}")
+    band = dilate(boundary(truth), band_px)
+    wrong = (got != truth) & ~band
+    union = np.count_nonzero(got | truth)
+    return {
+        "truth_visible_px": int(np.count_nonzero(truth)),
+        "truth_hidden_px": int(np.count_nonzero(hidden)),
+        "got_visible_px": int(np.count_nonzero(got)),
+        "iou": float(np.count_nonzero(got & truth) / union) if union else 1.0,
+        "wrong_outside_band_px": int(np.count_nonzero(wrong)),
+        "shown_where_hidden_px": int(np.count_nonzero(got & hidden & ~band)),
+        "band_px": band_px,
+    }
+
+
+def wireframe_check(scene_path, png_with, png_without, trajectory=None, band_px=2):
+    """The registered real models' wireframe (the pixels the overlay adds) against the
+    real boxes' edges projected through the scene's camera."""
+    scene = Scene(scene_path, trajectory)
+    with_lines, without = keyed(png_with), keyed(png_without)
+    lines = with_lines & ~without
+    edges = scene.real_edges()
+    margin = np.zeros_like(edges)
+    margin[band_px:-band_px, band_px:-band_px] = True
+    # Edges over a virtual object cannot be told from it: only judge them elsewhere.
+    judged_edges = edges & margin & ~dilate(without, band_px)
+    near_edge = dilate(edges, band_px)
+    near_line = dilate(lines, band_px)
+    return {
+        "line_px": int(np.count_nonzero(lines)),
+        "edge_px": int(np.count_nonzero(judged_edges)),
+        "lines_on_an_edge": float(np.count_nonzero(lines & near_edge) / max(1, np.count_nonzero(lines))),
+        "edges_drawn": float(np.count_nonzero(judged_edges & near_line) / max(1, np.count_nonzero(judged_edges))),
+        "band_px": band_px,
+    }
+
+
+if __name__ == "__main__":
+    usage = ("usage: truth.py occlusion SCENE.json SNAPSHOT.png [TRAJECTORY.json]\n"
+             "       truth.py wireframe SCENE.json WITH_WIREFRAME.png WITHOUT.png [TRAJECTORY.json]")
+    args = sys.argv[1:]
+    if len(args) in (3, 4) and args[0] == "occlusion":
+        print(json.dumps(occlusion_check(*args[1:])))
+    elif len(args) in (4, 5) and args[0] == "wireframe":
+        print(json.dumps(wireframe_check(*args[1:])))
+    else:
+        raise SystemExit(usage)
