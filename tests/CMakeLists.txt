@@ -278,8 +278,8 @@ endif()
 # devices, its outcome checked against the scene's geometry. Timed like the demo, so
 # not in the sanitizer builds.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
-  # One per figure, and one per field flow through `arkiosk run`.
-  foreach(_scenario fig_4_1 fig_5_1 fig_5_2 fig_6_1 fig_6_2 field_pointer field_registration)
+  # One per figure, one per field flow through `arkiosk run`, and the moving camera.
+  foreach(_scenario fig_4_1 fig_5_1 fig_5_2 fig_6_1 fig_6_2 field_pointer field_registration moving_camera)
     add_test(NAME hil_scenario_${_scenario}
       COMMAND bash "${PROJECT_SOURCE_DIR}/hil/scenarios/${_scenario}.sh" $<TARGET_FILE:arkiosk>
               "${CMAKE_BINARY_DIR}/artifacts/scenarios/${_scenario}")

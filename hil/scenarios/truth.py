@@ -44,24 +44,46 @@ def primitives(obj):
     return out
 
 
+def receiver_at(motion, at_s, where):
+    """A receiver's pose in the tracker's frame: a static one, or keyframes at at_s
+    (positions linear, orientations by the shortest slerp, held before the first key
+    and after the last), as trajectory.hpp defines them."""
+    if motion.get("type") == "static":
+        return rotation(motion.get("quaternion", [1, 0, 0, 0])), np.array(motion["position"], dtype=float)
+    if motion.get("type") != "keyframes" or at_s is None:
+        raise SystemExit(f"truth.py: {where}: the camera is static, or keyframes at a given time")
+    keys = motion["keys"]
+    if at_s <= keys[0]["t"] or at_s >= keys[-1]["t"]:
+        k = keys[0] if at_s <= keys[0]["t"] else keys[-1]
+        return rotation(k["quaternion"]), np.array(k["position"], dtype=float)
+    i = next(i for i in range(1, len(keys)) if keys[i]["t"] >= at_s)
+    a, b = keys[i - 1], keys[i]
+    u = (at_s - a["t"]) / (b["t"] - a["t"])
+    qa, qb = np.array(a["quaternion"], dtype=float), np.array(b["quaternion"], dtype=float)
+    qa, qb = qa / np.linalg.norm(qa), qb / np.linalg.norm(qb)
+    if qa @ qb < 0:
+        qb = -qb
+    angle = np.arccos(min(1.0, qa @ qb))
+    q = qa if angle < 1e-9 else (np.sin((1 - u) * angle) * qa + np.sin(u * angle) * qb) / np.sin(angle)
+    p = (1 - u) * np.array(a["position"], dtype=float) + u * np.array(b["position"], dtype=float)
+    return rotation(q), p
+
+
 class Scene:
     """A scene seen by its camera: the scene file's pose, or, given a trajectory
-    (hil/trajectories) whose camera receiver is static, that receiver's pose through
+    (hil/trajectories), its camera receiver's pose (static, or keyframes at at_s) through
     the scene's rig (tracker in world, camera in receiver), as the appliance tracks it."""
 
-    def __init__(self, path, trajectory=None):
+    def __init__(self, path, trajectory=None, at_s=None):
         self.doc = json.load(open(path))
         cam = self.doc["camera"]
         self.width, self.height = int(cam["width"]), int(cam["height"])
         self.fx, self.fy, self.cx, self.cy = (float(cam[k]) for k in ("fx", "fy", "cx", "cy"))
         self.R_wc, self.o_w = pose(cam["pose_in_world"])
         if trajectory:
-            key = json.load(open(trajectory))["camera"]
-            if key.get("type") != "static":
-                raise SystemExit(f"truth.py: {trajectory}: only a static camera is cast")
             R_wt, t_wt = pose(self.doc["rig"]["tracker_in_world"])
             R_rc, t_rc = pose(self.doc["rig"]["camera_in_receiver"])
-            R_tr, t_tr = rotation(key["quaternion"]), np.array(key["position"], dtype=float)
+            R_tr, t_tr = receiver_at(json.load(open(trajectory))["camera"], at_s, trajectory)
             self.R_wc = R_wt @ R_tr @ R_rc
             self.o_w = R_wt @ (R_tr @ t_rc + t_tr) + t_wt
         self.near = float(self.doc["clip"]["near_m"])
@@ -163,11 +185,11 @@ def keyed(png):
     return image[:, :, 3] > 127
 
 
-def occlusion_check(scene_path, png, trajectory=None, band_px=2):
+def occlusion_check(scene_path, png, trajectory=None, at_s=None, band_px=2):
     """The virtual objects' visible pixels in the snapshot against the cast truth: the
     virtual surface nearer than the real one. Disagreement is counted only outside a
     band of band_px around the truth's edges (rasterisation and soft edges live there)."""
-    scene = Scene(scene_path, trajectory)
+    scene = Scene(scene_path, trajectory, at_s)
     real, virtual = scene.depth("real"), scene.depth("virtual")
     truth = virtual < real
     hidden = np.isfinite(virtual) & ~truth
@@ -212,11 +234,11 @@ def wireframe_check(scene_path, png_with, png_without, trajectory=None, band_px=
 
 
 if __name__ == "__main__":
-    usage = ("usage: truth.py occlusion SCENE.json SNAPSHOT.png [TRAJECTORY.json]\n"
+    usage = ("usage: truth.py occlusion SCENE.json SNAPSHOT.png [TRAJECTORY.json [AT_S]]\n"
              "       truth.py wireframe SCENE.json WITH_WIREFRAME.png WITHOUT.png [TRAJECTORY.json]")
     args = sys.argv[1:]
-    if len(args) in (3, 4) and args[0] == "occlusion":
-        print(json.dumps(occlusion_check(*args[1:])))
+    if len(args) in (3, 4, 5) and args[0] == "occlusion":
+        print(json.dumps(occlusion_check(*args[1:4], *(float(a) for a in args[4:]))))
     elif len(args) in (4, 5) and args[0] == "wireframe":
         print(json.dumps(wireframe_check(*args[1:])))
     else:

@@ -323,9 +323,42 @@ def registration_trajectory():
         "pointer": {"type": "keyframes", "keys": keys}})
 
 
+def moving_camera_trajectory(scene_name, name, eyes, target, about):
+    """The camera receiver carried through `eyes` ((t, eye) pairs, looking at target),
+    the other receivers still: hil/scenarios/moving_camera.sh checks the occlusion from
+    every viewpoint on the way."""
+    with open(os.path.join(HERE, scene_name + ".json")) as f:
+        doc = json.load(f)
+    keys = [dict(still_camera_at(doc, eye, target), t=t) for t, eye in eyes]
+    for k in keys:
+        del k["type"]
+    write_trajectory(name, {
+        "format": "arkiosk-trajectory", "version": 1,
+        "about": about + " Written by hil/scenes/make_scenes.py",
+        "camera": {"type": "keyframes", "keys": keys},
+        "object": {"type": "static", "position": [0.2, 0.0, 1.0], "quaternion": [1, 0, 0, 0]},
+        "pointer": {"type": "static", "position": [0.5, 0.0, 0.5], "quaternion": [1, 0, 0, 0]}})
+
+
+def moving_camera_trajectories():
+    moving_camera_trajectory(
+        "table", "walk-round-table.json",
+        [(0.0, [-1.6, -1.9, 1.7]), (1.0, [-1.6, -1.9, 1.7]), (5.0, [0.3, -2.6, 1.55]), (9.0, [1.8, -1.6, 1.9]),
+         (10.0, [1.8, -1.6, 1.9])],
+        [0.0, 0.6, 0.75],
+        "The camera carried round the table from its front left to its front right, 1-9 s, looking at its centre.")
+    moving_camera_trajectory(
+        "doorway", "walk-past-doorway.json",
+        [(0.0, [-1.5, -1.6, 2.0]), (1.0, [-1.5, -1.6, 2.0]), (5.0, [0.4, -2.8, 1.5]), (9.0, [1.5, -1.8, 1.8]),
+         (10.0, [1.5, -1.8, 1.8])],
+        [0.2, 1.4, 0.6],
+        "The camera carried past the doorway from its front left to its front right, 1-9 s, looking through it.")
+
+
 REGISTRATION_FIRST_TOUCH_S = 4.0
 REGISTRATION_TOUCH_EVERY_S = 4.0
 REGISTRATION_HOLD_S = 3.5
 
 demo_trajectories()
 registration_trajectory()
+moving_camera_trajectories()

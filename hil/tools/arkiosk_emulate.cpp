@@ -134,6 +134,9 @@ int main(int argc, char** argv) {
   } else {
     std::cerr << "arkiosk-emulate: tracker " << options.serial << " at /dev/hidraw0 (testbed " << root << ")\n";
   }
+  // The trajectory's t = 0 on the host's clock: the camera's and the tracker's.
+  ::setenv(arkiosk::hil::kTrajectoryOriginEnv, std::to_string((*emulator)->clock_origin_ns()).c_str(), 1);
+  std::cerr << "arkiosk-emulate: trajectory origin " << (*emulator)->clock_origin_ns() << " ns (CLOCK_MONOTONIC)\n";
   std::signal(SIGTERM, on_stop_signal);
   std::signal(SIGINT, on_stop_signal);
 

@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -14,6 +17,7 @@
 
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/core/log.hpp"
+#include "arkiosk/core/time.hpp"
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/hil/trajectory.hpp"
@@ -98,9 +102,25 @@ Result<std::shared_ptr<void>> start_test_emulation(const TestEmulation& emulatio
     if (!trajectory) return tl::unexpected(trajectory.error());
     hil::EmulatorOptions options;
     options.queue_reports = 5000;  // the emulation's socket path stalls at times (EmulatorOptions)
+    // Under arkiosk-emulate, whose camera plays the same trajectory, keep to its t = 0:
+    // our device time s is then its time s + (our origin - its origin).
+    auto shift_s = std::make_shared<std::atomic<double>>(0.0);
+    std::optional<TimeNs> shared_origin;
+    if (const char* env = std::getenv(hil::kTrajectoryOriginEnv)) {
+      char* end = nullptr;
+      const long long ns = std::strtoll(env, &end, 10);
+      if (end == env || *end != '\0' || ns <= 0) {
+        return fail(Errc::invalid_argument, fmt::format("{}='{}': expected CLOCK_MONOTONIC nanoseconds",
+                                                        hil::kTrajectoryOriginEnv, env));
+      }
+      shared_origin = ns;
+      shift_s->store(ns_to_s(monotonic_ns() - ns));  // until the emulator says its own origin
+    }
     auto tracker = hil::TrackerEmulator::start(
-        hil::motion_from([t = std::move(*trajectory)](double s) { return t.at(s); }), options);
+        hil::motion_from([t = std::move(*trajectory), shift_s](double s) { return t.at(s + shift_s->load()); }),
+        options);
     if (!tracker) return tl::unexpected(tracker.error());
+    if (shared_origin) shift_s->store(ns_to_s((*tracker)->clock_origin_ns() - *shared_origin));
     e->tracker = std::move(*tracker);
   }
   auto chip = hil::GpioChipEmulator::start();

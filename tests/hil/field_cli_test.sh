@@ -61,4 +61,8 @@ echo '{"presses": [{"button": "ok", "at_s": 1, "hold": 500}]}' >"$work/typo.json
 run 1 "an unknown key in a press is named" -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
   --test-emulate-buttons "$work/typo.json"
 contains "$err" "unknown key 'hold'" "the message names the key"
+run 1 "a trajectory origin that is not a time is named" -- env ARKIOSK_TRAJECTORY_ORIGIN_NS=soon \
+  umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
+  --test-emulate-buttons "$work/presses.json" --test-emulate-tracker "$trajectories/pivot-calibration.json"
+contains "$err" "ARKIOSK_TRAJECTORY_ORIGIN_NS='soon'" "the message names the variable and its value"
 finish

@@ -248,6 +248,7 @@ class Appliance {
   std::unique_ptr<DropJob> drop_;
   std::optional<SnapshotSchedule> snapshots_;
   nlohmann::json snapshots_taken_ = nlohmann::json::object();
+  nlohmann::json snapshot_frames_ = nlohmann::json::object();  // which frame, captured when
   nlohmann::json drops_ = nlohmann::json::array();  // each drop's outcomes, for the summary
 
   std::optional<Menu> menu_;
@@ -706,6 +707,8 @@ void Appliance::take_snapshots(TimeNs now) {
       continue;
     }
     snapshots_taken_[spec.name] = path;
+    // The camera frame's capture time (CLOCK_MONOTONIC): a test replays the scene to it.
+    snapshot_frames_[spec.name] = {{"frame", frames_}, {"capture_ns", latest_ ? latest_->t_ns : TimeNs{0}}};
     log()->info("snapshot {}: {} (frame {})", spec.name, path, frames_);
   }
 }
@@ -772,6 +775,7 @@ int Appliance::run() {
                             {"camera_frames", camera_frames_},
                             {"button_events", buttons_ ? buttons_->stats().events : 0},
                             {"snapshots", snapshots_taken_},
+                            {"snapshot_frames", snapshot_frames_},
                             {"drops", drops_},
                             {"objects", objects},
                             {"state_dir", s_.state_dir}};

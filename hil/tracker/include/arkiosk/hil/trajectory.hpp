@@ -47,6 +47,12 @@ struct Trajectory {
 Result<Trajectory> parse_trajectory(std::string_view json_text, std::string_view source);
 Result<Trajectory> load_trajectory(const std::filesystem::path& path);
 
+// The CLOCK_MONOTONIC time (ns) at which a trajectory's t = 0 falls, as arkiosk-emulate
+// passes it to its command: a second player of the same trajectory in that process (the
+// test emulation's in-process tracker) keeps to it, so the emulated camera and tracker
+// show one motion on one clock.
+inline constexpr const char* kTrajectoryOriginEnv = "ARKIOSK_TRAJECTORY_ORIGIN_NS";
+
 // The pose of one receiver at time t.
 Transform evaluate(const ReceiverMotion& motion, double t_s, unsigned noise_stream);
 

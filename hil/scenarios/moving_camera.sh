@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The tracked camera moving (the paper's discussion, issue 9): the camera receiver is
+# carried round the table (model-based occlusion) and past the doorway (depth-based:
+# the depth map is re-rendered from the registered models for each frame's pose), and
+# the occlusion must stay right from every viewpoint. The emulated camera and the
+# emulated tracker play one trajectory on one clock (arkiosk-emulate passes its origin
+# to the in-process tracker); each keyed snapshot is checked against truth.py's cast of
+# the scene from the camera's pose at that frame's capture time.
+# usage: moving_camera.sh ARKIOSK ARTIFACTS_DIR
+set -u
+source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
+source "$(dirname "$0")/scenario.sh"
+here=$(cd "$(dirname "$0")" && pwd)
+arkiosk=$1 dir=$2
+rm -rf "$dir"
+mkdir -p "$dir"
+emulate=${ARKIOSK_EMULATE:-arkiosk-emulate}
+echo '{"presses": []}' >"$dir/no-presses.json"
+
+# usage: walk SCENE OCCLUSION TRAJECTORY
+walk() {
+  local scene=$1 occlusion=$2 trajectory="$here/../trajectories/$3" d="$dir/$1"
+  mkdir -p "$d"
+  cat >"$d/arkiosk.toml" <<TOML
+[state]
+dir = "$d/state"
+[camera]
+source = "emulated"
+width = 1280
+height = 720
+[render]
+occlusion = "$occlusion"
+output = "alpha"
+[display]
+backend = "headless"
+video = "$d/run.mp4"
+[world]
+scene = "$scene"
+TOML
+  run 0 "the appliance renders the $scene scene while the camera moves ($occlusion occlusion)" -- \
+    "$emulate" --camera "$scene" --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$d/arkiosk.toml" \
+    run --max-s 60 --snapshot-dir "$d" --snapshot view-1=0.5 --snapshot view-2=2.5 --snapshot view-3=4.5 \
+    --snapshot view-4=6.5 --exit-after-snapshots \
+    --test-emulate-buttons "$dir/no-presses.json" --test-emulate-tracker "$trajectory"
+  cp "$out" "$d/run.json"
+  cp "$err" "$d/run.log"
+  local origin
+  origin=$(sed -n 's/^arkiosk-emulate: trajectory origin \([0-9]*\) ns.*/\1/p' "$err")
+  [ -n "$origin" ] && echo "ok: the emulator said its trajectory's origin" || {
+    echo "FAIL: no trajectory origin from arkiosk-emulate"; failures=$((failures + 1)); origin=0; }
+  PYTHONPATH="$here" /usr/bin/python3 - "$d/run.json" "$here/../scenes/$scene.json" "$trajectory" "$origin" \
+    >"$d/check.json" <<'PY'
+import json, sys
+import numpy as np
+import truth
+run, scene, trajectory, origin = json.load(open(sys.argv[1])), sys.argv[2], sys.argv[3], int(sys.argv[4])
+views, masks = {}, []
+for name, frame in sorted(run["snapshot_frames"].items()):
+    at_s = (frame["capture_ns"] - origin) * 1e-9
+    views[name] = dict(truth.occlusion_check(scene, run["snapshots"][name], trajectory, at_s), at_s=at_s)
+    s = truth.Scene(scene, trajectory, at_s)
+    masks.append(s.depth("virtual") < s.depth("real"))
+moved = float(np.count_nonzero(masks[0] & masks[-1]) / max(1, np.count_nonzero(masks[0] | masks[-1])))
+print(json.dumps({"views": views, "first_last_iou": moved}))
+PY
+  cat "$d/check.json"
+  json_true "$d/check.json" "len(j['views']) == 4" "four views were taken"
+  json_true "$d/check.json" "j['views']['view-4']['at_s'] - j['views']['view-1']['at_s'] > 5.5 and j['first_last_iou'] < 0.6" \
+    "the camera moved between the first and last view (their truth masks overlap less than 60 %)"
+  json_true "$d/check.json" "all(v['iou'] > 0.99 for v in j['views'].values())" \
+    "in every view the visible virtual pixels match the truth (IoU > 0.99)"
+  json_true "$d/check.json" "all(v['wrong_outside_band_px'] <= 50 and v['shown_where_hidden_px'] <= 10 for v in j['views'].values())" \
+    "in every view at most 50 pixels disagree beyond 2 px of the truth's edges, and nothing hidden shows"
+}
+
+walk table model walk-round-table.json
+walk doorway depth walk-past-doorway.json
+finish
