@@ -265,8 +265,8 @@ endif()
 
 # `arkiosk demo --headless --out DIR` (the README's first command): every figure's PNG
 # and every scene's video, from the real appliance on the emulated devices. Its story is
-# timed for a build at full speed (the lamp is grabbed 5 s after the emulated tracker
-# starts), so the sanitizer builds, several times slower to come up, leave it out.
+# timed for a build at full speed (the lamp is grabbed 5 s after arkiosk-emulate starts
+# the trajectory's clock), so the sanitizer builds, several times slower to come up, leave it out.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
   add_test(NAME hil_demo_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/demo_cli_test.sh" $<TARGET_FILE:arkiosk> "${CMAKE_BINARY_DIR}/artifacts/demo")
@@ -279,7 +279,8 @@ endif()
 # not in the sanitizer builds.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
   # One per figure, one per field flow through `arkiosk run`, and the moving camera.
-  foreach(_scenario fig_4_1 fig_5_1 fig_5_2 fig_6_1 fig_6_2 field_pointer field_registration moving_camera)
+  foreach(_scenario fig_4_1 fig_5_1 fig_5_2 fig_6_1 fig_6_2 field_camera field_pointer field_registration
+                    moving_camera)
     add_test(NAME hil_scenario_${_scenario}
       COMMAND bash "${PROJECT_SOURCE_DIR}/hil/scenarios/${_scenario}.sh" $<TARGET_FILE:arkiosk>
               "${CMAKE_BINARY_DIR}/artifacts/scenarios/${_scenario}")

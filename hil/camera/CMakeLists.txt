@@ -4,4 +4,5 @@ arkiosk_module(hil_camera KIND hil
     src/camera_server.cpp
     src/emulated_camera.cpp
     src/target_camera.cpp
+    src/target_views.cpp
   MODULES core camera render)

@@ -9,11 +9,8 @@
 # usage: field_pointer.sh ARKIOSK ARTIFACTS_DIR
 set -u
 source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
-here=$(cd "$(dirname "$0")" && pwd)
-arkiosk=$1 dir=$2
-rm -rf "$dir"
-mkdir -p "$dir"
-emulate=${ARKIOSK_EMULATE:-arkiosk-emulate}
+source "$(dirname "$0")/scenario.sh"
+begin_scenario "$1" "$2"
 
 cat >"$dir/arkiosk.toml" <<TOML
 [state]
@@ -48,8 +45,8 @@ run 0 "the appliance calibrates the pointer from its menu on the emulated device
 cp "$out" "$dir/run.json"
 cp "$err" "$dir/run.log"
 contains "$err" "pointer calibration saved" "the accepted pointer calibration was saved"
-json_true "$out" "j['ended'] == 'snapshots taken' and j['button_events'] >= 9" \
-  "5 presses and their releases reached the appliance through the real libgpiod, and it ran on"
+json_true "$out" "j['ended'] == 'snapshots taken' and j['button_events'] == 10" \
+  "5 presses and their 5 releases reached the appliance through the real libgpiod, and it ran on"
 /usr/bin/python3 - "$dir/state/pointer.json" >"$dir/check.json" <<'PY'
 import json, math, sys
 tip = json.load(open(sys.argv[1]))["data"]["tip_in_receiver_m"]
@@ -57,10 +54,5 @@ print(json.dumps({"tip_mm": [1e3 * v for v in tip], "error_mm": 1e3 * math.dist(
 PY
 cat "$dir/check.json"
 json_true "$dir/check.json" "j['error_mm'] < 1.0" "the stored tip is the trajectory's within 1 mm"
-verdict=$(OMP_THREAD_LIMIT=1 tesseract "$dir/verdict.png" stdout -l eng --psm 3 2>/dev/null | tr '\n' ' ')
-echo "verdict screen: $verdict"
-case "$verdict" in
-  *"Calibrate pointer"*good*accept*) echo "ok: the verdict screen reads the pointer's error as good, OK to accept" ;;
-  *) echo "FAIL: the verdict screen does not read 'Calibrate pointer ... good ... accept'"; failures=$((failures + 1)) ;;
-esac
+screen_reads "$dir/verdict.png" '*Calibrate pointer*good*accept*' "the verdict screen reads the pointer's error as good, OK to accept"
 finish

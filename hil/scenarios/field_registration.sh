@@ -10,11 +10,8 @@
 # usage: field_registration.sh ARKIOSK ARTIFACTS_DIR
 set -u
 source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
-here=$(cd "$(dirname "$0")" && pwd)
-arkiosk=$1 dir=$2
-rm -rf "$dir"
-mkdir -p "$dir"
-emulate=${ARKIOSK_EMULATE:-arkiosk-emulate}
+source "$(dirname "$0")/scenario.sh"
+begin_scenario "$1" "$2"
 
 cat >"$dir/arkiosk.toml" <<TOML
 [state]
@@ -32,10 +29,11 @@ object = "table"
 TOML
 run 0 "the pointer is calibrated first, against the emulated tracker's pivot" -- \
   "$emulate" -- "$arkiosk" --config "$dir/arkiosk.toml" calibrate pointer --live 3 --save
-contains "$err" "saved" "the pointer calibration was stored"
+test -s "$dir/state/pointer.json" && echo "ok: the pointer calibration was stored" || {
+  echo "FAIL: no pointer calibration stored"; failures=$((failures + 1)); }
 
 # Times from when the process's button driver has opened its four lines, 1-2 s after
-# the tracker's script started; its holds are at 4-7.5, 8-11.5, 12-15.5 and 16-19.5 s.
+# arkiosk-emulate started the trajectory's clock (the in-process tracker keeps to it); its holds are at 4-7.5, 8-11.5, 12-15.5 and 16-19.5 s.
 cat >"$dir/presses.json" <<'JSON'
 {"presses": [
   {"button": "ok",   "at_s": 1.0,  "hold_ms": 80, "bounce_ms": 5},
@@ -73,10 +71,5 @@ PY
 cat "$dir/check.json"
 json_true "$dir/check.json" "j['error_mm'] < 2.0 and j['error_deg'] < 0.5" \
   "the stored pose is the table's within 2 mm and 0.5 degrees"
-verdict=$(OMP_THREAD_LIMIT=1 tesseract "$dir/verdict.png" stdout -l eng --psm 3 2>/dev/null | tr '\n' ' ')
-echo "verdict screen: $verdict"
-case "$verdict" in
-  *"Register object"*good*accept*) echo "ok: the verdict screen reads the fit as good, OK to accept" ;;
-  *) echo "FAIL: the verdict screen does not read 'Register object ... good ... accept'"; failures=$((failures + 1)) ;;
-esac
+screen_reads "$dir/verdict.png" '*Register object*good*accept*' "the verdict screen reads the fit as good, OK to accept"
 finish

@@ -10,11 +10,7 @@
 set -u
 source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
 source "$(dirname "$0")/scenario.sh"
-here=$(cd "$(dirname "$0")" && pwd)
-arkiosk=$1 dir=$2
-rm -rf "$dir"
-mkdir -p "$dir"
-emulate=${ARKIOSK_EMULATE:-arkiosk-emulate}
+begin_scenario "$1" "$2"
 echo '{"presses": []}' >"$dir/no-presses.json"
 
 # usage: walk SCENE OCCLUSION TRAJECTORY
@@ -57,20 +53,23 @@ run, scene, trajectory, origin = json.load(open(sys.argv[1])), sys.argv[2], sys.
 views, masks = {}, []
 for name, frame in sorted(run["snapshot_frames"].items()):
     at_s = (frame["capture_ns"] - origin) * 1e-9
-    views[name] = dict(truth.occlusion_check(scene, run["snapshots"][name], trajectory, at_s), at_s=at_s)
-    s = truth.Scene(scene, trajectory, at_s)
-    masks.append(s.depth("virtual") < s.depth("real"))
+    mask, figures = truth.occlusion_check(scene, run["snapshots"][name], trajectory, at_s)
+    views[name] = dict(figures, at_s=at_s, camera_pose=frame["camera_pose"])
+    masks.append(mask)
 moved = float(np.count_nonzero(masks[0] & masks[-1]) / max(1, np.count_nonzero(masks[0] | masks[-1])))
 print(json.dumps({"views": views, "first_last_iou": moved}))
 PY
   cat "$d/check.json"
-  json_true "$d/check.json" "len(j['views']) == 4" "four views were taken"
+  json_true "$d/check.json" "len(j['views']) == 4 and all(v['camera_pose'] == 'tracked' for v in j['views'].values())" \
+    "four views were taken, each from the tracked camera's pose (not the scene's)"
+  json_true "$d/check.json" "all(v['truth_hidden_px'] > 200 for v in j['views'].values()) and sum(v['truth_hidden_px'] for v in j['views'].values()) > 10000" \
+    "every view has virtual surface hidden by real surface (over 10000 pixels in all)"
   json_true "$d/check.json" "j['views']['view-4']['at_s'] - j['views']['view-1']['at_s'] > 5.5 and j['first_last_iou'] < 0.6" \
     "the camera moved between the first and last view (their truth masks overlap less than 60 %)"
-  json_true "$d/check.json" "all(v['iou'] > 0.99 for v in j['views'].values())" \
-    "in every view the visible virtual pixels match the truth (IoU > 0.99)"
-  json_true "$d/check.json" "all(v['wrong_outside_band_px'] <= 50 and v['shown_where_hidden_px'] <= 10 for v in j['views'].values())" \
-    "in every view at most 50 pixels disagree beyond 2 px of the truth's edges, and nothing hidden shows"
+  json_true "$d/check.json" "all(v['iou'] > 0.993 for v in j['views'].values())" \
+    "in every view the visible virtual pixels match the truth (IoU > 0.993 while moving)"
+  json_true "$d/check.json" "all(v['wrong_outside_band_px'] <= 20 and v['shown_where_hidden_px'] <= 10 for v in j['views'].values())" \
+    "in every view at most 20 pixels disagree beyond the truth's edge band, and nothing hidden shows"
 }
 
 walk table model walk-round-table.json

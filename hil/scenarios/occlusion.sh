@@ -12,8 +12,8 @@ check_occlusion() {
   truth occlusion "$scenes/$2.json" "$5/$3.png" "$here/../trajectories/$4" >"$5/check.json"
   cat "$5/check.json"
   json_true "$5/check.json" "j['truth_hidden_px'] > 5000" "the truth has virtual surface hidden by real surface (the figure shows occlusion)"
-  json_true "$5/check.json" "j['iou'] > 0.99" "the visible virtual pixels match the truth (IoU > 0.99)"
-  json_true "$5/check.json" "j['wrong_outside_band_px'] <= 50" \
-    "at most 50 pixels disagree with the truth farther than 2 px from its edges"
+  json_true "$5/check.json" "j['iou'] > 0.998" "the visible virtual pixels match the truth (IoU > 0.998)"
+  json_true "$5/check.json" "j['wrong_outside_band_px'] <= 20" \
+    "at most 20 pixels disagree with the truth beyond its edge band (the edge pixels grown by 2 px)"
   json_true "$5/check.json" "j['shown_where_hidden_px'] <= 10" "no virtual surface shows where a real one hides it"
 }

@@ -14,3 +14,25 @@ play_scene() {
 truth() {
   /usr/bin/python3 "$(dirname "${BASH_SOURCE[0]}")/truth.py" "$@"
 }
+
+# The screen in PNG, read back by tesseract, matches the shell glob PATTERN.
+# usage: screen_reads PNG PATTERN DESCRIPTION
+screen_reads() {
+  local text
+  text=$(OMP_THREAD_LIMIT=1 tesseract "$1" stdout -l eng --psm 3 2>/dev/null | tr '\n' ' ')
+  echo "screen $(basename "$1"): $text"
+  # shellcheck disable=SC2053  # the pattern is a glob on purpose
+  if [[ $text == $2 ]]; then echo "ok: $3"; else
+    echo "FAIL: $3: the screen does not read '$2'"; failures=$((failures + 1)); fi
+}
+
+# The start of a scenario that runs `arkiosk run` itself: sets $arkiosk, $dir (emptied),
+# $here (this folder) and $emulate (arkiosk-emulate: $ARKIOSK_EMULATE or on PATH).
+# usage: begin_scenario ARKIOSK ARTIFACTS_DIR
+begin_scenario() {
+  arkiosk=$1 dir=$2
+  here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+  emulate=${ARKIOSK_EMULATE:-arkiosk-emulate}
+  rm -rf "$dir"
+  mkdir -p "$dir"
+}

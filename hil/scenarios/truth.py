@@ -86,8 +86,9 @@ class Scene:
             R_tr, t_tr = receiver_at(json.load(open(trajectory))["camera"], at_s, trajectory)
             self.R_wc = R_wt @ R_tr @ R_rc
             self.o_w = R_wt @ (R_tr @ t_rc + t_tr) + t_wt
-        self.near = float(self.doc["clip"]["near_m"])
-        self.far = float(self.doc["clip"]["far_m"])
+        clip = self.doc.get("clip", {})  # the scene loader's defaults
+        self.near = float(clip.get("near_m", 0.05))
+        self.far = float(clip.get("far_m", 20.0))
 
     def objects(self, kind):
         return self.doc.get(kind, [])
@@ -188,7 +189,8 @@ def keyed(png):
 def occlusion_check(scene_path, png, trajectory=None, at_s=None, band_px=2):
     """The virtual objects' visible pixels in the snapshot against the cast truth: the
     virtual surface nearer than the real one. Disagreement is counted only outside a
-    band of band_px around the truth's edges (rasterisation and soft edges live there)."""
+    band around the truth's edges (rasterisation and soft edges live there): the edge
+    pixels on both sides, grown by band_px. Returns the truth mask and the figures."""
     scene = Scene(scene_path, trajectory, at_s)
     real, virtual = scene.depth("real"), scene.depth("virtual")
     truth = virtual < real
@@ -200,7 +202,7 @@ def occlusion_check(scene_path, png, trajectory=None, at_s=None, band_px=2):
     band = dilate(boundary(truth), band_px)
     wrong = (got != truth) & ~band
     union = np.count_nonzero(got | truth)
-    return {
+    return truth, {
         "truth_visible_px": int(np.count_nonzero(truth)),
         "truth_hidden_px": int(np.count_nonzero(hidden)),
         "got_visible_px": int(np.count_nonzero(got)),
@@ -219,7 +221,7 @@ def wireframe_check(scene_path, png_with, png_without, trajectory=None, band_px=
     lines = with_lines & ~without
     edges = scene.real_edges()
     margin = np.zeros_like(edges)
-    margin[band_px:-band_px, band_px:-band_px] = True
+    margin[band_px:scene.height - band_px, band_px:scene.width - band_px] = True
     # Edges over a virtual object cannot be told from it: only judge them elsewhere.
     judged_edges = edges & margin & ~dilate(without, band_px)
     near_edge = dilate(edges, band_px)
@@ -238,7 +240,7 @@ if __name__ == "__main__":
              "       truth.py wireframe SCENE.json WITH_WIREFRAME.png WITHOUT.png [TRAJECTORY.json]")
     args = sys.argv[1:]
     if len(args) in (3, 4, 5) and args[0] == "occlusion":
-        print(json.dumps(occlusion_check(*args[1:4], *(float(a) for a in args[4:]))))
+        print(json.dumps(occlusion_check(*args[1:4], *(float(a) for a in args[4:]))[1]))
     elif len(args) in (4, 5) and args[0] == "wireframe":
         print(json.dumps(wireframe_check(*args[1:])))
     else:

@@ -355,6 +355,35 @@ def moving_camera_trajectories():
         "The camera carried past the doorway from its front left to its front right, 1-9 s, looking through it.")
 
 
+def target_views():
+    """The camera flow through `arkiosk run` (hil/scenarios/field_camera.sh): the target
+    camera's truth (a 640x480 pinhole, no distortion) and ten board views held 3 s each
+    from 3 s, spread over the image and tilted up to 30 degrees, as a technician would."""
+    K = {"fx": 600.0, "fy": 598.0, "cx": 326.0, "cy": 238.0, "width": 640, "height": 480}
+    square = 0.025
+    board_centre = [4 * square, 2.5 * square, 0.0]  # of 9 x 6 inner corners
+
+    def board_at(u, v, z, tilt_x_deg, tilt_y_deg):
+        centre = [(u - K["cx"]) / K["fx"] * z, (v - K["cy"]) / K["fy"] * z, z]
+        q = normalised(quat_mul(axis_angle([0, 1, 0], tilt_y_deg), axis_angle([1, 0, 0], tilt_x_deg)))
+        t = [c - r for c, r in zip(centre, quat_rotate(q, board_centre))]
+        return as_json((q, t))
+
+    poses = [board_at(170, 130, 0.5, 20, -20), board_at(470, 130, 0.5, 20, 20), board_at(170, 350, 0.5, -20, -20),
+             board_at(470, 350, 0.5, -20, 20), board_at(320, 240, 0.55, 0, 30), board_at(320, 240, 0.55, 30, 0),
+             board_at(320, 130, 0.5, -25, 0), board_at(320, 350, 0.5, 25, 0), board_at(170, 240, 0.5, 0, -30),
+             board_at(470, 240, 0.5, 0, 30)]
+    views = [{"from_s": TARGET_FIRST_VIEW_S + TARGET_VIEW_EVERY_S * i, "T_camera_target": p} for i, p in enumerate(poses)]
+    views.append({"from_s": TARGET_FIRST_VIEW_S + TARGET_VIEW_EVERY_S * len(poses), "out_of_view": True})
+    write_trajectory("target-views.json", {
+        "format": "arkiosk-target-views", "version": 1,
+        "about": (f"The camera flow: {len(poses)} board views, {TARGET_VIEW_EVERY_S} s each from "
+                  f"{TARGET_FIRST_VIEW_S} s, for arkiosk-emulate --target-camera. Written by hil/scenes/make_scenes.py"),
+        "camera": K, "board": {"columns": 9, "rows": 6, "square_m": square}, "views": views})
+
+
+TARGET_FIRST_VIEW_S = 3.0
+TARGET_VIEW_EVERY_S = 3.0
 REGISTRATION_FIRST_TOUCH_S = 4.0
 REGISTRATION_TOUCH_EVERY_S = 4.0
 REGISTRATION_HOLD_S = 3.5
@@ -362,3 +391,4 @@ REGISTRATION_HOLD_S = 3.5
 demo_trajectories()
 registration_trajectory()
 moving_camera_trajectories()
+target_views()

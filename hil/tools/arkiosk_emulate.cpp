@@ -24,7 +24,9 @@
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/hil/trajectory.hpp"
+#include "arkiosk/core/time.hpp"
 #include "arkiosk/hil_camera/camera_server.hpp"
+#include "arkiosk/hil_camera/target_views.hpp"
 #include "arkiosk/render/scene.hpp"
 
 namespace {
@@ -32,6 +34,27 @@ namespace {
 // must see the service manager's SIGTERM itself), once.
 std::atomic<int> stop_signal{0};
 extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
+
+// The target camera with its board moved by the script: each frame shows the view due
+// at its time, counted from the trajectory's origin (the tracker's clock).
+class ScriptedTarget final : public arkiosk::camera::FrameSource {
+ public:
+  ScriptedTarget(std::unique_ptr<arkiosk::hil::TargetCamera> camera, arkiosk::hil::TargetViews views,
+                 arkiosk::TimeNs origin_ns)
+      : camera_(std::move(camera)), views_(std::move(views)), origin_ns_(origin_ns) {}
+  arkiosk::Result<arkiosk::camera::CapturedFrame> next(arkiosk::TimeNs timeout_ns) override {
+    camera_->set_pose(views_.at(arkiosk::ns_to_s(arkiosk::monotonic_ns() - origin_ns_)));
+    return camera_->next(timeout_ns);
+  }
+  arkiosk::ImageSize size() const override { return camera_->size(); }
+  std::string describe() const override { return camera_->describe() + ", scripted"; }
+  arkiosk::camera::SourceStatus status() const override { return camera_->status(); }
+
+ private:
+  std::unique_ptr<arkiosk::hil::TargetCamera> camera_;
+  arkiosk::hil::TargetViews views_;
+  arkiosk::TimeNs origin_ns_;
+};
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -40,7 +63,7 @@ int main(int argc, char** argv) {
   arkiosk::hil::EmulatorOptions options;
   options.in_process = false;
   double unplug_at = -1, replug_at = -1, plug_at = -1;
-  std::string trajectory_file, camera_scene;
+  std::string trajectory_file, camera_scene, target_views_file;
   double camera_rate = 30.0;
   std::vector<std::string> command;
   app.add_option("--serial", options.serial, "the tracker's serial number");
@@ -57,6 +80,11 @@ int main(int argc, char** argv) {
   app.add_option("--camera", camera_scene,
                  "also serve an emulated camera that renders this scene (a file, or table, doorway, "
                  "wall); COMMAND opens it as --source emulated");
+  app.add_option("--target-camera", target_views_file,
+                 "serve instead the camera-calibration target camera: a pinhole of known intrinsics over a "
+                 "chessboard moved by this script (hil/camera/.../target_views.hpp)")
+      ->check(CLI::ExistingFile)
+      ->excludes("--camera");
   app.add_option("--camera-rate", camera_rate, "the emulated camera's frame rate, Hz")->check(CLI::Range(1.0, 240.0));
   // Timed from the first report the client reads, not from our start: a client that is
   // slow to start (a sanitizer build, a loaded machine) must still see the unplug.
@@ -125,6 +153,32 @@ int main(int argc, char** argv) {
     std::cerr << "arkiosk-emulate: camera " << scene->size.width << "x" << scene->size.height << " at "
               << camera_rate << " Hz on " << shm_name
               << (scene->rig ? ", riding on the camera receiver" : ", standing still") << "\n";
+  }
+  if (!target_views_file.empty()) {
+    auto views = arkiosk::hil::load_target_views(target_views_file);
+    if (!views) {
+      std::cerr << "arkiosk-emulate: --target-camera: " << views.error().message << "\n";
+      return 2;
+    }
+    arkiosk::hil::TargetCameraOptions target_options = views->camera;
+    target_options.rate_hz = camera_rate;
+    const arkiosk::TimeNs origin = (*emulator)->clock_origin_ns();
+    const std::string shm_name = arkiosk::camera::default_shared_camera_name();
+    auto served = arkiosk::hil::CameraServer::serve(
+        [target_options, views = *views, origin]() -> arkiosk::Result<std::unique_ptr<arkiosk::camera::FrameSource>> {
+          auto target = arkiosk::hil::TargetCamera::create(target_options);
+          if (!target) return tl::unexpected(target.error());
+          return std::make_unique<ScriptedTarget>(std::move(*target), views, origin);
+        },
+        {shm_name, camera_rate});
+    if (!served) {
+      std::cerr << "arkiosk-emulate: " << served.error().message << "\n";
+      return 1;
+    }
+    camera = std::move(*served);
+    ::setenv(arkiosk::camera::kEmulatedCameraEnv, shm_name.c_str(), 1);
+    std::cerr << "arkiosk-emulate: target camera " << target_options.size.width << "x" << target_options.size.height
+              << " at " << camera_rate << " Hz on " << shm_name << ", " << views->views.size() << " scripted views\n";
   }
   const std::string root = (*emulator)->root_dir();
   if (plug_at >= 0) {

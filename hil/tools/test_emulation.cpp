@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cerrno>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -108,9 +109,10 @@ Result<std::shared_ptr<void>> start_test_emulation(const TestEmulation& emulatio
     std::optional<TimeNs> shared_origin;
     if (const char* env = std::getenv(hil::kTrajectoryOriginEnv)) {
       char* end = nullptr;
+      errno = 0;
       const long long ns = std::strtoll(env, &end, 10);
-      if (end == env || *end != '\0' || ns <= 0) {
-        return fail(Errc::invalid_argument, fmt::format("{}='{}': expected CLOCK_MONOTONIC nanoseconds",
+      if (end == env || *end != '\0' || errno == ERANGE || ns <= 0 || ns > monotonic_ns()) {
+        return fail(Errc::invalid_argument, fmt::format("{}='{}': expected CLOCK_MONOTONIC nanoseconds, not later than now",
                                                         hil::kTrajectoryOriginEnv, env));
       }
       shared_origin = ns;

@@ -1,7 +1,8 @@
 # Fuzz targets for the parsers. With ARKIOSK_FUZZ (the `fuzz` preset, clang) they are
 # libFuzzer binaries; otherwise a replay driver runs the seed corpus plus deterministic
 # mutations as an ordinary test, so every build (asan-ubsan included) exercises them.
-set(fuzz_targets config state_document tracker_report tracker_recording calib_inputs render_files shared_frames)
+set(fuzz_targets config state_document tracker_report tracker_recording calib_inputs render_files shared_frames
+    target_views)
 if(ARKIOSK_WITH_UMOCKDEV)
   list(APPEND fuzz_targets trajectory)
 endif()
@@ -13,6 +14,7 @@ set(fuzz_libs_calib_inputs arkiosk::calib)
 set(fuzz_libs_render_files arkiosk::render)
 set(fuzz_libs_shared_frames arkiosk::camera)
 set(fuzz_libs_trajectory arkiosk::hil)
+set(fuzz_libs_target_views arkiosk::hil_camera)
 
 foreach(target IN LISTS fuzz_targets)
   add_executable(fuzz_${target} fuzz_${target}.cpp)

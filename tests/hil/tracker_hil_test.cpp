@@ -21,12 +21,12 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// A sanitizer build instruments every read through umockdev's socket round trip and
-// reads slower than 1 kHz on a small CI machine, so its emulated kernel queue fills.
-// There the rate and clock-drift bounds are not what is under test (the ci build
-// asserts them); the sanitized build still checks every pose and that each lost report
-// is one the emulated queue dropped.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// The TSan build instruments every read through umockdev's socket round trip and reads
+// slower than 1 kHz on a small CI machine, so its emulated kernel queue fills. There the
+// rate and clock-drift bounds are not what is under test (the ci and asan-ubsan builds
+// assert them); it still checks every pose, a floor on what arrived, and that each lost
+// report is one the emulated queue dropped. (GCC's macro; clang's is __has_feature.)
+#if defined(__SANITIZE_THREAD__)
 constexpr bool kSanitized = true;
 #else
 constexpr bool kSanitized = false;
@@ -157,6 +157,7 @@ TEST(TrackerHil, StreamsAt1kHzForFiveSecondsWithNoLossAndExactPoses) {
     // Every gap the host counted is a report the emulated queue dropped (the queue's
     // count is read after the host's, so it may hold drops not yet seen as gaps).
     EXPECT_LE(stats.lost, emulated.overflowed);
+    EXPECT_GE(in_five_seconds, 2500u) << "even a TSan reader keeps half of 1 kHz (3767 in a slow CI run)";
   } else {
     EXPECT_GE(in_five_seconds, 4950u);
     EXPECT_EQ(stats.lost, 0u);
@@ -259,8 +260,8 @@ TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn
 TEST(TrackerHil, DeviceTimesMapOntoHostTimeDespiteClockDrift) {
   // The emulated device's crystal runs 500 ppm fast: 0.5 ms per second of error if the
   // host trusted the device clock's rate.
-  if (kSanitized) GTEST_SKIP() << "a sanitized reader falls behind 1 kHz, so its delays, not "
-                                  "the drift, set the error; the ci build asserts this";
+  if (kSanitized) GTEST_SKIP() << "a TSan reader falls behind 1 kHz, so its delays, not the "
+                                  "drift, set the error; the ci and asan-ubsan builds assert this";
   hil::EmulatorOptions options;
   options.drift_ppm = 500;
   options.queue_reports = 1000;

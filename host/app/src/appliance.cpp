@@ -591,10 +591,13 @@ Status Appliance::draw(TimeNs now) {
   if (latest_ && calibration_.T_rcv_camera && tracker_watch_.present()) {
     const tracker::PoseHistory& history = stream_->history(tracker::Receiver::camera);
     std::optional<Transform> T = history.pose_at(latest_->t_ns);
-    // A frame newer than the newest report (the frame came first): that report, if it is
-    // fresh. A gap or a lost fix is not bridged: the scene's pose is used, and said so.
+    // A frame newer than the newest report (the reports are late, the frame came first):
+    // that report held, if it is at most kHoldNs older than the frame; a jump to the
+    // scene's pose would be far worse than a short hold. A longer gap or a lost fix is
+    // not bridged: the scene's pose is used, and said so.
+    constexpr TimeNs kHoldNs = 200'000'000;
     if (!T)
-      if (auto newest = history.latest(monotonic_ns(), 50'000'000);
+      if (auto newest = history.latest(latest_->t_ns, kHoldNs);
           newest && newest->valid && latest_->t_ns >= newest->t_ns)
         T = newest->T;
     if (T) {
@@ -708,7 +711,9 @@ void Appliance::take_snapshots(TimeNs now) {
     }
     snapshots_taken_[spec.name] = path;
     // The camera frame's capture time (CLOCK_MONOTONIC): a test replays the scene to it.
-    snapshot_frames_[spec.name] = {{"frame", frames_}, {"capture_ns", latest_ ? latest_->t_ns : TimeNs{0}}};
+    snapshot_frames_[spec.name] = {{"frame", frames_},
+                                   {"capture_ns", latest_ ? latest_->t_ns : TimeNs{0}},
+                                   {"camera_pose", camera_tracked_ ? "tracked" : "scene"}};
     log()->info("snapshot {}: {} (frame {})", spec.name, path, frames_);
   }
 }

@@ -5,6 +5,7 @@
 // --camera SCENE` runs one, so the real `arkiosk` reads it as `--source emulated`,
 // knowing nothing of hil/.
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -19,11 +20,17 @@ struct CameraServerOptions {
   double rate_hz = 30.0;  // frames per second, paced as a camera would be
 };
 
+// Makes the frame source on the server's thread, where a GL context it needs must live.
+using FrameSourceFactory = std::function<Result<std::unique_ptr<camera::FrameSource>>()>;
+
 class CameraServer {
  public:
   // Returns once the first frame is published, or with the error that stopped it (no GL,
   // a bad scene, a name in use).
   static Result<std::unique_ptr<CameraServer>> start(const render::Scene& scene, CameraPath path,
+                                                     const CameraServerOptions& options);
+  // Any other source (the target camera of the camera-calibration flow), paced by itself.
+  static Result<std::unique_ptr<CameraServer>> serve(FrameSourceFactory make_source,
                                                      const CameraServerOptions& options);
   ~CameraServer();  // stops the thread; readers then see the writer gone
   CameraServer(const CameraServer&) = delete;

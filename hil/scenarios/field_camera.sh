@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# The camera flow end to end through the appliance (`arkiosk run`): arkiosk-emulate
+# serves the target camera, a pinhole of known intrinsics over a chessboard that its
+# script (hil/trajectories/target-views.json) holds up in ten views, 3 s each. The
+# emulated buttons open the menu, start "Calibrate camera", capture each view with OK,
+# go down to Solve, and accept. The truth is the pinhole's: fx 600, fy 598, cx 326,
+# cy 238 px at 640x480. The stored intrinsics must be within 1 % of it, and the verdict
+# screen (read back by tesseract) must call the result good.
+# usage: field_camera.sh ARKIOSK ARTIFACTS_DIR
+set -u
+source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
+source "$(dirname "$0")/scenario.sh"
+begin_scenario "$1" "$2"
+views="$here/../trajectories/target-views.json"
+
+cat >"$dir/arkiosk.toml" <<TOML
+[state]
+dir = "$dir/state"
+[camera]
+source = "emulated"
+width = 640
+height = 480
+[display]
+backend = "headless"
+video = "$dir/run.mp4"
+[world]
+scene = "table"
+TOML
+# Times from when the process's button driver has opened its four lines, 1-2 s after the
+# target camera's script started; view i is up from 3 + 3i s to 6 + 3i s of its clock.
+{
+  echo '{"presses": ['
+  echo '  {"button": "ok", "at_s": 1.0, "hold_ms": 80, "bounce_ms": 5},'
+  echo '  {"button": "ok", "at_s": 1.6, "hold_ms": 80, "bounce_ms": 5},'
+  for i in $(seq 0 9); do
+    echo "  {\"button\": \"ok\", \"at_s\": $(( 3 * i + 3 )).5, \"hold_ms\": 80, \"bounce_ms\": 5},"
+  done
+  echo '  {"button": "down", "at_s": 32.0, "hold_ms": 80, "bounce_ms": 5},'
+  echo '  {"button": "ok", "at_s": 32.6, "hold_ms": 80, "bounce_ms": 5},'
+  echo '  {"button": "ok", "at_s": 36.0, "hold_ms": 80, "bounce_ms": 5},'
+  echo '  {"button": "back", "at_s": 36.7, "hold_ms": 80, "bounce_ms": 5}'
+  echo ']}'
+} >"$dir/presses.json"
+run 0 "the appliance calibrates the camera from its menu against the emulated target camera" -- \
+  "$emulate" --target-camera "$views" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" \
+  run --max-s 90 --snapshot-dir "$dir" --snapshot verdict=35 --snapshot after=38.5 --exit-after-snapshots \
+  --test-emulate-buttons "$dir/presses.json"
+cp "$out" "$dir/run.json"
+cp "$err" "$dir/run.log"
+captured=$(grep -c "camera flow: view [0-9]* captured" "$err")
+[ "$captured" -eq 10 ] && echo "ok: ten views were captured" || {
+  echo "FAIL: $captured views captured, 10 wanted"; grep -i "camera flow\|notice\|already" "$err" | tail -5; failures=$((failures + 1)); }
+contains "$err" "camera calibration saved" "the accepted camera calibration was saved"
+/usr/bin/python3 - "$dir/state/camera.json" >"$dir/check.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))["data"]
+k = d["intrinsics"] if "intrinsics" in d else d
+truth = {"fx": 600.0, "fy": 598.0, "cx": 326.0, "cy": 238.0}
+print(json.dumps({"got": {n: k[n] for n in truth}, "size": d.get("image_size", d.get("size")),
+                  "error_percent": {n: 100 * abs(k[n] - v) / v for n, v in truth.items()}}))
+PY
+cat "$dir/check.json"
+json_true "$dir/check.json" "max(j['error_percent'].values()) < 1.0" "fx, fy, cx and cy within 1 % of the pinhole's"
+screen_reads "$dir/verdict.png" '*Calibrate camera*good*accept*' "the verdict screen reads the result as good, OK to accept"
+finish
