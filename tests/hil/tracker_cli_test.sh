@@ -52,7 +52,11 @@ rm -f "$bad"
 rec=$(mktemp --suffix=.aktrec)
 run 0 "record 1 s" -- "$emulate" --queue 1000 -- "$arkiosk" tracker record "$rec" --seconds 1
 recorded=$(grep -o '"records": [0-9]*' "$out" | grep -o '[0-9]*$')
-if [ "${recorded:-0}" -ge 900 ]; then echo "ok: $recorded reports recorded"; else
+# A TSan reader keeps only 650-700 of the device's 1000 reports a second on a 2-vCPU VM
+# (docs/testing.md); the other builds must keep 900.
+min_recorded=900
+[ -n "${ARKIOSK_SANITIZED:-}" ] && min_recorded=500
+if [ "${recorded:-0}" -ge "$min_recorded" ]; then echo "ok: $recorded reports recorded"; else
   echo "FAIL: only ${recorded:-0} reports recorded"; failures=$((failures + 1)); fi
 run 0 "the recording replays without a tracker" -- "$arkiosk" tracker stream --replay "$rec" --seconds 1.5 --json
 replayed=$(grep -c '"type":"sample"' "$out")
