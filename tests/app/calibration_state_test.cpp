@@ -109,9 +109,44 @@ TEST_F(CalibrationStateTest, AnUnreadableDocumentIsNamedAndTheRestStillComesUp) 
                                                                           {{"object", "sofa"}})));
   const CalibrationState c = restore_calibration(*store_, scene_, scene_.size, 60.0, "table");
   EXPECT_FALSE(c.tip_in_receiver);
-  EXPECT_TRUE(noted(c, "pointer: unreadable ("));
+  // It was set aside, and there was no earlier version: the pointer is not calibrated.
+  ASSERT_EQ(c.incidents.size(), 1u);
+  EXPECT_NE(c.incidents[0].log.find("pointer.json was unusable ("), std::string::npos) << c.incidents[0].log;
+  EXPECT_EQ(c.incidents[0].screen, "pointer.json was unusable: set aside, no good version to use");
+  EXPECT_TRUE(noted(c, "pointer: not calibrated"));
   EXPECT_TRUE(noted(c, "stored for 'sofa', which the scene does not have"));
   for (std::size_t i = 0; i < scene_.real.size(); ++i) EXPECT_TRUE(c.T_world_real[i].isApprox(scene_.real[i].T_world_object));
+}
+
+TEST_F(CalibrationStateTest, ATruncatedDocumentIsSetAsideAndTheLastGoodOneUsed) {
+  calib::PivotResult first, second;
+  first.tip_in_receiver = Vec3(0.012, -0.008, 0.158);
+  second.tip_in_receiver = Vec3(0.0, 0.0, 0.150);
+  ASSERT_TRUE(store_->save(calib::kPointerState, calib::pointer_document(first)));
+  ASSERT_TRUE(store_->save(calib::kPointerState, calib::pointer_document(second)));
+  // Half of the newest document, as a filesystem that lost its data might leave it.
+  const fs::path path = store_->path_of(calib::kPointerState);
+  fs::resize_file(path, fs::file_size(path) / 2);
+
+  const CalibrationState c = restore_calibration(*store_, scene_, scene_.size, 60.0, "table");
+  ASSERT_TRUE(c.tip_in_receiver);
+  EXPECT_NEAR((*c.tip_in_receiver - first.tip_in_receiver).norm(), 0.0, 1e-12) << "the last good tip";
+  ASSERT_EQ(c.incidents.size(), 1u);
+  EXPECT_EQ(c.incidents[0].screen, "pointer.json was unusable: set aside, its last good version in use");
+  EXPECT_NE(c.incidents[0].log.find("the last good version, saved "), std::string::npos) << c.incidents[0].log;
+  EXPECT_TRUE(noted(c, "pointer: stored (tip 158.7 mm"));
+}
+
+TEST_F(CalibrationStateTest, ADocumentWithBadPermissionsIsRefusedButLeftWhereItIs) {
+  calib::PivotResult pivot;
+  pivot.tip_in_receiver = Vec3(0.0, 0.0, 0.150);
+  ASSERT_TRUE(store_->save(calib::kPointerState, calib::pointer_document(pivot)));
+  fs::permissions(store_->path_of(calib::kPointerState), fs::perms::others_write, fs::perm_options::add);
+  const CalibrationState c = restore_calibration(*store_, scene_, scene_.size, 60.0, "table");
+  EXPECT_FALSE(c.tip_in_receiver);
+  EXPECT_TRUE(c.incidents.empty());
+  EXPECT_TRUE(noted(c, "is writable by every user"));
+  EXPECT_TRUE(fs::exists(store_->path_of(calib::kPointerState)));
 }
 
 }  // namespace

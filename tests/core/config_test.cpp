@@ -176,6 +176,20 @@ TEST_F(ConfigTest, DescribeWritesAFileThatLoadsBackToTheSameValues) {
   EXPECT_TRUE(fresh.flag);
 }
 
+TEST_F(ConfigTest, AFileAnotherUserCouldHaveWrittenIsRefusedAndNothingApplied) {
+  const auto path = std::filesystem::temp_directory_path() / "arkiosk-config-perm-test.toml";
+  std::ofstream(path) << "[camera]\nwidth = 320\n";
+  std::filesystem::permissions(path, std::filesystem::perms::others_write, std::filesystem::perm_options::add);
+  auto r = schema.load_file(path);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::permission);
+  EXPECT_NE(r.error().message.find("configuration file " + path.string() + " is writable by every user"),
+            std::string::npos)
+      << r.error().message;
+  EXPECT_EQ(s.width, 640);
+  std::filesystem::remove(path);
+}
+
 TEST_F(ConfigTest, LoadsFromAFile) {
   const auto path = std::filesystem::temp_directory_path() / "arkiosk-config-test.toml";
   std::ofstream(path) << "[camera]\nwidth = 320\n";

@@ -180,6 +180,85 @@ TEST_F(StateStoreTest, AFailedSaveKeepsTheOldDocument) {
   EXPECT_TRUE(temp_files().empty()) << "the failed save left its temporary file";
 }
 
+TEST_F(StateStoreTest, ASaveKeepsTheDocumentItReplacesAsTheLastGoodVersion) {
+  auto store = *StateStore::open(dir);
+  ASSERT_TRUE(store.save("camera", doc("first")));
+  EXPECT_FALSE(fs::exists(store.previous_path_of("camera"))) << "nothing was replaced yet";
+  ASSERT_TRUE(store.save("camera", doc("second")));
+  ASSERT_TRUE(store.save("camera", doc("third")));
+  std::ifstream in(store.previous_path_of("camera"));
+  const auto previous = nlohmann::json::parse(in);
+  EXPECT_EQ(previous.at("data").at("marker"), "second");
+  EXPECT_EQ(store.load("camera", "camera_calibration")->data.at("marker"), "third");
+  EXPECT_TRUE(temp_files().empty());
+
+  // A corrupt document is not kept as a last good version.
+  write_raw("camera", "{\"arkiosk_state\": 1, \"kind\": \"camera_calib");
+  ASSERT_TRUE(store.save("camera", doc("fourth")));
+  std::ifstream again(store.previous_path_of("camera"));
+  EXPECT_EQ(nlohmann::json::parse(again).at("data").at("marker"), "second");
+}
+
+TEST_F(StateStoreTest, AnUnusableDocumentIsSetAsideAndItsLastGoodVersionPutBack) {
+  auto store = *StateStore::open(dir);
+  ASSERT_TRUE(store.save("camera", doc("good")));
+  ASSERT_TRUE(store.save("camera", doc("newer")));
+  const std::string torn = "{\"arkiosk_state\": 1, \"kind\": \"camera_calibration\", \"sch";
+  write_raw("camera", torn);
+  ASSERT_FALSE(store.load("camera", "camera_calibration"));
+
+  auto done = store.set_aside("camera", "camera_calibration");
+  ASSERT_TRUE(done) << done.error().message;
+  EXPECT_NE(done->find("set aside as camera.json.corrupt-"), std::string::npos) << *done;
+  EXPECT_NE(done->find("the last good version, saved "), std::string::npos) << *done;
+  EXPECT_EQ(store.load("camera", "camera_calibration")->data.at("marker"), "good");
+  EXPECT_FALSE(fs::exists(store.previous_path_of("camera"))) << "the last good version moved into place";
+  // Nothing is lost: the torn bytes are kept as they were.
+  std::vector<fs::path> aside;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().starts_with("camera.json.corrupt-")) aside.push_back(e.path());
+  ASSERT_EQ(aside.size(), 1u);
+  std::ifstream in(aside[0]);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), torn);
+
+  // Again, with no earlier version left: it is set aside under another name, and said.
+  write_raw("camera", "garbage");
+  done = store.set_aside("camera", "camera_calibration");
+  ASSERT_TRUE(done);
+  EXPECT_NE(done->find("no earlier version to put back"), std::string::npos) << *done;
+  EXPECT_FALSE(store.exists("camera"));
+  int kept = 0;
+  for (const auto& e : fs::directory_iterator(dir)) kept += e.path().filename().string().starts_with("camera.json.corrupt-");
+  EXPECT_EQ(kept, 2);
+}
+
+TEST_F(StateStoreTest, FilesAnotherUserCouldHaveWrittenAreRefused) {
+  auto store = *StateStore::open(dir);
+  ASSERT_TRUE(store.save("camera", doc("mine")));
+  fs::permissions(store.path_of("camera"), fs::perms::others_write, fs::perm_options::add);
+  auto loaded = store.load("camera", "camera_calibration");
+  ASSERT_FALSE(loaded);
+  EXPECT_EQ(loaded.error().code, Errc::permission);
+  EXPECT_NE(loaded.error().message.find("camera.json is writable by every user (mode 0646)"), std::string::npos)
+      << loaded.error().message;
+  fs::permissions(store.path_of("camera"), fs::perms::others_write, fs::perm_options::remove);
+  EXPECT_TRUE(store.load("camera", "camera_calibration"));
+
+  fs::permissions(dir, fs::perms::others_write, fs::perm_options::add);
+  auto reopened = StateStore::open(dir);
+  ASSERT_FALSE(reopened);
+  EXPECT_EQ(reopened.error().code, Errc::permission);
+  EXPECT_NE(reopened.error().message.find("state directory"), std::string::npos) << reopened.error().message;
+  fs::permissions(dir, fs::perms::others_write, fs::perm_options::remove);
+
+  if (::geteuid() != 0) GTEST_SKIP() << "giving a file to another user needs root";
+  ASSERT_EQ(::chown(store.path_of("camera").c_str(), 4242, 4242), 0);
+  loaded = store.load("camera", "camera_calibration");
+  ASSERT_FALSE(loaded);
+  EXPECT_EQ(loaded.error().code, Errc::permission);
+  EXPECT_NE(loaded.error().message.find("is owned by uid 4242"), std::string::npos) << loaded.error().message;
+}
+
 TEST_F(StateStoreTest, AKilledWriterLeavesTheOldOrTheNewDocumentNeverATornOne) {
   // Large documents, so that a kill often lands inside write() or fsync().
   const StateDocument a = doc("A", 10000), b = doc("B", 10000);

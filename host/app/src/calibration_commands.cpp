@@ -93,7 +93,10 @@ int finish(const Output& out, const Settings& settings, bool passed, std::string
   if (out.save && passed) {
     auto store = open_store(out, settings);
     if (!store) return failed(store.error());
-    if (auto ok = store->save(name, doc); !ok) return failed(ok.error());
+    if (auto ok = store->save(name, doc); !ok) {
+      log()->error("not saved: the stored {} calibration is left as it was", name);
+      return failed(ok.error());
+    }
     j["saved"] = true;
     log()->info("saved to {}", store->path_of(name).string());
   } else if (out.save) {

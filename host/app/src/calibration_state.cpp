@@ -24,6 +24,36 @@ std::string why_not(const StateStore& store, std::string_view name, const Error&
   return store.exists(name) ? fmt::format("unreadable ({})", e.message) : std::string("not calibrated");
 }
 
+// A document is worth setting aside when it is there but its content is bad; not when it
+// is missing, unreadable for the OS or refused for its permissions.
+bool unusable(const Error& e) {
+  return e.code == Errc::parse || e.code == Errc::invalid_argument || e.code == Errc::version;
+}
+
+// Runs `load`; while the document is there but unusable, sets it aside (its last good
+// version comes back in its place) and loads again.
+template <class Load>
+auto load_recovering(const StateStore& store, std::string_view name, std::string_view kind, Load load,
+                     std::vector<CalibrationState::Incident>& incidents) {
+  auto loaded = load();
+  for (int tries = 0; tries < 2 && !loaded && unusable(loaded.error()) && store.exists(name); ++tries) {
+    auto aside = store.set_aside(name, kind);
+    CalibrationState::Incident incident;
+    incident.log = fmt::format("{}.json was unusable ({}): {}", name, loaded.error().message,
+                               aside ? *aside : "it could not be set aside: " + aside.error().message);
+    if (!aside) {
+      incident.screen = fmt::format("{}.json is unusable and could not be set aside", name);
+      incidents.push_back(std::move(incident));
+      break;
+    }
+    loaded = load();
+    incident.screen = fmt::format("{}.json was unusable: set aside, {}", name,
+                                  loaded ? "its last good version in use" : "no good version to use");
+    incidents.push_back(std::move(incident));
+  }
+  return loaded;
+}
+
 }  // namespace
 
 CalibrationState restore_calibration(const StateStore& store, const render::Scene& scene, ImageSize size,
@@ -31,7 +61,9 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
   CalibrationState c;
   int stored = 0;
   const bool scene_size = scene.size.width == size.width && scene.size.height == size.height;
-  if (auto cam = calib::load_camera(store); cam && cam->size.width == size.width && cam->size.height == size.height) {
+  auto& inc = c.incidents;
+  if (auto cam = load_recovering(store, calib::kCameraState, "camera_calibration", [&] { return calib::load_camera(store); }, inc);
+      cam && cam->size.width == size.width && cam->size.height == size.height) {
     c.intrinsics = cam->intrinsics;
     c.notes.push_back(fmt::format("camera: stored (fx {:.1f}, fy {:.1f} px)", c.intrinsics.fx, c.intrinsics.fy));
     ++stored;
@@ -42,7 +74,8 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
     c.intrinsics = scene_size ? scene.intrinsics : nominal_intrinsics(size, hfov_deg);
     c.notes.push_back(fmt::format("camera: {}; using {}", why, scene_size ? "the scene's camera" : "nominal intrinsics"));
   }
-  if (auto T = calib::load_transform(store, calib::kTrackerToWorldState)) {
+  if (auto T = load_recovering(store, calib::kTrackerToWorldState, calib::kTrackerToWorldState,
+                               [&] { return calib::load_transform(store, calib::kTrackerToWorldState); }, inc)) {
     c.T_world_tracker = *T;
     c.notes.push_back("tracker in the world: stored");
     ++stored;
@@ -51,7 +84,8 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
     c.notes.push_back(fmt::format("tracker in the world: {}; using {}", why_not(store, calib::kTrackerToWorldState, T.error()),
                                   scene.rig ? "the scene's rig" : "the world's frame"));
   }
-  if (auto T = calib::load_transform(store, calib::kCameraMountState)) {
+  if (auto T = load_recovering(store, calib::kCameraMountState, calib::kCameraMountState,
+                               [&] { return calib::load_transform(store, calib::kCameraMountState); }, inc)) {
     c.T_rcv_camera = *T;
     c.notes.push_back("camera mount: stored");
     ++stored;
@@ -60,7 +94,8 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
     c.notes.push_back(fmt::format("camera mount: {}; {}", why_not(store, calib::kCameraMountState, T.error()),
                                   scene.rig ? "using the scene's rig" : "the camera stands at the scene's pose"));
   }
-  if (auto tip = calib::load_pointer_tip(store)) {
+  if (auto tip = load_recovering(store, calib::kPointerState, "pointer_calibration",
+                                 [&] { return calib::load_pointer_tip(store); }, inc)) {
     c.tip_in_receiver = *tip;
     c.notes.push_back(fmt::format("pointer: stored (tip {:.1f} mm from the receiver)", 1e3 * tip->norm()));
     ++stored;
@@ -68,8 +103,9 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
     c.notes.push_back(fmt::format("pointer: {}; manipulation off", why_not(store, calib::kPointerState, tip.error())));
   }
   for (const auto& o : scene.real) c.T_world_real.push_back(o.T_world_object);
+  auto T = load_recovering(store, calib::kObjectState, "object_registration",
+                           [&] { return calib::load_transform(store, calib::kObjectState); }, inc);
   auto doc = store.load(calib::kObjectState, "object_registration");
-  auto T = calib::load_transform(store, calib::kObjectState);
   if (doc && T) {
     std::string name = object;
     if (auto it = doc->data.find("quality"); it != doc->data.end() && it->is_object() && it->contains("object") &&

@@ -395,14 +395,18 @@ void FieldCalibration::factory_reset(Menu& menu) {
   int moved = 0;
   for (std::string_view name : kDocuments) {
     for (const std::string& n : {std::string(name), good_name(name)}) {
-      if (!store_.exists(n)) continue;
-      fs::create_directories(aside, ec);
-      if (!ec) fs::rename(store_.path_of(n), aside / store_.path_of(n).filename(), ec);
-      if (ec) {
-        menu.on_notice(fmt::format("Reset failed: {}: {}", store_.path_of(n).string(), ec.message()));
-        return;
+      // The document and the last good version the store kept of it, which a later
+      // recovery must not bring back.
+      for (const fs::path& file : {store_.path_of(n), store_.previous_path_of(n)}) {
+        if (!fs::is_regular_file(file, ec)) continue;
+        fs::create_directories(aside, ec);
+        if (!ec) fs::rename(file, aside / file.filename(), ec);
+        if (ec) {
+          menu.on_notice(fmt::format("Reset failed: {}: {}", file.string(), ec.message()));
+          return;
+        }
+        if (file == store_.path_of(n)) ++moved;
       }
-      ++moved;
     }
   }
   log()->warn("factory reset: {} calibration document(s) moved to {}", moved, aside.string());

@@ -315,6 +315,7 @@ Status ConfigSchema::load_file(const std::filesystem::path& path) const {
   if (!text) {
     return fail(text.error().code, text.error().message + " (configuration file)");
   }
+  if (auto ok = require_private(path, "configuration file"); !ok) return ok;
   return load_string(*text, path.string());
 }
 

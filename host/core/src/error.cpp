@@ -12,6 +12,7 @@ std::string_view to_string(Errc code) {
     case Errc::device: return "device error";
     case Errc::timeout: return "timeout";
     case Errc::numeric: return "numerical failure";
+    case Errc::permission: return "permission";
   }
   return "unknown error";
 }

@@ -1,6 +1,7 @@
 #include "arkiosk/core/file.hpp"
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -40,6 +41,27 @@ Result<std::string> read_file(const std::filesystem::path& path) {
   }
   ::close(fd);
   return text;
+}
+
+Status require_private(const std::filesystem::path& path, std::string_view what) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) {
+    return fail(errno == ENOENT ? Errc::not_found : Errc::io,
+                std::string(what) + " " + path.string() + ": cannot stat: " + std::strerror(errno));
+  }
+  char mode[8];
+  std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(info.st_mode & 07777));
+  if (info.st_mode & S_IWOTH) {
+    return fail(Errc::permission, std::string(what) + " " + path.string() + " is writable by every user (mode " +
+                                      mode + "); refused: make it writable by its owner only (chmod o-w)");
+  }
+  const uid_t me = ::geteuid();
+  if (info.st_uid != 0 && info.st_uid != me) {
+    return fail(Errc::permission, std::string(what) + " " + path.string() + " is owned by uid " +
+                                      std::to_string(info.st_uid) + "; refused: it must belong to root or to uid " +
+                                      std::to_string(me) + ", which runs arkiosk");
+  }
+  return {};
 }
 
 namespace {

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <fcntl.h>
 #include <limits>
 #include <signal.h>
@@ -46,6 +47,7 @@ Result<StateStore> StateStore::open(const fs::path& directory) {
     return fail(Errc::io, "cannot create state directory " + directory.string() + ": " +
                               (ec ? ec.message() : "a file of that name is in the way"));
   }
+  if (auto ok = require_private(directory, "state directory"); !ok) return tl::unexpected(ok.error());
   for (const auto& item : fs::directory_iterator(directory, ec)) {
     if (item.is_regular_file() && is_orphan_temp(item.path())) fs::remove(item.path(), ec);
   }
@@ -54,6 +56,10 @@ Result<StateStore> StateStore::open(const fs::path& directory) {
 
 fs::path StateStore::path_of(std::string_view name) const {
   return dir_ / (std::string(name) + ".json");
+}
+
+fs::path StateStore::previous_path_of(std::string_view name) const {
+  return dir_ / (std::string(name) + ".prev.json");
 }
 
 bool StateStore::exists(std::string_view name) const {
@@ -79,11 +85,57 @@ Status StateStore::save(std::string_view name, const StateDocument& doc) const {
   }
 
   static std::atomic<unsigned> counter{0};
+  const auto temp_for = [&](std::string_view file) {
+    return dir_ / ("." + std::string(file) + std::string(kTempMarker) + std::to_string(::getpid()) + "-" +
+                   std::to_string(counter++));
+  };
   const fs::path final_path = path_of(name);
-  const fs::path temp = dir_ / ("." + std::string(name) + ".json" + std::string(kTempMarker) +
-                                std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  const auto not_saved = [&](const Error& e) {
+    return fail(e.code, "state document '" + std::string(name) + "' not saved (the stored one is unchanged): " + e.message);
+  };
+  // The document being replaced becomes the last good version, if it is one.
+  if (auto current = read_file(final_path); current && parse_state_document(*current, final_path.string(), doc.kind)) {
+    const fs::path previous = previous_path_of(name);
+    if (auto kept = write_file_atomically(previous, *current, temp_for(previous.filename().string())); !kept)
+      return not_saved(kept.error());
+  }
+  if (auto saved = write_file_atomically(final_path, bytes, temp_for(final_path.filename().string())); !saved)
+    return not_saved(saved.error());
+  return {};
+}
 
-  return write_file_atomically(final_path, bytes, temp);
+Result<std::string> StateStore::set_aside(std::string_view name, std::string_view expected_kind) const {
+  if (auto ok = validate_name(name); !ok) return tl::unexpected(ok.error());
+  const fs::path path = path_of(name);
+  const auto seconds = wall_clock_ns() / 1'000'000'000;
+  std::error_code ec;
+  fs::path aside = dir_ / (path.filename().string() + ".corrupt-" + std::to_string(seconds));
+  for (int n = 2; fs::exists(aside, ec); ++n)
+    aside = dir_ / (path.filename().string() + ".corrupt-" + std::to_string(seconds) + "-" + std::to_string(n));
+  if (::rename(path.c_str(), aside.c_str()) != 0) {
+    return fail(Errc::io, "cannot set " + path.string() + " aside as " + aside.string() + ": " + std::strerror(errno));
+  }
+  std::string done = "set aside as " + aside.filename().string();
+  const fs::path previous = previous_path_of(name);
+  auto text = read_file(previous);
+  if (!text) {
+    done += "; no earlier version to put back";
+  } else if (auto doc = parse_state_document(*text, previous.string(), expected_kind); !doc) {
+    done += "; the earlier version is unusable too (" + doc.error().message + ")";
+  } else if (::rename(previous.c_str(), path.c_str()) != 0) {
+    done += "; the earlier version could not be put back: " + std::string(std::strerror(errno));
+  } else {
+    const std::time_t saved = static_cast<std::time_t>(doc->saved_unix_ns / 1'000'000'000);
+    char when[32] = "an unknown time";
+    if (std::tm utc{}; gmtime_r(&saved, &utc)) std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", &utc);
+    done += "; the last good version, saved " + std::string(when) + ", put back";
+  }
+  // The renames must survive a power cut too.
+  if (const int fd = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+  return done;
 }
 
 Result<StateDocument> parse_state_document(std::string_view text, std::string_view source,
@@ -135,6 +187,7 @@ Result<StateDocument> StateStore::load(std::string_view name,
       return fail(Errc::not_found, path.string() + ": no saved state");
     return tl::unexpected(text.error());
   }
+  if (auto ok = require_private(path, "state document"); !ok) return tl::unexpected(ok.error());
   return parse_state_document(*text, path.string(), expected_kind);
 }
 

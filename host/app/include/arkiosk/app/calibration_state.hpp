@@ -12,6 +12,11 @@
 //   pointer tip    the stored pointer calibration; none: manipulation is off
 //   real objects   the scene's poses, with the stored object registration applied to
 //                  the object it names (or world.object)
+//
+// A document that is there but unusable (truncated, corrupt, invalid values) is set
+// aside and its last good version put back (StateStore::set_aside), and that is loaded
+// instead; each time this happens it is an incident, for the log and the screen. A
+// document refused for its permissions is left where it is.
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +38,11 @@ struct CalibrationState {
   // "pointer: not calibrated (manipulation off)", ...
   std::vector<std::string> notes;
   bool all_stored = false;  // every item came from the store
+  struct Incident {
+    std::string log;     // "camera.json was unusable (why): set aside as ...; ... put back"
+    std::string screen;  // "camera.json was unusable: set aside, its last good version in use"
+  };
+  std::vector<Incident> incidents;  // one per document set aside
 };
 
 // `object` is the real object a stored registration without a name belongs to (empty:

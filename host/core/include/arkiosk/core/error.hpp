@@ -19,6 +19,7 @@ enum class Errc {
   device,            // a device misbehaved or vanished
   timeout,
   numeric,           // an iteration did not converge, a matrix was singular
+  permission,        // a file another user could have written (mode or owner)
 };
 
 std::string_view to_string(Errc code);
