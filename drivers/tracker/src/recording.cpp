@@ -32,8 +32,10 @@ Result<Recording> parse_recording(std::string_view bytes, std::string_view sourc
     return fail(Errc::parse, where + ": the recording's header line is cut off");
   const auto header = nlohmann::json::parse(bytes.substr(kMagic.size(), header_end - kMagic.size()),
                                             nullptr, /*allow_exceptions=*/false);
-  if (header.is_discarded() || !header.is_object() || header.value("format", "") !=
-                                                          "arkiosk-tracker-recording")
+  // value() would throw on a "format" that is not a string (found by fuzz_tracker_recording).
+  const bool named = !header.is_discarded() && header.is_object() && header.contains("format") &&
+                     header["format"].is_string() && header["format"].get<std::string>() == "arkiosk-tracker-recording";
+  if (!named)
     return fail(Errc::parse, where + ": the recording's header is not valid JSON of format "
                                      "\"arkiosk-tracker-recording\"");
   const auto version = header.find("version");

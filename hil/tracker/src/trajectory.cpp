@@ -60,7 +60,8 @@ struct Parser {
     if (it == root.end()) return fail_at(name, "is missing (every receiver needs a motion)");
     const json& j = *it;
     if (!j.is_object()) return fail_at(name, "expected an object");
-    const std::string type = j.value("type", "");
+    const auto type_it = j.find("type");  // value() would throw on a type that is not a string
+    const std::string type = type_it != j.end() && type_it->is_string() ? type_it->get<std::string>() : "";
     const std::string where = name;
     if (type == "static") {
       out.type = ReceiverMotion::Type::static_pose;
@@ -155,7 +156,9 @@ Result<Trajectory> parse_trajectory(std::string_view text, std::string_view sour
   const std::string where(source);
   if (root.is_discarded() || !root.is_object())
     return fail(Errc::parse, where + ": not a JSON object");
-  if (root.value("format", "") != "arkiosk-trajectory")
+  // value() would throw on a "format" that is not a string (found by fuzz_trajectory).
+  if (const auto format = root.find("format");
+      format == root.end() || !format->is_string() || format->get<std::string>() != "arkiosk-trajectory")
     return fail(Errc::parse, where + ": \"format\" must be \"arkiosk-trajectory\"");
   const auto version = root.find("version");
   if (version == root.end() || !version->is_number_integer())

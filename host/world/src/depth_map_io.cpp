@@ -1,5 +1,6 @@
 #include "arkiosk/world/depth_map_io.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -97,8 +98,12 @@ Result<DepthMap> decode_depth_map(std::string_view b, const std::filesystem::pat
   if (is_png(path)) {
     const std::vector<unsigned char> data(b.begin(), b.end());
     cv::Mat mm;
+    // OpenCV picks its decoder by content, not by name: only PNG bytes may reach it (a
+    // ".png" holding DICOM made GDCM assert and abort; found by fuzz_render_files).
+    static constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    const bool png_bytes = data.size() >= 8 && std::equal(kPngSignature, kPngSignature + 8, data.begin());
     try {
-      if (!data.empty()) mm = cv::imdecode(data, cv::IMREAD_UNCHANGED);
+      if (png_bytes) mm = cv::imdecode(data, cv::IMREAD_UNCHANGED);
     } catch (const cv::Exception&) {
       mm = cv::Mat();  // a damaged image: refused below like any other non-depth PNG
     }
