@@ -412,11 +412,47 @@ arkiosk_unit_test(app_menu_drawing_test SINGLE_THREADED SOURCES app/menu_drawing
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}"
   DEFINES ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes" ARKIOSK_MENU_ARTIFACTS="${CMAKE_BINARY_DIR}/artifacts/menu")
 
+# Faults end to end against the real binary (issue 11; tests/faults/): a corrupt or torn
+# calibration at start (set aside, the last good one put back, said on screen), SIGKILL
+# inside saves (100 kills, never a torn document), and a full disk during a save (a tmpfs
+# of its own: needs root, else skipped). Single-process file work: TSan has nothing to find.
+if(NOT ARKIOSK_TSAN)
+  add_test(NAME fault_killed_save
+    COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/faults/killed_save_test.py" $<TARGET_FILE:arkiosk>
+            "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
+  add_test(NAME fault_full_disk
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/faults/full_disk_test.sh" $<TARGET_FILE:arkiosk>
+            "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
+  set_tests_properties(fault_killed_save fault_full_disk PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endif()
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+  add_test(NAME fault_corrupt_state
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/faults/corrupt_state_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
+            "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot" "${CMAKE_BINARY_DIR}/artifacts/faults")
+  # The tracker unplugged 50 times (a cycle a second, two in the slower sanitizer builds),
+  # 1 % of its reports corrupted, two camera stalls of 2 s.
+  if(ARKIOSK_SANITIZE)
+    set(_arkiosk_cycle_s 2.0)
+  else()
+    set(_arkiosk_cycle_s 1.0)
+  endif()
+  add_test(NAME fault_devices
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/faults/device_faults_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
+            "${CMAKE_BINARY_DIR}/artifacts/faults/devices" 50 ${_arkiosk_cycle_s})
+  # No network socket, every descriptor in docs/security.md, bad permissions refused.
+  add_test(NAME security_run
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/security/security_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
+            "${PROJECT_SOURCE_DIR}/docs/security.md")
+  set_tests_properties(fault_corrupt_state fault_devices security_run PROPERTIES TIMEOUT 400
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
+
 # The process-level tests that run the appliance, its emulated devices or a display
 # keep real-time schedules: each runs alone (see arkiosk_unit_test's SERIAL above).
 get_property(_arkiosk_tests DIRECTORY PROPERTY TESTS)
 foreach(_test IN LISTS _arkiosk_tests)
-  if(_test MATCHES "^(hil_|app_cli$|app_.*_cli$|drivers_display_window)")
+  if(_test MATCHES "^(hil_|fault_|security_|app_cli$|app_.*_cli$|drivers_display_window)")
     set_tests_properties(${_test} PROPERTIES RUN_SERIAL TRUE)
   endif()
 endforeach()

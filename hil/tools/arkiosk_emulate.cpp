@@ -5,6 +5,7 @@
 //
 // The emulator runs here without umockdev's preload; the command runs with it
 // (LD_PRELOAD, UMOCKDEV_DIR), so its real hidapi finds the emulated device.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -96,6 +97,23 @@ int main(int argc, char** argv) {
   app.add_option("--plug-at", plug_at,
                  "start with the tracker unplugged and plug it in this many seconds after COMMAND starts")
       ->check(CLI::Range(0.0, 3600.0));
+  // Faults for the fault tests (tests/faults), timed from the client's first report too.
+  int plug_cycles = 0;
+  double cycle_s = 1.0, corrupt_percent = 0, stall_s = 2.0;
+  std::vector<double> stall_at;
+  app.add_option("--plug-cycles", plug_cycles,
+                 "unplug and replug the tracker this many times, one cycle every --cycle-s (unplugged for "
+                 "the first half), from --cycle-s after the client's first report")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--cycle-s", cycle_s, "the period of --plug-cycles, s")->check(CLI::Range(0.05, 3600.0));
+  app.add_option("--corrupt-percent", corrupt_percent,
+                 "corrupt this share of the reports delivered (one bit flipped: its check fails)")
+      ->check(CLI::Range(0.0, 100.0));
+  app.add_option("--camera-stall-at", stall_at,
+                 "stall the emulated camera (no frame) this many seconds after the client's first report; "
+                 "may be given again")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--camera-stall-s", stall_s, "how long each camera stall lasts, s")->check(CLI::Range(0.01, 600.0));
   app.add_option("command", command, "the program to run against the tracker")->required();
   try {
     app.parse(argc, argv);
@@ -217,6 +235,11 @@ int main(int argc, char** argv) {
   const auto started = std::chrono::steady_clock::now();
   std::optional<std::chrono::steady_clock::time_point> first_report;
   bool unplugged = false, replugged = false, plugged = plug_at < 0, forwarded = false;
+  int cycles_done = 0;
+  bool cycling_out = false;  // within a cycle's unplugged half
+  std::size_t stalls_done = 0;
+  std::sort(stall_at.begin(), stall_at.end());
+  std::uint64_t corrupted_asked = 0;
   int status = 0;
   while (::waitpid(child, &status, WNOHANG) == 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -245,7 +268,36 @@ int main(int argc, char** argv) {
       replugged = true;
       std::cerr << "arkiosk-emulate: replugged " << t << " s after the first report\n";
     }
+    if (cycles_done < plug_cycles) {
+      const double phase = t / cycle_s - 1.0 - cycles_done;  // [0, 0.5): out, [0.5, 1): in
+      if (!cycling_out && phase >= 0.0) {
+        (*emulator)->unplug();
+        cycling_out = true;
+      } else if (cycling_out && phase >= 0.5) {
+        (*emulator)->replug();
+        cycling_out = false;
+        if (++cycles_done == plug_cycles)
+          std::cerr << "arkiosk-emulate: " << plug_cycles << " unplug/replug cycles done " << t
+                    << " s after the first report\n";
+      }
+    }
+    if (corrupt_percent > 0) {
+      const auto want = static_cast<std::uint64_t>(1e-2 * corrupt_percent *
+                                                   static_cast<double>((*emulator)->counters().delivered));
+      if (want > corrupted_asked) {
+        (*emulator)->corrupt_next(static_cast<unsigned>(want - corrupted_asked));
+        corrupted_asked = want;
+      }
+    }
+    if (camera && stalls_done < stall_at.size() && t >= stall_at[stalls_done]) {
+      camera->stall_until(arkiosk::monotonic_ns() + static_cast<arkiosk::TimeNs>(stall_s * 1e9));
+      std::cerr << "arkiosk-emulate: camera stalled for " << stall_s << " s, " << t << " s after the first report\n";
+      ++stalls_done;
+    }
   }
+  if (corrupt_percent > 0)
+    std::cerr << "arkiosk-emulate: " << (*emulator)->counters().corrupted << " of " << (*emulator)->counters().delivered
+              << " reports corrupted, " << (*emulator)->counters().overflowed << " overflowed\n";
   if (camera && !camera->error().empty()) std::cerr << "arkiosk-emulate: camera: " << camera->error() << "\n";
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 
 #include "line_events.hpp"
 
@@ -50,9 +51,22 @@ class GpiodV1Line final : public LineEvents {
   std::string name_;
 };
 
+// Whether any GPIO chip node exists. A lookup tries several opens by name, label and
+// number; with no chip at all the answer needs none. (It matters under umockdev 0.17:
+// its preload leaks a socket for every failed open of a /dev node, and aborts after 50,
+// which a kiosk retrying its missing buttons every second reached in under a minute.)
+bool any_gpio_chip() {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/dev", ec))
+    if (entry.path().filename().string().starts_with("gpiochip")) return true;
+  return false;
+}
+
 }  // namespace
 
 Result<std::unique_ptr<LineEvents>> open_line_events(const LineConfig& cfg, const std::string& consumer) {
+  if (!any_gpio_chip())
+    return fail(Errc::not_found, "GPIO chip '" + cfg.chip + "': cannot open it: there is no GPIO chip (/dev/gpiochip*)");
   gpiod_chip* chip = gpiod_chip_open_lookup(cfg.chip.c_str());
   if (!chip) {
     return fail(errno == ENOENT ? Errc::not_found : Errc::device,

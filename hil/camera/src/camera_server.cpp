@@ -71,6 +71,7 @@ Result<std::unique_ptr<CameraServer>> CameraServer::serve(FrameSourceFactory mak
       while (!self->stop_.load()) {
         auto frame = (*source)->next(100'000'000);
         if (!frame && frame.error().code == Errc::timeout) continue;
+        if (monotonic_ns() < self->stall_until_ns_.load()) continue;
         const Status published = frame ? writer->publish(frame->image, frame->t_ns) : Status(tl::unexpected(frame.error()));
         if (!published) {
           if (first) return report(published.error());

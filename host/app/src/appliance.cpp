@@ -44,7 +44,11 @@ namespace {
 auto log() { return logger("run"); }
 
 constexpr TimeNs kFrameWaitNs = 100'000'000;     // a stop is seen within this while the camera runs
-constexpr TimeNs kCameraStallNs = 2'000'000'000; // no frame this long: the camera is lost
+// A camera that gives no frame for a while is said to have stalled, on screen and in the
+// log, while the last frame stays up; one silent much longer is lost and opened again.
+constexpr TimeNs kCameraStallNs = 1'000'000'000;
+constexpr TimeNs kCameraLostNs = 5'000'000'000;
+constexpr TimeNs kIncidentShownNs = 60'000'000'000;  // how long a set-aside calibration is said on screen
 constexpr std::string_view kPreferencesState = "preferences";
 
 struct RunRequest {
@@ -295,6 +299,10 @@ class Appliance {
   ServiceNotifier notifier_;             // systemd's NOTIFY_SOCKET, when it runs us
   std::optional<LoopWatchdog> watchdog_;  // when systemd asked for WATCHDOG=1
   bool stalled_for_test_ = false;
+  bool camera_stalled_ = false;  // the open camera has given no frame for kCameraStallNs
+  std::uint64_t camera_stalls_ = 0;
+  std::vector<std::string> incident_lines_;  // calibration documents set aside, for the banner
+  TimeNs incidents_until_ns_ = 0;
 };
 
 Status Appliance::set_up() {
@@ -405,6 +413,13 @@ Status Appliance::set_up() {
 Status Appliance::reload_calibration() {
   calibration_ = restore_calibration(*store_, scene_, size_, s_.camera_hfov_deg, s_.world_object);
   for (const auto& note : calibration_.notes) log()->info("calibration: {}", note);
+  // A document set aside is said on screen for a while: whoever is at the box should
+  // know that it runs on an older calibration.
+  for (const auto& incident : calibration_.incidents) {
+    log()->error("calibration: {}", incident.log);
+    incident_lines_.push_back(incident.screen);
+    incidents_until_ns_ = monotonic_ns() + kIncidentShownNs;
+  }
   registered_ = registered_scene(scene_, calibration_);
   T_world_real_.clear();
   for (const auto& o : registered_.real) T_world_real_.push_back(o.T_world_object);
@@ -495,15 +510,27 @@ void Appliance::next_frame(TimeNs now) {
   auto frame = camera_->next(kFrameWaitNs);
   if (frame) {
     latest_ = std::move(*frame);
-    last_frame_ns_ = monotonic_ns();
+    const TimeNs arrived = monotonic_ns();
+    if (camera_stalled_) {
+      camera_stalled_ = false;
+      log()->info("camera: frames again after {:.1f} s without (frame {})", 1e-9 * static_cast<double>(arrived - last_frame_ns_), frames_);
+    }
+    last_frame_ns_ = arrived;
     ++camera_frames_;
     snapshots_->on_first_frame(last_frame_ns_);
     field_->on_camera_frame(latest_->image, *menu_);
     return;
   }
-  const bool stalled = frame.error().code == Errc::timeout && now - last_frame_ns_ > kCameraStallNs;
-  if (frame.error().code != Errc::timeout || stalled) {
-    const std::string why = stalled ? "no frame for 2 s" : frame.error().message;
+  const bool timed_out = frame.error().code == Errc::timeout;
+  if (timed_out && !camera_stalled_ && now - last_frame_ns_ > kCameraStallNs) {
+    camera_stalled_ = true;
+    ++camera_stalls_;
+    log()->warn("camera stalled: no frame for {:.1f} s (frame {})", 1e-9 * static_cast<double>(now - last_frame_ns_), frames_);
+  }
+  const bool lost = timed_out && now - last_frame_ns_ > kCameraLostNs;
+  if (!timed_out || lost) {
+    const std::string why = lost ? fmt::format("no frame for {} s", kCameraLostNs / 1'000'000'000) : frame.error().message;
+    camera_stalled_ = false;
     log()->warn("camera lost: {} (frame {})", why, frames_);
     latest_.reset();
     camera_.reset();
@@ -634,10 +661,11 @@ void Appliance::log_status(TimeNs now) {
     const LoopStats ls = interaction_->loop->stats();
     loop = fmt::format("{} ticks, jitter p99 {:.0f} us, max {:.0f} us", ls.ticks, ls.jitter.p99_us, ls.jitter.max_us);
   }
-  log()->info("status: render {:.1f} fps; camera {}; tracker {} ({} reports, {} lost); buttons {}; loop {}; "
-              "camera pose {}; occlusion {}, output {}; missing: {}",
-              static_cast<double>(frames_ - frames_at_log_) / dt, camera_ ? camera_->status().state : "missing",
-              st.connected ? "connected" : "missing", st.reports, st.lost, buttons_ ? "open" : "missing", loop,
+  log()->info("status: render {:.1f} fps; camera {}; tracker {} ({} reports, {} lost, {} rejected); buttons {}; "
+              "loop {}; camera pose {}; occlusion {}, output {}; missing: {}",
+              static_cast<double>(frames_ - frames_at_log_) / dt,
+              camera_ ? (camera_stalled_ ? std::string("stalled") : camera_->status().state) : std::string("missing"),
+              st.connected ? "connected" : "missing", st.reports, st.lost, st.rejected(), buttons_ ? "open" : "missing", loop,
               camera_tracked_ ? "tracked" : "the scene's", to_string(occlusion_), to_string(output_),
               missing.empty() ? "nothing" : missing);
   if (auto sent = notifier_.send(fmt::format("STATUS=render {:.1f} fps; missing: {}{}",
@@ -756,7 +784,15 @@ Status Appliance::draw(TimeNs now) {
   }
   // What is missing, in a red band along the top, over everything but the menu.
   const DeviceWatch* watches[] = {&camera_watch_, &tracker_watch_, &buttons_watch_};
-  const auto lines = missing_lines(watches);
+  auto lines = missing_lines(watches);
+  if (camera_stalled_) {
+    lines.insert(lines.begin(), fmt::format("Camera stalled: no frame for {:.1f} s", 1e-9 * static_cast<double>(now - last_frame_ns_)));
+  }
+  if (now < incidents_until_ns_) {
+    lines.insert(lines.end(), incident_lines_.begin(), incident_lines_.end());
+  } else {
+    incident_lines_.clear();
+  }
   if (!lines.empty()) {
     const render::FontMetrics& m = overlay_->metrics(banner_font_);
     const double pad = m.cap_height * 0.6, width = size_.width - 2 * pad;
@@ -883,7 +919,11 @@ int Appliance::run() {
                             {"stop_ms", 1e-6 * static_cast<double>(monotonic_ns() - stopping)},
                             {"tracker_reports", st.reports},
                             {"tracker_connects", st.connects},
+                            {"tracker_disconnects", st.disconnects},
+                            {"tracker_rejected", st.rejected()},
+                            {"tracker_lost", st.lost},
                             {"camera_frames", camera_frames_},
+                            {"camera_stalls", camera_stalls_},
                             {"button_events", buttons_ ? buttons_->stats().events : 0},
                             {"snapshots", snapshots_taken_},
                             {"snapshot_frames", snapshot_frames_},

@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "arkiosk/core/time.hpp"
 #include "arkiosk/hil_camera/emulated_camera.hpp"
 
 namespace arkiosk::hil {
@@ -37,6 +38,9 @@ class CameraServer {
   CameraServer& operator=(const CameraServer&) = delete;
 
   std::uint64_t frames() const { return frames_.load(); }
+  // A stalled camera (a fault test's): no frame is published until this CLOCK_MONOTONIC
+  // time; the source keeps its pace, and the frames it renders meanwhile are dropped.
+  void stall_until(TimeNs t_ns) { stall_until_ns_.store(t_ns); }
   // The first error after start (a frame that failed to render), or "".
   std::string error() const;
 
@@ -44,6 +48,7 @@ class CameraServer {
   CameraServer() = default;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> frames_{0};
+  std::atomic<TimeNs> stall_until_ns_{0};
   mutable std::mutex mutex_;
   std::string error_;
   std::thread thread_;
