@@ -434,12 +434,14 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   # 1 % of its reports corrupted, two camera stalls of 2 s.
   if(ARKIOSK_SANITIZE)
     set(_arkiosk_cycle_s 2.0)
+    set(_arkiosk_frame_offset 1)
   else()
     set(_arkiosk_cycle_s 1.0)
+    set(_arkiosk_frame_offset 3)
   endif()
   add_test(NAME fault_devices
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/faults/device_faults_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
-            "${CMAKE_BINARY_DIR}/artifacts/faults/devices" 50 ${_arkiosk_cycle_s})
+            "${CMAKE_BINARY_DIR}/artifacts/faults/devices" 50 ${_arkiosk_cycle_s} ${_arkiosk_frame_offset})
   # No network socket, every descriptor in docs/security.md, bad permissions refused.
   add_test(NAME security_run
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/security/security_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>

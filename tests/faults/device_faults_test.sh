@@ -7,13 +7,16 @@
 # while it is out, "Camera stalled" while no frame comes, and neither once they are
 # back) and in the log (one line per loss and per return), and the run's summary must
 # count every fault: each unplug, each corrupted report rejected, each stall.
-# usage: device_faults_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR CYCLES CYCLE_S
+# The frame read is FRAME_OFFSET frames after the one the log names (3; 1 in the slow
+# sanitizer builds, so that it still falls inside the fault).
+# usage: device_faults_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR CYCLES CYCLE_S FRAME_OFFSET
 set -u
 arkiosk=$1
 emulate=$2
 artifacts=$3
 cycles=$4
 cycle_s=$5
+frame_offset=$6
 source "$(dirname "$0")/../lib/cli_assert.sh"
 source "$(dirname "$0")/../lib/run_config.sh"
 work=$(mktemp -d)
@@ -25,7 +28,7 @@ write_headless_run_config "$work/arkiosk.toml" "$work/state" "$work/frames"
 
 # Runs the appliance under arkiosk-emulate with FAULT_OPTIONS until the log holds DONE,
 # then SIGTERM. Beside it keep_frames.py keeps, for every event the log names with its
-# frame, what the screen showed 3 frames later (keep/EVENT-N.png), and deletes old
+# frame, what the screen showed FRAME_OFFSET frames later (keep/EVENT-N.png), and deletes old
 # frames, so a long run does not fill the disk.
 # usage: run_with_faults NAME DONE_TEXT SETTLE_S TIMEOUT_S FAULT_OPTIONS...   (stops SETTLE_S after DONE_TEXT)
 run_with_faults() {
@@ -36,7 +39,7 @@ run_with_faults() {
   : >"$err"
   "$emulate" --camera table "$@" -- "$arkiosk" --config "$work/arkiosk.toml" run >"$out" 2>"$err" &
   local pid=$!
-  python3 "$(dirname "$0")/keep_frames.py" "$err" "$work/frames" "$work/keep" "$work/stop" &
+  python3 "$(dirname "$0")/keep_frames.py" "$err" "$work/frames" "$work/keep" "$work/stop" "$frame_offset" &
   local keeper=$! deadline=$(($(date +%s) + timeout_s)) settled=""
   while kill -0 "$pid" 2>/dev/null && [ "$(date +%s)" -lt "$deadline" ]; do
     sleep 0.2

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Beside a long fault run: keeps the frames that show what the user saw, and deletes the rest.
 
-For every line of LOG that says one of EVENTS and ends in "(frame N)", frame N+3 (what
-the screen showed three frames after the appliance noticed) is copied to
+For every line of LOG that says one of EVENTS and ends in "(frame N)", frame N+OFFSET
+(what the screen showed OFFSET frames after the appliance noticed) is copied to
 KEEP/<event>-N.png. Frames more than 150 behind the newest are deleted, so a run of
 minutes does not fill the disk. Stops once the file STOP exists, after a last pass.
 
-usage: keep_frames.py LOG FRAMES_DIR KEEP_DIR STOP_FILE
+usage: keep_frames.py LOG FRAMES_DIR KEEP_DIR STOP_FILE OFFSET
 """
 import os
 import re
@@ -15,6 +15,7 @@ import sys
 import time
 
 log, frames, keep, stop = sys.argv[1:5]
+offset = int(sys.argv[5])
 EVENTS = ("tracker: lost", "tracker: connected", "camera stalled", "camera: frames again")
 line_re = re.compile(r"(" + "|".join(re.escape(e) for e in EVENTS) + r").*\(frame (\d+)\)")
 frame_re = re.compile(r"^f-(\d+)\.png$")
@@ -30,7 +31,7 @@ def one_pass():
     for m in line_re.finditer(text):
         tag = m.group(1).replace(":", "").replace(" ", "-")
         n = int(m.group(2))
-        wanted.setdefault(n + 3, f"{tag}-{n}.png")
+        wanted.setdefault(n + offset, f"{tag}-{n}.png")
     numbers = sorted(int(m.group(1)) for f in os.listdir(frames) if (m := frame_re.match(f)))
     if not numbers:
         return
