@@ -442,12 +442,18 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME fault_devices
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/faults/device_faults_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
             "${CMAKE_BINARY_DIR}/artifacts/faults/devices" 50 ${_arkiosk_cycle_s} ${_arkiosk_frame_offset})
-  # No network socket, every descriptor in docs/security.md, bad permissions refused.
+  set_tests_properties(fault_corrupt_state fault_devices PROPERTIES TIMEOUT 400
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+endif()
+
+# No network socket, every descriptor in docs/security.md, bad permissions refused. Not in
+# the sanitizer builds: their runtimes hold descriptors of their own, which are not the
+# program's.
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND NOT ARKIOSK_SANITIZE)
   add_test(NAME security_run
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/security/security_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
             "${PROJECT_SOURCE_DIR}/docs/security.md")
-  set_tests_properties(fault_corrupt_state fault_devices security_run PROPERTIES TIMEOUT 400
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+  set_tests_properties(security_run PROPERTIES TIMEOUT 300)
 endif()
 
 # The process-level tests that run the appliance, its emulated devices or a display
