@@ -87,8 +87,7 @@ def slope(key):  # least squares, per hour
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx else 0.0
 first, last = rows[0], rows[-1]
 print(f"soak: {len(rows)} samples over {last['t_s'] / 60:.1f} min; "
-      f"drops done: {log.count('Objects at rest') or log.count('drop: ')}; "
-      f"tracker reports lost: see the last status line below")
+      f"drops asked from the menu: {log.count('menu: drop objects')}")
 print(f"{'':10} {'start':>10} {'end':>10} {'min':>10} {'max':>10} {'second half, per hour':>22}")
 for key, unit in (("rss_kib", "KiB"), ("fds", ""), ("threads", "")):
     vals = [r[key] for r in rows]

@@ -64,7 +64,11 @@ Result<Mesh> mesh_of(const json& j, const std::string& where, const std::filesys
       if (u == "mm") scale = 1e-3;
       else if (u != "m") return fail(Errc::parse, where + ".units: must be \"m\" or \"mm\"");
     }
-    return load_obj(base / j["obj"].get<std::string>(), scale);
+    // The scene entry in the message, not only the mesh file: an absolute path leaves the
+    // scene's folder out of the file's name (found by fuzz_render_files).
+    auto mesh = load_obj(base / j["obj"].get<std::string>(), scale);
+    if (!mesh) return fail(mesh.error().code, where + ".obj: " + mesh.error().message);
+    return mesh;
   }
   return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...}, {\"obj\": ...} or {\"parts\": ...}");
 }
