@@ -30,6 +30,10 @@ struct Wall {
   double face_y = 0.0;                  // the wall's front plane, world y
   double x_min = 0, x_max = 0, z_min = 0, z_max = 0;  // its extent on that plane
   const render::SceneObject* lamp = nullptr;
+  // The camera's centre and its depth axis in the world, as plain numbers worked out
+  // once (see worst_beyond).
+  double centre[3] = {0, 0, 0};
+  double z_axis[3] = {0, 0, 1};  // Z_camera(p) = z_axis . (p - centre)
 };
 
 // The scene cannot be had: every test here needs it, so stop with the reason.
@@ -67,6 +71,10 @@ inline const Wall& wall() {
     auto lamp = find_virtual(out.scene, "lamp");
     if (!lamp) die(lamp.error().message);
     out.lamp = *lamp;
+    for (int i = 0; i < 3; ++i) {
+      out.centre[i] = out.scene.T_world_camera.translation()[i];
+      out.z_axis[i] = out.scene.T_world_camera.linear()(i, 2);
+    }
     return out;
   }();
   return w;
@@ -75,20 +83,38 @@ inline const Wall& wall() {
 // How far a world point lies beyond the wall's front face, as camera depth: positive
 // when the camera ray through it crosses the face first (Z_point - Z_face on that ray),
 // negative (in front) otherwise.
+//
+// Plain arithmetic, not Eigen expressions: the tests check every mesh vertex of every
+// pose (2193 vertices, 2212 poses in the carry), and an unoptimised sanitizer build pays
+// a function call per Eigen coefficient. There, inverting the camera's pose per vertex
+// was 96 % of the test's time (175 s under ASan, against 0.8 s for the code under test).
+inline double beyond_wall(const Wall& w, double x, double y, double z) {
+  const double* c = w.centre;
+  if (!(y > c[1])) return -1.0;
+  const double depth = w.z_axis[0] * (x - c[0]) + w.z_axis[1] * (y - c[1]) + w.z_axis[2] * (z - c[2]);
+  const double s = (w.face_y - c[1]) / (y - c[1]);  // the face's crossing along the ray
+  const double hit_x = c[0] + s * (x - c[0]), hit_z = c[2] + s * (z - c[2]);
+  if (hit_x < w.x_min || hit_x > w.x_max || hit_z < w.z_min || hit_z > w.z_max) return -1.0;
+  return depth * (1.0 - s);
+}
 inline double beyond_wall(const Wall& w, const Vec3& p_world) {
-  const Vec3 c = w.scene.T_world_camera.translation();
-  const double z = (w.scene.T_world_camera.inverse() * p_world).z();
-  if (!(p_world.y() > c.y())) return -1.0;
-  const double s = (w.face_y - c.y()) / (p_world.y() - c.y());  // the face's crossing along the ray
-  const Vec3 hit = c + s * (p_world - c);
-  if (hit.x() < w.x_min || hit.x() > w.x_max || hit.z() < w.z_min || hit.z() > w.z_max) return -1.0;
-  return z * (1.0 - s);
+  return beyond_wall(w, p_world.x(), p_world.y(), p_world.z());
 }
 
 // The lamp's mesh vertex (or test point) deepest beyond the wall.
 inline double worst_beyond(const Wall& w, std::span<const physics::Vec3f> points, const Transform& T_world_object) {
+  double R[3][3], t[3];
+  for (int i = 0; i < 3; ++i) {
+    t[i] = T_world_object.translation()[i];
+    for (int j = 0; j < 3; ++j) R[i][j] = T_world_object.linear()(i, j);
+  }
   double worst = -1e9;
-  for (const auto& p : points) worst = std::max(worst, beyond_wall(w, T_world_object * p.cast<double>()));
+  for (const auto& p : points) {
+    const float* v = p.data();
+    double q[3];
+    for (int i = 0; i < 3; ++i) q[i] = R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2] + t[i];
+    worst = std::max(worst, beyond_wall(w, q[0], q[1], q[2]));
+  }
   return worst;
 }
 
