@@ -214,24 +214,38 @@ arkiosk_unit_test(drivers_tracker_timing_test SINGLE_THREADED SOURCES drivers/tr
 include(drivers/display_tests.cmake)
 include(drivers/camera_tests.cmake)
 
-# Hardware in the loop: the real hidapi + libudev against the emulated tracker. The
-# whole binary runs under umockdev's preload, so it is one ctest entry.
+# Hardware in the loop: GTest binaries that run under umockdev's preload (the emulated
+# devices). Each case is its own ctest entry, <name>.<Suite>.<Case>, run as
+# `umockdev-wrapper <binary> --gtest_filter=...` (the discovery too): a skipped case shows
+# as skipped in ctest's summary, and each case's time is its own. The sanitizer runtimes
+# must come first among preloads, and umockdev's joins them, so the runtime is told not to
+# mind, by `env` in front (ctest lists the cases in its own environment, not a test's).
+set(ARKIOSK_UMOCKDEV_RUNNER umockdev-wrapper)
+if(ARKIOSK_TSAN)
+  set(ARKIOSK_UMOCKDEV_RUNNER env
+    "TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp"
+    umockdev-wrapper)
+elseif(ARKIOSK_SANITIZE)
+  set(ARKIOSK_UMOCKDEV_RUNNER env "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1" umockdev-wrapper)
+endif()
+function(arkiosk_hil_gtest name target timeout)
+  set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR "${ARKIOSK_UMOCKDEV_RUNNER}")
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT ${timeout} RUN_SERIAL TRUE)
+endfunction()
+
+# The real hidapi + libudev against the emulated tracker.
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_executable(hil_tracker_test hil/tracker_hil_test.cpp)
   target_link_libraries(hil_tracker_test PRIVATE arkiosk::hil arkiosk::tracker
                         GTest::gtest_main arkiosk_project_options)
-  add_test(NAME hil_tracker COMMAND umockdev-wrapper $<TARGET_FILE:hil_tracker_test>)
-  # The sanitizer runtimes must come first among preloads; umockdev's joins them.
-  set_tests_properties(hil_tracker PROPERTIES TIMEOUT 180
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+  arkiosk_hil_gtest(hil_tracker hil_tracker_test 180)
 endif()
 # The button driver against the emulated GPIO chip: the real libgpiod under umockdev.
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_GPIOD)
   add_executable(hil_gpio_test hil/gpio_hil_test.cpp)
   target_link_libraries(hil_gpio_test PRIVATE arkiosk::hil_gpio arkiosk::gpio GTest::gtest_main arkiosk_project_options)
-  add_test(NAME hil_gpio COMMAND umockdev-wrapper $<TARGET_FILE:hil_gpio_test>)
-  set_tests_properties(hil_gpio PROPERTIES TIMEOUT 120
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+  arkiosk_hil_gtest(hil_gpio hil_gpio_test 120)
 endif()
 # Both emulators in one process on the shared testbed: the tracker through hidapi and
 # the buttons through libgpiod at once, through an unplug, a replug and a stop.
@@ -239,9 +253,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_GPIOD AND ARKIOSK_WITH_HIDAPI)
   add_executable(hil_shared_testbed_test hil/shared_testbed_hil_test.cpp)
   target_link_libraries(hil_shared_testbed_test PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::tracker arkiosk::gpio
                         GTest::gtest_main arkiosk_project_options)
-  add_test(NAME hil_shared_testbed COMMAND umockdev-wrapper $<TARGET_FILE:hil_shared_testbed_test>)
-  set_tests_properties(hil_shared_testbed PROPERTIES TIMEOUT 120
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+  arkiosk_hil_gtest(hil_shared_testbed hil_shared_testbed_test 120)
 endif()
 # Fig. 6.1 through the real tracker path: emulated tracker -> hidapi -> TrackerStream ->
 # the real-time loop, against the wall scene's rendered depth map.
@@ -251,9 +263,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
                         GTest::gtest_main arkiosk_project_options)
   target_include_directories(hil_manipulation_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/app")
   target_compile_definitions(hil_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
-  add_test(NAME hil_manipulation COMMAND umockdev-wrapper $<TARGET_FILE:hil_manipulation_test>)
-  set_tests_properties(hil_manipulation PROPERTIES TIMEOUT 180
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+  arkiosk_hil_gtest(hil_manipulation hil_manipulation_test 180)
 endif()
 # The field-calibration flows end to end: emulated buttons (libgpiod), tracker (hidapi)
 # and target camera in one process, the stored results against the emulation's truth.
@@ -265,9 +275,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT 
   target_link_libraries(hil_field_calibration_test PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::hil_camera
                         arkiosk::app arkiosk::tracker arkiosk::gpio GTest::gtest_main arkiosk_project_options)
   target_compile_definitions(hil_field_calibration_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
-  add_test(NAME hil_field_calibration COMMAND umockdev-wrapper $<TARGET_FILE:hil_field_calibration_test>)
-  set_tests_properties(hil_field_calibration PROPERTIES TIMEOUT 600
-    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+  arkiosk_hil_gtest(hil_field_calibration hil_field_calibration_test 600)
 endif()
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   set(_arkiosk_sanitized "")
