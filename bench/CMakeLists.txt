@@ -53,3 +53,27 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
                         arkiosk_project_options)
   target_compile_definitions(end_to_end_latency_bench PRIVATE ARKIOSK_BENCH_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 endif()
+
+# Every bench runs once in the tests in a smoke mode (seconds each), so none rots: it
+# prints its figures and asserts none of them (a figure is judged by a person, from a
+# full run on a quiet machine; docs/testing.md, "Benchmarks"). Not in the sanitizer
+# builds, which build no benches.
+if(ARKIOSK_BUILD_TESTS)
+  set(_arkiosk_gbench_smoke --benchmark_repetitions=1 --benchmark_min_time=0.01)
+  foreach(_bench core_bench tracker_bench calib_bench render_bench world_bench physics_bench manipulation_bench)
+    add_test(NAME bench_smoke_${_bench} COMMAND ${_bench} ${_arkiosk_gbench_smoke})
+  endforeach()
+  add_test(NAME bench_smoke_rt_bench COMMAND rt_bench 0.5)
+  set(_arkiosk_smoke_benches bench_smoke_rt_bench)
+  if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
+    add_test(NAME bench_smoke_tracker_pipeline_bench COMMAND umockdev-wrapper $<TARGET_FILE:tracker_pipeline_bench> 1)
+    add_test(NAME bench_smoke_end_to_end_latency_bench COMMAND umockdev-wrapper $<TARGET_FILE:end_to_end_latency_bench> 1)
+    add_test(NAME bench_smoke_soak COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak.sh" 0.25 "${CMAKE_BINARY_DIR}")
+    set_tests_properties(bench_smoke_soak PROPERTIES
+      ENVIRONMENT "SOAK_OUT=${CMAKE_BINARY_DIR}/artifacts/soak;SAMPLE_S=1;DROP_EVERY_S=6")
+    list(APPEND _arkiosk_smoke_benches bench_smoke_tracker_pipeline_bench bench_smoke_end_to_end_latency_bench
+         bench_smoke_soak)
+  endif()
+  # These keep real time (a 1 kHz loop, the emulated tracker, the appliance): alone.
+  set_tests_properties(${_arkiosk_smoke_benches} PROPERTIES RUN_SERIAL TRUE TIMEOUT 120)
+endif()

@@ -6,25 +6,28 @@
 # prints them at the start and the end, with the change per hour fitted over the second
 # half of the run (after the caches have warmed). A bench: it prints numbers, it does not
 # pass or fail. Outside CI: it takes the machine for the whole time.
-# Writes build/soak/samples.csv and build/soak/run.log.
-# usage: bench/soak.sh [MINUTES] [BUILD_DIR]   (BUILD_DIR default build/ci)
+# Writes samples.csv and run.log to build/soak (or $SOAK_OUT).
+# usage: bench/soak.sh [MINUTES] [BUILD_DIR]   (BUILD_DIR default build/ci; MINUTES may be a
+# fraction: CI smoke-runs it for 0.25)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes=${1:-30}
+max_s=$(awk -v m="$minutes" 'BEGIN { if (m + 0 <= 0) exit 1; printf "%g", m * 60 }') ||
+  { echo "soak: MINUTES must be a positive number, not '$minutes'"; exit 2; }
 build=${2:-build/ci}
 drop_every_s=${DROP_EVERY_S:-60}
 sample_s=${SAMPLE_S:-10}
 arkiosk=$build/host/app/arkiosk
 emulate=$build/hil/tracker/arkiosk-emulate
 [ -x "$arkiosk" ] && [ -x "$emulate" ] || { echo "soak: build $build first (cmake --build --preset ci)"; exit 1; }
-out=build/soak
+out=$(realpath -m "${SOAK_OUT:-build/soak}")  # SOAK_OUT: where its files go
 rm -rf "$out"
 mkdir -p "$out/state"
 trajectory=$PWD/hil/trajectories/pivot-calibration.json
 
 cat >"$out/arkiosk.toml" <<TOML
 [state]
-dir = "$PWD/$out/state"
+dir = "$out/state"
 [camera]
 source = "emulated"
 width = 1280
@@ -51,7 +54,7 @@ print(f"soak: {minutes:g} min, a drop every {every:g} s ({len(presses) // 6} dro
 PY
 
 "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$out/arkiosk.toml" \
-  run --max-s $((minutes * 60)) --test-emulate-buttons "$out/presses.json" --test-emulate-tracker "$trajectory" \
+  run --max-s "$max_s" --test-emulate-buttons "$out/presses.json" --test-emulate-tracker "$trajectory" \
   >"$out/summary.json" 2>"$out/run.log" &
 runner=$!
 # The appliance is the process that runs $arkiosk with "run" (umockdev-wrapper execs it).
