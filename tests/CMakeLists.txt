@@ -194,6 +194,12 @@ add_test(NAME cmake_missing_dependency
 set_tests_properties(cmake_missing_dependency PROPERTIES TIMEOUT 300)
 endif()
 
+# The test run's own report: skips checked against tests/skips-allowed.txt, times against
+# their budgets (scripts/test-report, which scripts/test runs after each build's tests).
+if(NOT ARKIOSK_TSAN)
+  add_test(NAME scripts_test_report COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_report_test.py")
+endif()
+
 # The tracker firmware: the core on the host, and the Cortex-M0+ image.
 arkiosk_unit_test(firmware_tracker_core_test SINGLE_THREADED SOURCES firmware/tracker_core_test.cpp
   LIBS arkiosk::firmware)
@@ -467,7 +473,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND NOT ARKIOSK_SANITIZE)
   add_test(NAME security_run
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/security/security_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
             "${PROJECT_SOURCE_DIR}/docs/security.md")
-  set_tests_properties(security_run PROPERTIES TIMEOUT 300)
+  set_tests_properties(security_run PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 
 # The process-level tests that run the appliance, its emulated devices or a display

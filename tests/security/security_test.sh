@@ -100,4 +100,6 @@ if [ "$(id -u)" -eq 0 ]; then
 else
   echo "SKIP: giving a file to another user needs root (the owner check is not tried)"
 fi
-finish
+finish || exit 1
+# A part not tried is a skip ctest shows (SKIP_RETURN_CODE 77), not a pass.
+[ "$(id -u)" -eq 0 ] || exit 77
