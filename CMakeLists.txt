@@ -22,6 +22,14 @@ include(ArkioskWarnings)
 include(ArkioskDependencies)
 include(ArkioskModule)
 
+# The test-only hooks (core/test_hooks.hpp): the --test-* options, the emulated camera
+# source, the demo verb, the ARKIOSK_* variables that steer tests, and the in-process
+# emulation linked into arkiosk. On wherever umockdev is; the box build turns it off.
+include(CMakeDependentOption)
+cmake_dependent_option(ARKIOSK_TEST_EMULATION "test-only hooks and the in-process emulation in arkiosk" ON
+                       "ARKIOSK_WITH_UMOCKDEV" OFF)
+target_compile_definitions(arkiosk_project_options INTERFACE ARKIOSK_TEST_HOOKS=$<BOOL:${ARKIOSK_TEST_EMULATION}>)
+
 if(ARKIOSK_BUILD_TESTS)
   enable_testing()
 endif()
@@ -35,10 +43,18 @@ add_subdirectory(host/render)
 add_subdirectory(host/physics)
 add_subdirectory(drivers)
 add_subdirectory(host/app)
-add_subdirectory(hil)
+# The emulated devices: for the tests, the benches and the demo, never on the box.
+if(ARKIOSK_BUILD_TESTS OR ARKIOSK_BUILD_BENCH OR ARKIOSK_TEST_EMULATION)
+  add_subdirectory(hil)
+endif()
 
 if(ARKIOSK_BUILD_TESTS)
   add_subdirectory(tests)
+elseif(NOT ARKIOSK_TEST_EMULATION)
+  # The box build (preset box, the Yocto recipe): its one test is that the program
+  # carries nothing of the tests' (no --test-* option, no emulator, no ARKIOSK_* switch).
+  enable_testing()
+  add_test(NAME box_build COMMAND python3 "${PROJECT_SOURCE_DIR}/tests/box/box_build_test.py" $<TARGET_FILE:arkiosk>)
 endif()
 if(ARKIOSK_BUILD_BENCH)
   add_subdirectory(bench)

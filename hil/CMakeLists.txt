@@ -8,11 +8,8 @@ if(ARKIOSK_WITH_UMOCKDEV)
 endif()
 
 # Test only: the emulated GPIO chip and tracker loaded into the arkiosk process itself
-# (calibrate field --test-emulate-buttons; app/test_emulation.hpp). A box build turns it
-# off, and arkiosk then carries no emulation at all.
-include(CMakeDependentOption)
-cmake_dependent_option(ARKIOSK_TEST_EMULATION "link the test-only in-process emulation into arkiosk" ON
-                       "ARKIOSK_WITH_UMOCKDEV" OFF)
+# (calibrate field --test-emulate-buttons; app/test_emulation.hpp). ARKIOSK_TEST_EMULATION
+# (top-level CMakeLists.txt) is off in a box build, and arkiosk then carries no emulation.
 if(ARKIOSK_TEST_EMULATION)
   target_sources(arkiosk PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/tools/test_emulation.cpp")
   target_link_libraries(arkiosk PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::app nlohmann_json::nlohmann_json)

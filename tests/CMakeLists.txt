@@ -1,5 +1,13 @@
 include(GoogleTest)
 
+# The HIL tests drive arkiosk through its test-only hooks (core/test_hooks.hpp): a build
+# with umockdev but without them could not run them.
+if(ARKIOSK_WITH_UMOCKDEV AND NOT ARKIOSK_TEST_EMULATION)
+  message(FATAL_ERROR "ARKIOSK_TEST_EMULATION is OFF but the tests are on: the HIL tests need arkiosk's test-only "
+                      "hooks. Turn the tests off as well (-DARKIOSK_BUILD_TESTS=OFF, as the box preset does), or "
+                      "the hooks on.")
+endif()
+
 # ctest runs tests side by side (scripts/test passes -j). A test that measures time or
 # keeps a real-time schedule (threads, emulated devices, a display) runs alone instead,
 # so a neighbour's load cannot fail it: SERIAL here, and the rule at the end of this

@@ -29,6 +29,7 @@
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/snapshots.hpp"
 #include "arkiosk/app/test_emulation.hpp"
+#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/transform_json.hpp"
 #include "arkiosk/gpio/buttons.hpp"
@@ -628,7 +629,7 @@ void Appliance::update_status(TimeNs now) {
 // A render loop that hangs never gets here, so either loop hanging starves the watchdog
 // and systemd restarts the service (Restart=on-failure).
 void Appliance::feed_watchdog(TimeNs now) {
-  if (request_.stall_realtime_at_s > 0 && !stalled_for_test_ && interaction_ &&
+  if (kTestHooks && request_.stall_realtime_at_s > 0 && !stalled_for_test_ && interaction_ &&
       now - start_ns_ > s_to_ns(request_.stall_realtime_at_s)) {
     log()->warn("test: the real-time loop is made to hang now (--test-stall-realtime-at)");
     interaction_->loop->stall_for_test();
@@ -949,11 +950,13 @@ void add_run_command(CLI::App& app, const std::function<void(CLI::App*, Action)>
                 "draws the real models' wireframe in it. Repeatable");
   c->add_option("--snapshot-dir", r->snapshot_dir, "where the snapshots go")->capture_default_str();
   c->add_flag("--exit-after-snapshots", r->exit_after_snapshots, "stop once every snapshot is taken");
-  c->add_option("--test-stall-realtime-at", r->stall_realtime_at_s,
-                "TEST ONLY: make the real-time loop hang this many seconds after the start (the service "
-                "watchdog's test)")
-      ->check(CLI::Range(0.0, 1e7))
-      ->group("Test only");
+  if constexpr (kTestHooks) {
+    c->add_option("--test-stall-realtime-at", r->stall_realtime_at_s,
+                  "TEST ONLY: make the real-time loop hang this many seconds after the start (the service "
+                  "watchdog's test)")
+        ->check(CLI::Range(0.0, 1e7))
+        ->group("Test only");
+  }
   add_test_emulation_options(*c, r->emulation);
   set_action(c, [r](const Settings& s) { return Appliance(*r, s).run(); });
 }

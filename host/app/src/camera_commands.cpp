@@ -12,6 +12,7 @@
 #include "arkiosk/camera/frame_source.hpp"
 #include "arkiosk/camera/libcamera_source.hpp"
 #include "arkiosk/camera/shared_frames.hpp"
+#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/log.hpp"
 
 namespace arkiosk::app {
@@ -106,14 +107,19 @@ Result<std::unique_ptr<camera::FrameSource>> open_camera_source(const std::strin
     return camera::open_shared({s.camera_shm});
   }
   if (chosen == "emulated") {
-    // The emulator names its shared camera to the child it starts; arkiosk links no hil code.
-    const char* emulated = std::getenv(camera::kEmulatedCameraEnv);
-    if (emulated == nullptr || *emulated == '\0') {
-      return fail(Errc::not_found, std::string("camera source 'emulated': ") + camera::kEmulatedCameraEnv +
-                                       " is not set; run arkiosk under `arkiosk-emulate --camera SCENE`, "
-                                       "or give --source shm:NAME");
+    if constexpr (kTestHooks) {
+      // The emulator names its shared camera to the child it starts; arkiosk links no hil code.
+      const char* emulated = std::getenv(camera::kEmulatedCameraEnv);
+      if (emulated == nullptr || *emulated == '\0') {
+        return fail(Errc::not_found, std::string("camera source 'emulated': ") + camera::kEmulatedCameraEnv +
+                                         " is not set; run arkiosk under `arkiosk-emulate --camera SCENE`, "
+                                         "or give --source shm:NAME");
+      }
+      return camera::open_shared({emulated});
+    } else {
+      return fail(Errc::not_found, "camera source 'emulated': this arkiosk is a box build, without the emulated "
+                                   "devices; give libcamera[:ID], file:PATH or shm:NAME");
     }
-    return camera::open_shared({emulated});
   }
   if (chosen == "libcamera" || chosen.rfind("libcamera:", 0) == 0) {
     quiet_libcamera();
@@ -139,7 +145,7 @@ void add_camera_commands(CLI::App& camera, const std::function<void(CLI::App*, A
   g->add_option("--source", grab->source,
                 "libcamera, libcamera:ID, file:PATH (a video, an image, a %d pattern or a folder), "
                 "shm:NAME (a shared-memory camera such as /arkiosk-cam-1234), or emulated (the shared camera "
-                "that arkiosk-emulate --camera names in ARKIOSK_EMULATED_CAMERA); default: camera.source");
+                "arkiosk-emulate --camera starts; not in a box build); default: camera.source");
   g->add_option("--skip", grab->skip, "frames to drop first (let exposure settle)")->check(CLI::Range(0, 1000));
   g->add_option("--out", grab->out, "the PNG to write")->required();
   set_action(g, [grab](const Settings& s) { return camera_grab(*grab, s); });

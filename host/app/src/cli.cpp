@@ -20,6 +20,7 @@
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/tracker_commands.hpp"
 #include "arkiosk/camera/shared_frames.hpp"
+#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/log.hpp"
 
 namespace arkiosk::app {
@@ -116,7 +117,9 @@ int command_self_check(const Settings& settings, const SelfCheckRequest& demo) {
 
   // The camera half: the emulated camera's frames (served by arkiosk-emulate --camera)
   // with the scene's virtual objects, occluded by its registered real models.
-  if (std::getenv(camera::kEmulatedCameraEnv) == nullptr) {
+  if constexpr (!kTestHooks) {
+    log->info("no emulated camera in a box build: skipping the composite");
+  } else if (std::getenv(camera::kEmulatedCameraEnv) == nullptr) {
     log->info("no emulated camera ({} is not set; scripts/demo runs arkiosk-emulate --camera {}): skipping the "
               "composite",
               camera::kEmulatedCameraEnv, demo.scene);
@@ -180,7 +183,7 @@ int run_cli(int argc, char** argv) {
   demo_cmd->add_option("--frames-out", demo->frames_out, "write the composited frames as PNGs (a pattern with %d)");
   set_action(demo_cmd, [demo](const Settings& s) { return command_self_check(s, *demo); });
   add_run_command(app, set_action);
-  add_demo_command(app, set_action);
+  if constexpr (kTestHooks) add_demo_command(app, set_action);  // it drives the emulators: not on the box
 
   auto* calibrate = app.add_subcommand("calibrate", "calibrate the camera and the pointer");
   calibrate->require_subcommand(1);

@@ -1,5 +1,7 @@
 #include "arkiosk/app/realtime_loop.hpp"
 
+#include "arkiosk/core/test_hooks.hpp"
+
 #include <chrono>
 #include <thread>
 
@@ -54,7 +56,7 @@ bool RealtimeLoop::offer(const PointerSample& sample) {
 
 void RealtimeLoop::tick(TimeNs) {
   constexpr auto relaxed = std::memory_order_relaxed;
-  if (stall_for_test_.load(relaxed)) [[unlikely]] {
+  if (kTestHooks && stall_for_test_.load(relaxed)) [[unlikely]] {
     while (!stopping_.load()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     return;
   }

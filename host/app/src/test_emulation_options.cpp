@@ -1,8 +1,11 @@
 #include "arkiosk/app/test_emulation.hpp"
 
+#include "arkiosk/core/test_hooks.hpp"
+
 namespace arkiosk::app {
 
 void add_test_emulation_options(CLI::App& command, TestEmulation& emulation) {
+  if constexpr (!kTestHooks) return;  // the box build: no test-only options at all
   auto* buttons = command.add_option("--test-emulate-buttons", emulation.buttons_script,
                   "TEST ONLY: load the emulated GPIO chip into this process and play this button script "
                   "(needs umockdev-wrapper; docs/menu.md)");

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/file.hpp"
 #include "arkiosk/core/transform_json.hpp"
 
@@ -232,7 +233,9 @@ Result<Scene> load_named_scene(const std::string& name, const std::filesystem::p
     return load_scene(name);
   }
   std::vector<fs::path> dirs;
-  if (const char* env = std::getenv("ARKIOSK_SCENES")) dirs.emplace_back(env);
+  if constexpr (kTestHooks) {
+    if (const char* env = std::getenv("ARKIOSK_SCENES")) dirs.emplace_back(env);
+  }
   dirs.emplace_back("/usr/share/arkiosk/scenes");
   if (!fallback_dir.empty()) dirs.push_back(fallback_dir);
   std::string searched;
