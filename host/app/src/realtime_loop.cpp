@@ -1,9 +1,9 @@
 #include "arkiosk/app/realtime_loop.hpp"
 
-#include "arkiosk/core/test_hooks.hpp"
-
 #include <chrono>
 #include <thread>
+
+#include "arkiosk/core/test_hooks.hpp"
 
 namespace arkiosk::app {
 
