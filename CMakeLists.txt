@@ -23,12 +23,14 @@ include(ArkioskDependencies)
 include(ArkioskModule)
 
 # The test-only hooks (core/test_hooks.hpp): the --test-* options, the emulated camera
-# source, the demo verb, the ARKIOSK_* variables that steer tests, and the in-process
-# emulation linked into arkiosk. On wherever umockdev is; the box build turns it off.
+# source, the demo verb and the ARKIOSK_* variables that steer tests. The tests need
+# them; the box build (preset box, the Yocto recipe) turns them off. The in-process
+# emulation linked into arkiosk needs them and umockdev.
+option(ARKIOSK_TEST_HOOKS "the test-only hooks in arkiosk (off for the box)" ON)
 include(CMakeDependentOption)
-cmake_dependent_option(ARKIOSK_TEST_EMULATION "test-only hooks and the in-process emulation in arkiosk" ON
-                       "ARKIOSK_WITH_UMOCKDEV" OFF)
-target_compile_definitions(arkiosk_project_options INTERFACE ARKIOSK_TEST_HOOKS=$<BOOL:${ARKIOSK_TEST_EMULATION}>)
+cmake_dependent_option(ARKIOSK_TEST_EMULATION "link the test-only in-process emulation into arkiosk" ON
+                       "ARKIOSK_WITH_UMOCKDEV;ARKIOSK_TEST_HOOKS" OFF)
+target_compile_definitions(arkiosk_project_options INTERFACE ARKIOSK_TEST_HOOKS=$<BOOL:${ARKIOSK_TEST_HOOKS}>)
 
 if(ARKIOSK_BUILD_TESTS)
   enable_testing()
@@ -44,13 +46,13 @@ add_subdirectory(host/physics)
 add_subdirectory(drivers)
 add_subdirectory(host/app)
 # The emulated devices: for the tests, the benches and the demo, never on the box.
-if(ARKIOSK_BUILD_TESTS OR ARKIOSK_BUILD_BENCH OR ARKIOSK_TEST_EMULATION)
+if(ARKIOSK_BUILD_TESTS OR ARKIOSK_BUILD_BENCH OR ARKIOSK_TEST_HOOKS)
   add_subdirectory(hil)
 endif()
 
 if(ARKIOSK_BUILD_TESTS)
   add_subdirectory(tests)
-elseif(NOT ARKIOSK_TEST_EMULATION)
+elseif(NOT ARKIOSK_TEST_HOOKS)
   # The box build (preset box, the Yocto recipe): its one test is that the program
   # carries nothing of the tests' (no --test-* option, no emulator, no ARKIOSK_* switch).
   enable_testing()

@@ -17,6 +17,9 @@ max_s=$(awk -v m="$minutes" 'BEGIN { if (m + 0 <= 0) exit 1; printf "%g", m * 60
 build=${2:-build/ci}
 drop_every_s=${DROP_EVERY_S:-60}
 sample_s=${SAMPLE_S:-10}
+# The sampling starts at the first status line: one every sample (10 s at most), so that
+# a short run (CI's 15 s smoke run) is sampled from its start.
+status_s=$(awk -v s="$sample_s" 'BEGIN { printf "%g", (s < 10 ? s : 10) }')
 arkiosk=$build/host/app/arkiosk
 emulate=$build/hil/tracker/arkiosk-emulate
 [ -x "$arkiosk" ] && [ -x "$emulate" ] || { echo "soak: build $build first (cmake --build --preset ci)"; exit 1; }
@@ -35,7 +38,7 @@ height = 720
 [display]
 backend = "headless"
 [appliance]
-status_interval_s = 10.0
+status_interval_s = $status_s
 [world]
 scene = "table"
 TOML

@@ -9,7 +9,8 @@ endif()
 
 # Test only: the emulated GPIO chip and tracker loaded into the arkiosk process itself
 # (calibrate field --test-emulate-buttons; app/test_emulation.hpp). ARKIOSK_TEST_EMULATION
-# (top-level CMakeLists.txt) is off in a box build, and arkiosk then carries no emulation.
+# (top-level CMakeLists.txt) is off without umockdev or the test hooks: a box build's
+# arkiosk carries no emulation.
 if(ARKIOSK_TEST_EMULATION)
   target_sources(arkiosk PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/tools/test_emulation.cpp")
   target_link_libraries(arkiosk PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::app nlohmann_json::nlohmann_json)

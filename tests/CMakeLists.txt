@@ -1,11 +1,11 @@
 include(GoogleTest)
 
-# The HIL tests drive arkiosk through its test-only hooks (core/test_hooks.hpp): a build
-# with umockdev but without them could not run them.
-if(ARKIOSK_WITH_UMOCKDEV AND NOT ARKIOSK_TEST_EMULATION)
-  message(FATAL_ERROR "ARKIOSK_TEST_EMULATION is OFF but the tests are on: the HIL tests need arkiosk's test-only "
-                      "hooks. Turn the tests off as well (-DARKIOSK_BUILD_TESTS=OFF, as the box preset does), or "
-                      "the hooks on.")
+# The tests drive arkiosk through its test-only hooks (core/test_hooks.hpp): the demo,
+# the emulated camera, the --test-* options.
+if(NOT ARKIOSK_TEST_HOOKS)
+  message(FATAL_ERROR "ARKIOSK_TEST_HOOKS is OFF but the tests are on: the tests need arkiosk's test-only hooks. "
+                      "Turn the tests off as well (-DARKIOSK_BUILD_TESTS=OFF, as the box preset does), or the "
+                      "hooks on.")
 endif()
 
 # ctest runs tests side by side (scripts/test passes -j). A test that measures time or
@@ -240,7 +240,8 @@ if(ARKIOSK_TSAN)
     "TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp"
     umockdev-wrapper)
 elseif(ARKIOSK_SANITIZE)
-  set(ARKIOSK_UMOCKDEV_RUNNER env "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1" umockdev-wrapper)
+  set(ARKIOSK_UMOCKDEV_RUNNER env "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1" umockdev-wrapper)
 endif()
 function(arkiosk_hil_gtest name target timeout)
   set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR "${ARKIOSK_UMOCKDEV_RUNNER}")

@@ -5,7 +5,6 @@ arkiosk_module(app KIND app
     src/calibration_state.cpp
     src/camera_commands.cpp
     src/cli.cpp
-    src/demo_command.cpp
     src/device_watch.cpp
     src/drop_command.cpp
     src/field_calibration.cpp
@@ -29,6 +28,10 @@ arkiosk_module(app KIND app
 # for development, the installed copy on the box (meta-layer's recipe sets it).
 set(ARKIOSK_SCENES_DIR "${PROJECT_SOURCE_DIR}/hil/scenes" CACHE PATH
     "where arkiosk looks for a scene named without a path (the box: /usr/share/arkiosk/scenes)")
+# The demo drives the emulators: test builds only (core/test_hooks.hpp).
+if(ARKIOSK_TEST_HOOKS)
+  target_sources(arkiosk_app PRIVATE src/demo_command.cpp)
+endif()
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}"
                            ARKIOSK_SCENES_DIR="${ARKIOSK_SCENES_DIR}")
 

@@ -21,6 +21,12 @@ the reason the case gave
 [  SKIPPED ] Suite.Skips (0 ms)</system-out>
   </testcase>
   <testcase name="a_script" classname="a_script" time="200" status="run"><system-out>ok</system-out></testcase>
+  <testcase name="skipping_script" classname="skipping_script" time="1" status="notrun">
+    <skipped message="SKIP_RETURN_CODE=77"/>
+    <system-out>ok: a part
+SKIP: this part needs root
+0 failed</system-out>
+  </testcase>
 </testsuite>
 """
 
@@ -48,13 +54,14 @@ check("and its reason is printed", "the reason the case gave" in out)
 check("a GTest case over 30 s is printed", "over budget: Slow.Case took 31.5 s (budget 30 s)" in out)
 check("a script over 180 s is printed", "over budget: a_script took 200.0 s (budget 180 s)" in out)
 check("a case under its budget is not", "over budget: Fast.Case" not in out)
+check("a script's reason is its SKIP line", "skipping_script: SKIP: this part needs root" in out)
 check("the slowest come first", out.index("200.0 s  a_script") < out.index("31.5 s  Slow.Case"))
 
-rc, out = report("ci", "ci,asan-ubsan  hil_x\\.Suite\\.Skips  it needs a thing\n")
+rc, out = report("ci", "ci,asan-ubsan  hil_x\\.Suite\\.Skips  it needs a thing\n*  skipping_script  needs root\n")
 check("a skip listed for this build passes", rc == 0 and "allowed by allow.txt:1 (it needs a thing)" in out)
 rc, out = report("tsan", "ci,asan-ubsan  hil_x\\.Suite\\.Skips  it needs a thing\n")
 check("but not in a build it is not listed for", rc == 1)
-rc, out = report("tsan", "*  hil_x\\..*  every build\n")
+rc, out = report("tsan", "*  hil_x\\..*  every build\n*  skipping_script  needs root\n")
 check("'*' lists it for every build", rc == 0)
 rc, out = report("ci", "ci  hil_x  a part of the name is not the name\n")
 check("the pattern must match the whole name", rc == 1)

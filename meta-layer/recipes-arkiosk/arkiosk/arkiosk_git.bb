@@ -45,10 +45,12 @@ PACKAGECONFIG[hidapi] = "-DARKIOSK_WITH_HIDAPI=ON,-DARKIOSK_WITH_HIDAPI=OFF,hida
 PACKAGECONFIG[gpiod] = "-DARKIOSK_WITH_GPIOD=ON,-DARKIOSK_WITH_GPIOD=OFF,libgpiod"
 PACKAGECONFIG[kms] = "-DARKIOSK_WITH_KMS=ON,-DARKIOSK_WITH_KMS=OFF,libdrm virtual/libgbm"
 
-# The box has no tests, benchmarks, emulated devices (umockdev) or windows (GLFW), and
+# The box has no tests, test-only hooks, benchmarks, emulated devices (umockdev) or
+# windows (GLFW) (CI builds the same as the preset `box`), and
 # does not build the tracker's Cortex-M firmware (that needs arm-none-eabi-gcc); the
 # scene and font paths are the target's, not the build host's.
 EXTRA_OECMAKE = "-DARKIOSK_BUILD_TESTS=OFF \
+                 -DARKIOSK_TEST_HOOKS=OFF \
                  -DARKIOSK_WITH_MCU_FIRMWARE=OFF \
                  -DARKIOSK_BUILD_BENCH=OFF \
                  -DARKIOSK_WITH_UMOCKDEV=OFF \

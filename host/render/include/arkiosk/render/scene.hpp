@@ -82,7 +82,7 @@ Result<Scene> parse_scene(std::string_view text, std::string_view source,
                           const std::filesystem::path& base_dir);
 Result<Scene> load_scene(const std::filesystem::path& path);
 // A scene file, or the name of one of the paper's scenes (table, doorway, wall): looked
-// for in $ARKIOSK_SCENES, the installed /usr/share/arkiosk/scenes, then `fallback_dir`
+// for in $ARKIOSK_SCENES (test builds only), the installed /usr/share/arkiosk/scenes, then `fallback_dir`
 // (a build that is not installed passes its source tree's hil/scenes).
 Result<Scene> load_named_scene(const std::string& name_or_path, const std::filesystem::path& fallback_dir = {});
 
