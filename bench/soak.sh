@@ -19,7 +19,7 @@ drop_every_s=${DROP_EVERY_S:-60}
 sample_s=${SAMPLE_S:-10}
 # The sampling starts at the first status line: one every sample (10 s at most), so that
 # a short run (CI's 15 s smoke run) is sampled from its start.
-status_s=$(awk -v s="$sample_s" 'BEGIN { printf "%g", (s < 10 ? s : 10) }')
+status_s=$(awk -v s="$sample_s" 'BEGIN { printf "%.3f", (s < 10 ? s : 10) }')  # a TOML float
 arkiosk=$build/host/app/arkiosk
 emulate=$build/hil/tracker/arkiosk-emulate
 [ -x "$arkiosk" ] && [ -x "$emulate" ] || { echo "soak: build $build first (cmake --build --preset ci)"; exit 1; }
