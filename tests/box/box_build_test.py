@@ -15,17 +15,14 @@ usage: box_build_test.py ARKIOSK
 import re
 import subprocess
 import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lib"))
+from checks import check, finish  # noqa: E402
 
 # #define names the compositor hands to the GLSL compiler (host/render/src/compositor.cpp).
 SHADER_MACROS = {"ARKIOSK_FORMAT", "ARKIOSK_SOFT", "ARKIOSK_TEXTURED"}
 
-failures = 0
-
-
-def check(what, ok, detail=""):
-    global failures
-    print(("ok: " if ok else "FAIL: ") + what + ("" if ok or not detail else f" ({detail})"))
-    failures += 0 if ok else 1
 
 
 def run(*args):
@@ -95,8 +92,7 @@ def main():
           "camera source 'emulated': this arkiosk is a box build, without the emulated devices; give "
           "libcamera[:ID], file:PATH or shm:NAME" in r.stderr, r.stderr.strip()[-300:])
 
-    print(f"{failures} failed")
-    return 1 if failures else 0
+    return finish()
 
 
 if __name__ == "__main__":

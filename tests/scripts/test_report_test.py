@@ -7,6 +7,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lib"))
+from checks import check, finish  # noqa: E402
+
 REPORT = Path(__file__).resolve().parents[2] / "scripts" / "test-report"
 
 JUNIT = """<?xml version="1.0" encoding="UTF-8"?>
@@ -30,13 +33,6 @@ SKIP: this part needs root
 </testsuite>
 """
 
-failures = 0
-
-
-def check(what, ok):
-    global failures
-    print(("ok: " if ok else "FAIL: ") + what)
-    failures += 0 if ok else 1
 
 
 def report(preset, allow_text):
@@ -70,5 +66,4 @@ check("an entry without a reason is refused, naming its line", rc == 1 and "allo
 rc, out = report("ci", "ci  hil_x(  a reason\n")
 check("a bad regular expression is named", rc == 1 and "'hil_x(' is not a regular expression" in out)
 
-print(f"{failures} failed")
-sys.exit(1 if failures else 0)
+sys.exit(finish())

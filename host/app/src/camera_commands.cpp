@@ -12,8 +12,8 @@
 #include "arkiosk/camera/frame_source.hpp"
 #include "arkiosk/camera/libcamera_source.hpp"
 #include "arkiosk/camera/shared_frames.hpp"
-#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/log.hpp"
+#include "arkiosk/core/test_hooks.hpp"
 
 namespace arkiosk::app {
 namespace {

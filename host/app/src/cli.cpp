@@ -20,8 +20,8 @@
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/tracker_commands.hpp"
 #include "arkiosk/camera/shared_frames.hpp"
-#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/log.hpp"
+#include "arkiosk/core/test_hooks.hpp"
 
 namespace arkiosk::app {
 namespace {

@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/file.hpp"
+#include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/transform_json.hpp"
 
 namespace arkiosk::render {
