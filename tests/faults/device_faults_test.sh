@@ -7,16 +7,15 @@
 # while it is out, "Camera stalled" while no frame comes, and neither once they are
 # back) and in the log (one line per loss and per return), and the run's summary must
 # count every fault: each unplug, each corrupted report rejected, each stall.
-# The frame read is FRAME_OFFSET frames after the one the log names (3; 1 in the slow
-# sanitizer builds, so that it still falls inside the fault).
-# usage: device_faults_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR CYCLES CYCLE_S FRAME_OFFSET
+# The frames read are those the appliance drew while it knew of the fault, by the frame
+# numbers its log gives (keep_frames.py), so a busy machine cannot move them outside it.
+# usage: device_faults_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR CYCLES CYCLE_S
 set -u
 arkiosk=$1
 emulate=$2
 artifacts=$3
 cycles=$4
 cycle_s=$5
-frame_offset=$6
 source "$(dirname "$0")/../lib/cli_assert.sh"
 source "$(dirname "$0")/../lib/run_config.sh"
 work=$(mktemp -d)
@@ -27,8 +26,8 @@ mkdir -p "$artifacts"
 write_headless_run_config "$work/arkiosk.toml" "$work/state" "$work/frames"
 
 # Runs the appliance under arkiosk-emulate with FAULT_OPTIONS until the log holds DONE,
-# then SIGTERM. Beside it keep_frames.py keeps, for every event the log names with its
-# frame, what the screen showed FRAME_OFFSET frames later (keep/EVENT-N.png), and deletes old
+# then SIGTERM. Beside it keep_frames.py keeps, for every fault and every return the log
+# names with its frame, a frame drawn while it lasted (keep/EVENT-N.png), and deletes old
 # frames, so a long run does not fill the disk.
 # usage: run_with_faults NAME DONE_TEXT SETTLE_S TIMEOUT_S FAULT_OPTIONS...   (stops SETTLE_S after DONE_TEXT)
 run_with_faults() {
@@ -39,7 +38,7 @@ run_with_faults() {
   : >"$err"
   "$emulate" --camera table "$@" -- "$arkiosk" --config "$work/arkiosk.toml" run >"$out" 2>"$err" &
   local pid=$!
-  python3 "$(dirname "$0")/keep_frames.py" "$err" "$work/frames" "$work/keep" "$work/stop" "$frame_offset" &
+  python3 "$(dirname "$0")/keep_frames.py" "$err" "$work/frames" "$work/keep" "$work/stop" &
   local keeper=$! deadline=$(($(date +%s) + timeout_s)) settled=""
   while kill -0 "$pid" 2>/dev/null && [ "$(date +%s)" -lt "$deadline" ]; do
     sleep 0.2

@@ -1,12 +1,18 @@
 #!/usr/bin/env python3
 """Beside a long fault run: keeps the frames that show what the user saw, and deletes the rest.
 
-For every line of LOG that says one of EVENTS and ends in "(frame N)", frame N+OFFSET
-(what the screen showed OFFSET frames after the appliance noticed) is copied to
-KEEP/<event>-N.png. Frames more than 150 behind the newest are deleted, so a run of
-minutes does not fill the disk. Stops once the file STOP exists, after a last pass.
+The log names the frame at which the appliance noticed each fault and each return:
+"tracker: lost ... (frame N)", then "tracker: connected ... (frame M)". The appliance
+notices before it draws, so frames N to M-1 are exactly those it drew while it knew the
+tracker was out, and every one of them must say so; frames from M on, until the next
+loss, must not. For each such interval the frame in its middle is kept as
+KEEP/<event>-N.png, whatever the load: a frame a fixed count after the log line fell
+outside a short fault on a busy machine. An interval still open when the run stops ends
+at the newest frame. Frames before every open interval and more than 150 behind the
+newest are deleted, so a run of minutes does not fill the disk. Stops once the file
+STOP exists, after a last pass.
 
-usage: keep_frames.py LOG FRAMES_DIR KEEP_DIR STOP_FILE OFFSET
+usage: keep_frames.py LOG FRAMES_DIR KEEP_DIR STOP_FILE
 """
 import os
 import re
@@ -15,37 +21,57 @@ import sys
 import time
 
 log, frames, keep, stop = sys.argv[1:5]
-offset = int(sys.argv[5])
-EVENTS = ("tracker: lost", "tracker: connected", "camera stalled", "camera: frames again")
+# Each fault's start and end, as the log says them; an event's interval runs to the next
+# event of the same pair.
+PAIRS = (("tracker: lost", "tracker: connected"), ("camera stalled", "camera: frames again"))
+EVENTS = [e for pair in PAIRS for e in pair]
 line_re = re.compile(r"(" + "|".join(re.escape(e) for e in EVENTS) + r").*\(frame (\d+)\)")
 frame_re = re.compile(r"^f-(\d+)\.png$")
 os.makedirs(keep, exist_ok=True)
-wanted = {}  # frame number -> the name to keep it as
 
 
-def one_pass():
+def intervals(text, newest, final):
+    """(tag, first, last) of each closed interval, and the first frame of any open one."""
+    done, open_from = [], []
+    for pair in PAIRS:
+        marks = [(m.group(1), int(m.group(2))) for m in line_re.finditer(text) if m.group(1) in pair]
+        for (event, first), nxt in zip(marks, marks[1:] + [None]):
+            tag = f"{event.replace(':', '').replace(' ', '-')}-{first}"
+            if nxt is not None:
+                done.append((tag, first, nxt[1] - 1))
+            elif final:
+                done.append((tag, first, newest))
+            else:
+                open_from.append(first)
+    return done, open_from
+
+
+def one_pass(final):
     try:
         text = open(log, errors="replace").read()
     except FileNotFoundError:
         return
-    for m in line_re.finditer(text):
-        tag = m.group(1).replace(":", "").replace(" ", "-")
-        n = int(m.group(2))
-        wanted.setdefault(n + offset, f"{tag}-{n}.png")
     numbers = sorted(int(m.group(1)) for f in os.listdir(frames) if (m := frame_re.match(f)))
     if not numbers:
         return
     newest = numbers[-1]
+    done, open_from = intervals(text, newest, final)
+    wanted = {}  # frame number -> where it is kept
+    for tag, first, last in done:
+        if last < first:
+            continue  # noticed and over within one frame: no frame was drawn during it
+        middle = first + (last - first) // 2
+        target = wanted[middle] = os.path.join(keep, f"{tag}.png")
+        src = os.path.join(frames, f"f-{middle:05d}.png")
+        if not os.path.exists(target) and os.path.exists(src) and (middle < newest or final):
+            shutil.copyfile(src, target)
+    keep_from = min(open_from, default=newest - 150)
     for n in numbers:
-        name = wanted.get(n)
-        src = os.path.join(frames, f"f-{n:05d}.png")
-        if name and n < newest and not os.path.exists(os.path.join(keep, name)):
-            shutil.copyfile(src, os.path.join(keep, name))
-        if n < newest - 150 and (n not in wanted or os.path.exists(os.path.join(keep, wanted[n]))):
-            os.remove(src)
+        if n < min(keep_from, newest - 150) and (n not in wanted or os.path.exists(wanted[n])):
+            os.remove(os.path.join(frames, f"f-{n:05d}.png"))
 
 
 while not os.path.exists(stop):
-    one_pass()
+    one_pass(final=False)
     time.sleep(0.2)
-one_pass()
+one_pass(final=True)
