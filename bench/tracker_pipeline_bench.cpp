@@ -1,10 +1,17 @@
 // The whole tracker path at 1 kHz: emulated firmware -> umockdev -> real hidapi ->
 // parser -> clock mapping -> pose history. Prints reports per second and the latency
-// from a sample's true time to its arrival in the history, p50/p99, over repeated runs.
-// Run under umockdev's preload:  umockdev-wrapper build/default/bench/tracker_pipeline_bench
+// from a sample's true time to its arrival in the history, p50/p99, and the reports lost
+// to the kernel's 64-report hidraw queue, over repeated runs; then, from a device whose
+// crystal runs 500 ppm fast, the median error of the mapped host time in the 2nd and the
+// 4th second (uncorrected, the drift would add 1 ms between them). These were the timing
+// bounds of tests/hil/tracker_hil_test.cpp; they depend on the machine, so they are
+// printed here, not judged there.
+// Run under umockdev's preload:
+//   umockdev-wrapper build/default/bench/tracker_pipeline_bench [RUNS [QUEUE_REPORTS]]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -13,14 +20,62 @@
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/tracker/stream.hpp"
 
+namespace {
+using namespace arkiosk;
+
+// The median error of the mapped host time in the 2nd and the 4th second of a stream
+// from a device whose crystal runs 500 ppm fast.
+int drift_run(std::size_t queue) {
+  hil::EmulatorOptions options;
+  options.drift_ppm = 500;
+  options.queue_reports = queue;
+  auto emulator = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo), options);
+  if (!emulator) {
+    std::fprintf(stderr, "%s\n", emulator.error().message.c_str());
+    return 1;
+  }
+  const std::int64_t origin = (*emulator)->clock_origin_ns();
+  std::mutex mutex;
+  std::vector<double> error_ms;
+  tracker::StreamOptions stream_options;
+  stream_options.rate_hz = 1000;
+  tracker::TrackerStream stream(stream_options, [&](const tracker::PoseReport& r, TimeNs t, TimeNs) {
+    const double truth = double(origin) + r.device_time_us * 1000.0 / (1.0 + 500e-6);
+    const std::lock_guard lock(mutex);
+    error_ms.push_back((double(t) - truth) * 1e-6);
+  });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  for (;;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const std::lock_guard lock(mutex);
+    if (error_ms.size() > 4000 || std::chrono::steady_clock::now() > deadline) break;
+  }
+  stream.stop();
+  const std::lock_guard lock(mutex);
+  if (error_ms.size() < 3000) {
+    std::printf("500 ppm drift: only %zu reports in 20 s, not measured\n", error_ms.size());
+    return 0;
+  }
+  const auto median_of = [&](std::size_t from, std::size_t to) {
+    std::vector<double> v(error_ms.begin() + long(from), error_ms.begin() + long(to));
+    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  std::printf("500 ppm drift: median mapped-time error %.3f ms in the 2nd second, %.3f ms in the last "
+              "(%zu reports); uncorrected it would grow by 0.5 ms a second\n",
+              median_of(1000, 2000), median_of(error_ms.size() - 1000, error_ms.size()), error_ms.size());
+  return 0;
+}
+}  // namespace
+
 int main(int argc, char** argv) {
-  using namespace arkiosk;
   const int runs = argc > 1 ? std::atoi(argv[1]) : 5;
+  const std::size_t queue = argc > 2 ? std::size_t(std::atoi(argv[2])) : 64;  // the kernel's hidraw queue
   const double seconds = 3.0;
   std::vector<double> rates, p50s, p99s, losses;
   for (int run = 0; run < runs; ++run) {
     hil::EmulatorOptions options;
-    options.queue_reports = 1000;
+    options.queue_reports = queue;
     auto emulator = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo), options);
     if (!emulator) {
       std::fprintf(stderr, "%s\n", emulator.error().message.c_str());
@@ -55,8 +110,8 @@ int main(int argc, char** argv) {
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
   };
-  std::printf("median of %d runs of %.0f s at 1 kHz: %.1f reports/s, report-to-history latency "
-              "p50 %.3f ms, p99 %.3f ms, lost %.0f\n",
-              runs, seconds, median(rates), median(p50s), median(p99s), median(losses));
-  return 0;
+  std::printf("median of %d runs of %.0f s at 1 kHz, %zu-report queue: %.1f reports/s, report-to-history "
+              "latency p50 %.3f ms, p99 %.3f ms, lost %.0f\n",
+              runs, seconds, queue, median(rates), median(p50s), median(p99s), median(losses));
+  return drift_run(queue);
 }
