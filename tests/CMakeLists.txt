@@ -235,6 +235,12 @@ include(drivers/camera_tests.cmake)
 # must come first among preloads, and umockdev's joins them, so the runtime is told not to
 # mind, by `env` in front (ctest lists the cases in its own environment, not a test's).
 set(ARKIOSK_UMOCKDEV_RUNNER umockdev-wrapper)
+# Whether the device tests run alone (RUN_SERIAL): in the sanitizer builds (see the rule at
+# the end of this file).
+set(ARKIOSK_DEVICE_TESTS_ALONE FALSE)
+if(ARKIOSK_SANITIZE)
+  set(ARKIOSK_DEVICE_TESTS_ALONE TRUE)
+endif()
 if(ARKIOSK_TSAN)
   set(ARKIOSK_UMOCKDEV_RUNNER env
     "TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp"
@@ -246,7 +252,7 @@ endif()
 function(arkiosk_hil_gtest name target timeout)
   set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR "${ARKIOSK_UMOCKDEV_RUNNER}")
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT ${timeout} RUN_SERIAL TRUE)
+                       PROPERTIES TIMEOUT ${timeout} RUN_SERIAL ${ARKIOSK_DEVICE_TESTS_ALONE})
 endfunction()
 
 # The real hidapi + libudev against the emulated tracker.
@@ -457,10 +463,8 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   # 1 % of its reports corrupted, two camera stalls of 2 s.
   if(ARKIOSK_SANITIZE)
     set(_arkiosk_cycle_s 2.0)
-    set(_arkiosk_frame_offset 1)
   else()
     set(_arkiosk_cycle_s 1.0)
-    set(_arkiosk_frame_offset 3)
   endif()
   # Not in TSan: its render loop, a frame or more a second, misses in its log an unplug
   # shorter than a frame (49 of 50 logged in a fresh-clone run; the stream's own count was right).
@@ -468,7 +472,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   if(NOT ARKIOSK_TSAN)
     add_test(NAME fault_devices
       COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/faults/device_faults_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
-              "${CMAKE_BINARY_DIR}/artifacts/faults/devices" 50 ${_arkiosk_cycle_s} ${_arkiosk_frame_offset})
+              "${CMAKE_BINARY_DIR}/artifacts/faults/devices" 50 ${_arkiosk_cycle_s})
     list(APPEND _arkiosk_fault_tests fault_devices)
   endif()
   set_tests_properties(${_arkiosk_fault_tests} PROPERTIES TIMEOUT 400
@@ -486,10 +490,13 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND NOT ARKIOSK_SANITIZE)
 endif()
 
 # The process-level tests that run the appliance, its emulated devices or a display
-# keep real-time schedules: each runs alone (see arkiosk_unit_test's SERIAL above).
+# keep real-time schedules. In the ci build they run side by side, two at a time on two
+# cores: each holds with one core kept busy beside it (docs/testing.md, "Strict": the
+# stress-ng runs), which is all a neighbour can take. In the sanitizer builds, whose
+# readers already run near the edge of real time, each still runs alone.
 get_property(_arkiosk_tests DIRECTORY PROPERTY TESTS)
 foreach(_test IN LISTS _arkiosk_tests)
   if(_test MATCHES "^(hil_|fault_|security_|app_cli$|app_.*_cli$|drivers_display_window)")
-    set_tests_properties(${_test} PROPERTIES RUN_SERIAL TRUE)
+    set_tests_properties(${_test} PROPERTIES RUN_SERIAL ${ARKIOSK_DEVICE_TESTS_ALONE})
   endif()
 endforeach()
