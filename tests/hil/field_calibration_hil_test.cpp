@@ -99,8 +99,7 @@ class FieldRig : public ::testing::Test {
     auto chip = hil::GpioChipEmulator::start();
     ASSERT_TRUE(chip) << chip.error().message;
     chip_ = std::move(*chip);
-    hil::EmulatorOptions tracker_options;
-    tracker_options.queue_reports = 5000;  // the emulation's socket path stalls at times
+    hil::EmulatorOptions tracker_options;  // the kernel's 64-report hidraw queue
     auto script = script_;
     auto tracker = hil::TrackerEmulator::start(hil::motion_from([script](double t) {
                                                  hil::ReceiverPoses p;

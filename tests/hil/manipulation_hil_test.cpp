@@ -29,8 +29,9 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
   const ManipulationSetup s = setup_for(w);
   const Transform T_world_lamp = w.lamp->T_world_object;
 
+  // The kernel's 64-report hidraw queue: a stalled reader loses reports there, as on the
+  // box; the loop must get every report the driver accepted.
   hil::EmulatorOptions emulator_options;
-  emulator_options.queue_reports = 5000;  // the emulation's socket path stalls at times (EmulatorOptions)
   auto emulator = hil::TrackerEmulator::start(hil::motion_from([s, T_world_lamp](double t) {
                                                  const CarryAt c = carry_at(T_world_lamp, t - kCarryStart_s);
                                                  hil::ReceiverPoses p;
@@ -98,7 +99,7 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
               st.jitter.p99_us, worst * 1e3, physics::to_string(st.last_settle), lowest * 1e3);
   EXPECT_EQ(st.samples + st.dropped, ss.reports) << "every report the driver accepted reaches the loop";
   EXPECT_EQ(st.dropped, 0u);
-  EXPECT_EQ(ss.lost, 0u);
+  EXPECT_LE(ss.lost, (*emulator)->counters().overflowed) << "every report lost was one the kernel's queue dropped";
   EXPECT_EQ(st.grabs, 1u);
   EXPECT_GE(st.checked, 2000u) << "the carry's samples were each checked";
   EXPECT_GT(st.blocked, 100u) << "the wall never stopped it";

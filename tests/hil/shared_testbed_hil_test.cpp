@@ -71,9 +71,9 @@ tracker::StreamOptions at_1khz() {
 }
 
 std::unique_ptr<hil::TrackerEmulator> start_tracker() {
-  hil::EmulatorOptions options;
-  options.queue_reports = 1000;  // the emulation's socket path stalls at times (EmulatorOptions)
-  auto t = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo), options);
+  // The kernel's own 64-report hidraw queue (EmulatorOptions' default): a stall of the
+  // reader loses reports, and every one lost must be one the queue dropped.
+  auto t = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo));
   EXPECT_TRUE(t) << t.error().message;
   return t ? std::move(*t) : nullptr;
 }
