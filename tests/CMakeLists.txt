@@ -8,10 +8,9 @@ if(NOT ARKIOSK_TEST_HOOKS)
                       "hooks on.")
 endif()
 
-# ctest runs tests side by side (scripts/test passes -j). A test that measures time or
-# keeps a real-time schedule (threads, emulated devices, a display) runs alone instead,
-# so a neighbour's load cannot fail it: SERIAL here, and the rule at the end of this
-# file for the process-level tests.
+# ctest runs tests side by side (scripts/test passes -j). A unit test that measures time
+# runs alone instead, so a neighbour's load cannot fail it: SERIAL here. The device and
+# process-level tests hold with a neighbour (the rule at the end of this file).
 #
 #
 # ThreadSanitizer only finds races between threads, so the TSan build leaves out the
@@ -30,6 +29,9 @@ endif()
 function(arkiosk_unit_test name)
   cmake_parse_arguments(T "SERIAL;SINGLE_THREADED" "TIMEOUT;ENVIRONMENT" "SOURCES;LIBS;DEFINES" ${ARGN})
   if(T_SINGLE_THREADED AND ARKIOSK_TSAN)
+    return()
+  endif()
+  if(NOT T_SERIAL AND NOT ARKIOSK_UNIT_TESTS)
     return()
   endif()
   if(NOT T_TIMEOUT)
@@ -180,7 +182,9 @@ add_test(NAME docs_module_graph
 add_test(NAME etc_example_config
   COMMAND bash -c "tail -n +4 \"$1\" | diff -u - <(\"$0\" --config \"$1\" config show)"
           $<TARGET_FILE:arkiosk> "${PROJECT_SOURCE_DIR}/etc/arkiosk.toml")
-add_subdirectory(fuzz)
+if(ARKIOSK_UNIT_TESTS)
+  add_subdirectory(fuzz)
+endif()
 
 # The Yocto layer (issue 10) without bitbake: oelint-adv reports nothing on it,
 # systemd-analyze verifies and rates the unit, the udev rule names the firmware's
@@ -235,12 +239,6 @@ include(drivers/camera_tests.cmake)
 # must come first among preloads, and umockdev's joins them, so the runtime is told not to
 # mind, by `env` in front (ctest lists the cases in its own environment, not a test's).
 set(ARKIOSK_UMOCKDEV_RUNNER umockdev-wrapper)
-# Whether the device tests run alone (RUN_SERIAL): in the sanitizer builds (see the rule at
-# the end of this file).
-set(ARKIOSK_DEVICE_TESTS_ALONE FALSE)
-if(ARKIOSK_SANITIZE)
-  set(ARKIOSK_DEVICE_TESTS_ALONE TRUE)
-endif()
 if(ARKIOSK_TSAN)
   set(ARKIOSK_UMOCKDEV_RUNNER env
     "TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp"
@@ -252,7 +250,7 @@ endif()
 function(arkiosk_hil_gtest name target timeout)
   set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR "${ARKIOSK_UMOCKDEV_RUNNER}")
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT ${timeout} RUN_SERIAL ${ARKIOSK_DEVICE_TESTS_ALONE})
+                       PROPERTIES TIMEOUT ${timeout})
 endfunction()
 
 # The real hidapi + libudev against the emulated tracker.
@@ -489,14 +487,21 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND NOT ARKIOSK_SANITIZE)
   set_tests_properties(security_run PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 
-# The process-level tests that run the appliance, its emulated devices or a display
-# keep real-time schedules. In the ci build they run side by side, two at a time on two
-# cores: each holds with one core kept busy beside it (docs/testing.md, "Strict": the
-# stress-ng runs), which is all a neighbour can take. In the sanitizer builds, whose
-# readers already run near the edge of real time, each still runs alone.
+# The process-level tests and the HIL cases run the appliance, its emulated devices or
+# a display, and run side by side, two at a time on two cores: each holds with one core
+# kept busy beside it, which is all a neighbour can take (docs/testing.md, "Strict": the
+# stress-ng runs). The longest start first, so that a fresh clone (no CTestCostData.txt
+# yet) does not end on one of them alone: COST is its seconds in the slowest build.
+set(_arkiosk_long_tests fault_devices=127 hil_scenario_field_camera=40 hil_scenario_moving_camera=38
+    fault_killed_save=51 hil_scenario_field_registration=28 app_render_cli=29 hil_service_notify=25
+    hil_tracker_cli=22 hil_field_cli=22 hil_run_cli=20 hil_scenario_carried_object=24 app_cli=44
+    app_camera_cli=30 hil_scenario_field_pointer=20 hil_demo_cli=19)
 get_property(_arkiosk_tests DIRECTORY PROPERTY TESTS)
-foreach(_test IN LISTS _arkiosk_tests)
-  if(_test MATCHES "^(hil_|fault_|security_|app_cli$|app_.*_cli$|drivers_display_window)")
-    set_tests_properties(${_test} PROPERTIES RUN_SERIAL ${ARKIOSK_DEVICE_TESTS_ALONE})
+foreach(_entry IN LISTS _arkiosk_long_tests)
+  string(REPLACE "=" ";" _entry "${_entry}")
+  list(GET _entry 0 _test)
+  list(GET _entry 1 _cost)
+  if(_test IN_LIST _arkiosk_tests)
+    set_tests_properties(${_test} PROPERTIES COST ${_cost})
   endif()
 endforeach()

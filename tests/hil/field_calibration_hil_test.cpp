@@ -353,11 +353,9 @@ TEST_F(FieldRig, PointerFlowRejectedChangesNothingThenAcceptedStoresTheTipWithin
 
 TEST_F(FieldRig, RegistrationFlowTouchesTheTablesLandmarksAndStoresItsPoseWithin2mmAndHalfADegree) {
   // The flow refuses a touch whose newest pose was measured over 0.5 s before it (it may
-  // be from before the tip got there), and a sanitized reader runs 1.4 s behind here.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  GTEST_SKIP() << "a sanitized reader runs over 0.5 s behind the device, so every touch is rightly refused; "
-                  "the ci build runs this";
-#endif
+  // be from before the tip got there). With the kernel's 64-report queue a slow reader
+  // loses reports rather than falling behind, so the newest pose is never older than
+  // the queue's 64 ms plus a read, in a sanitizer build too.
   // Registration needs the pointer's calibration: without it the flow says so.
   press(Button::ok);
   select(2);  // "Register object"
