@@ -14,10 +14,11 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 # --- build options --------------------------------------------------------
 option(ARKIOSK_WERROR "Treat compiler warnings as errors (CI sets this)" OFF)
 option(ARKIOSK_BUILD_TESTS "Build the unit and HIL tests" ON)
-# The unit tests of code that keeps no real time, and the fuzz replays. The ci preset,
-# whose build is there for the program at full speed (the HIL, process, scenario, fault
-# and bench tests), leaves them to asan-ubsan, which runs every one (docs/testing.md).
-option(ARKIOSK_UNIT_TESTS "Build the unit tests that keep no real time, and the fuzz replays" ON)
+# The tests that keep no real time: unit tests of pure code, one-shot commands, faults
+# of files, fuzz replays. The ci preset, whose build is there for the program at full
+# speed (its HIL, process, scenario, device-fault and bench tests), leaves them to
+# asan-ubsan, which runs every test (docs/testing.md).
+option(ARKIOSK_UNTIMED_TESTS "Build and run the tests that keep no real time" ON)
 option(ARKIOSK_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(ARKIOSK_FUZZ "Build tests/fuzz as libFuzzer binaries (needs clang)" OFF)
 set(ARKIOSK_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address;undefined' or 'thread'")

@@ -16,8 +16,8 @@ endif()
 # ThreadSanitizer only finds races between threads, so the TSan build leaves out the
 # tests whose code starts none (pure computation, parsers, one-shot commands; Mesa's
 # and Ceres' own workers are not instrumented): SINGLE_THREADED here, and
-# `if(NOT ARKIOSK_TSAN)` round the process-level ones. The ci and asan-ubsan builds run
-# them all.
+# `if(NOT ARKIOSK_TSAN)` round the process-level ones. The asan-ubsan build runs them
+# all; the ci build leaves out those that keep no real time (ARKIOSK_UNTIMED_TESTS).
 #
 # arkiosk_unit_test(<name> [SERIAL] [SINGLE_THREADED] SOURCES <files> LIBS <targets>
 #                   [TIMEOUT <seconds per test>] [ENVIRONMENT <VAR=value>]
@@ -31,7 +31,7 @@ function(arkiosk_unit_test name)
   if(T_SINGLE_THREADED AND ARKIOSK_TSAN)
     return()
   endif()
-  if(NOT T_SERIAL AND NOT ARKIOSK_UNIT_TESTS)
+  if(NOT T_SERIAL AND NOT ARKIOSK_UNTIMED_TESTS)
     return()
   endif()
   if(NOT T_TIMEOUT)
@@ -146,8 +146,9 @@ add_test(NAME app_cli
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
 set_tests_properties(app_cli PROPERTIES TIMEOUT 120 ENVIRONMENT
   "${ARKIOSK_LLVMPIPE_ASAN};TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
-# One-shot commands (no thread of ours): not in the TSan build.
-if(NOT ARKIOSK_TSAN)
+# One-shot commands (no thread of ours, no real time): not in the TSan build, nor where
+# the untimed tests are off (the ci build).
+if(NOT ARKIOSK_TSAN AND ARKIOSK_UNTIMED_TESTS)
 add_test(NAME app_calibration_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/calibration_cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
@@ -182,7 +183,7 @@ add_test(NAME docs_module_graph
 add_test(NAME etc_example_config
   COMMAND bash -c "tail -n +4 \"$1\" | diff -u - <(\"$0\" --config \"$1\" config show)"
           $<TARGET_FILE:arkiosk> "${PROJECT_SOURCE_DIR}/etc/arkiosk.toml")
-if(ARKIOSK_UNIT_TESTS)
+if(ARKIOSK_UNTIMED_TESTS)
   add_subdirectory(fuzz)
 endif()
 
@@ -442,8 +443,9 @@ arkiosk_unit_test(app_menu_drawing_test SINGLE_THREADED SOURCES app/menu_drawing
 # Faults end to end against the real binary (issue 11; tests/faults/): a corrupt or torn
 # calibration at start (set aside, the last good one put back, said on screen), SIGKILL
 # inside saves (100 kills, never a torn document), and a full disk during a save (a tmpfs
-# of its own: needs root, else skipped). Single-process file work: TSan has nothing to find.
-if(NOT ARKIOSK_TSAN)
+# of its own: needs root, else skipped). Single-process file work: TSan has nothing to
+# find, and no real time (not where the untimed tests are off).
+if(NOT ARKIOSK_TSAN AND ARKIOSK_UNTIMED_TESTS)
   add_test(NAME fault_killed_save
     COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/faults/killed_save_test.py" $<TARGET_FILE:arkiosk>
             "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
