@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "arkiosk/hil/motions.hpp"
@@ -36,34 +37,42 @@ int drift_run(std::size_t queue) {
   }
   const std::int64_t origin = (*emulator)->clock_origin_ns();
   std::mutex mutex;
-  std::vector<double> error_ms;
+  std::vector<std::pair<std::uint32_t, double>> error_ms;  // (device time us, mapped-time error)
   tracker::StreamOptions stream_options;
   stream_options.rate_hz = 1000;
   tracker::TrackerStream stream(stream_options, [&](const tracker::PoseReport& r, TimeNs t, TimeNs) {
     const double truth = double(origin) + r.device_time_us * 1000.0 / (1.0 + 500e-6);
     const std::lock_guard lock(mutex);
-    error_ms.push_back((double(t) - truth) * 1e-6);
+    error_ms.emplace_back(r.device_time_us, (double(t) - truth) * 1e-6);
   });
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   for (;;) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     const std::lock_guard lock(mutex);
-    if (error_ms.size() > 4000 || std::chrono::steady_clock::now() > deadline) break;
+    if ((!error_ms.empty() && error_ms.back().first - error_ms.front().first > 4'000'000) ||
+        std::chrono::steady_clock::now() > deadline)
+      break;
   }
   stream.stop();
   const std::lock_guard lock(mutex);
-  if (error_ms.size() < 3000) {
-    std::printf("500 ppm drift: only %zu reports in 20 s, not measured\n", error_ms.size());
+  if (error_ms.empty() || error_ms.back().first - error_ms.front().first < 3'000'000) {
+    std::printf("500 ppm drift: under 3 s of device time in 20 s, not measured\n");
     return 0;
   }
-  const auto median_of = [&](std::size_t from, std::size_t to) {
-    std::vector<double> v(error_ms.begin() + long(from), error_ms.begin() + long(to));
+  // The median error over one second of device time, from FROM_US after the first report.
+  const auto median_of = [&](std::uint32_t from_us) {
+    std::vector<double> v;
+    for (const auto& [device_us, e] : error_ms)
+      if (device_us - error_ms.front().first >= from_us && device_us - error_ms.front().first < from_us + 1'000'000)
+        v.push_back(e);
+    if (v.empty()) return 0.0;
     std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
     return v[v.size() / 2];
   };
-  std::printf("500 ppm drift: median mapped-time error %.3f ms in the 2nd second, %.3f ms in the last "
-              "(%zu reports); uncorrected it would grow by 0.5 ms a second\n",
-              median_of(1000, 2000), median_of(error_ms.size() - 1000, error_ms.size()), error_ms.size());
+  const std::uint32_t last_from = error_ms.back().first - error_ms.front().first - 1'000'000;
+  std::printf("500 ppm drift: median mapped-time error %.3f ms in the 2nd second of device time, %.3f ms in "
+              "the last (%zu reports); uncorrected it would grow by 0.5 ms a second\n",
+              median_of(1'000'000), median_of(last_from), error_ms.size());
   return 0;
 }
 }  // namespace

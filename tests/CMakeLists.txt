@@ -298,10 +298,6 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT 
   arkiosk_hil_gtest(hil_field_calibration hil_field_calibration_test 600)
 endif()
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
-  set(_arkiosk_sanitized "")
-  if(ARKIOSK_SANITIZE)
-    set(_arkiosk_sanitized 1)
-  endif()
   add_test(NAME hil_tracker_cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/tracker_cli_test.sh"
             $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate> "${PROJECT_SOURCE_DIR}/hil/trajectories")
@@ -310,7 +306,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   set_tests_properties(hil_camera_cli PROPERTIES TIMEOUT 180
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
   set_tests_properties(hil_tracker_cli PROPERTIES TIMEOUT 120
-    ENVIRONMENT "ARKIOSK_SANITIZED=${_arkiosk_sanitized};ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
 # The appliance (`arkiosk run`) with its tracker plugged in late: it comes up, says what

@@ -8,8 +8,9 @@ tracker was out, and every one of them must say so; frames from M on, until the 
 loss, must not. For each such interval the frame in its middle is kept as
 KEEP/<event>-N.png, whatever the load: a frame a fixed count after the log line fell
 outside a short fault on a busy machine. An interval still open when the run stops ends
-at the newest frame. Frames before every open interval and more than 150 behind the
-newest are deleted, so a run of minutes does not fill the disk. Stops once the file
+at the newest frame; one open for over 150 frames is sampled 75 frames in. Frames more
+than 150 behind the newest and before every interval still open are deleted once no
+longer wanted, so a run of minutes does not fill the disk. Stops once the file
 STOP exists, after a last pass.
 
 usage: keep_frames.py LOG FRAMES_DIR KEEP_DIR STOP_FILE
@@ -30,20 +31,15 @@ frame_re = re.compile(r"^f-(\d+)\.png$")
 os.makedirs(keep, exist_ok=True)
 
 
-def intervals(text, newest, final):
-    """(tag, first, last) of each closed interval, and the first frame of any open one."""
-    done, open_from = [], []
+def intervals(text):
+    """(tag, first, last) of each interval; last is None while it is still open."""
+    found = []
     for pair in PAIRS:
         marks = [(m.group(1), int(m.group(2))) for m in line_re.finditer(text) if m.group(1) in pair]
         for (event, first), nxt in zip(marks, marks[1:] + [None]):
             tag = f"{event.replace(':', '').replace(' ', '-')}-{first}"
-            if nxt is not None:
-                done.append((tag, first, nxt[1] - 1))
-            elif final:
-                done.append((tag, first, newest))
-            else:
-                open_from.append(first)
-    return done, open_from
+            found.append((tag, first, None if nxt is None else nxt[1] - 1))
+    return found
 
 
 def one_pass(final):
@@ -55,9 +51,17 @@ def one_pass(final):
     if not numbers:
         return
     newest = numbers[-1]
-    done, open_from = intervals(text, newest, final)
     wanted = {}  # frame number -> where it is kept
-    for tag, first, last in done:
+    hold_from = newest - 150  # frames before this may go, unless wanted
+    for tag, first, last in intervals(text):
+        if last is None:
+            if final:
+                last = newest
+            elif newest - first > 150:
+                last = first + 150  # open for long enough to sample now, 75 frames in
+            else:
+                hold_from = min(hold_from, first)  # its middle is not known yet
+                continue
         if last < first:
             continue  # noticed and over within one frame: no frame was drawn during it
         middle = first + (last - first) // 2
@@ -65,9 +69,8 @@ def one_pass(final):
         src = os.path.join(frames, f"f-{middle:05d}.png")
         if not os.path.exists(target) and os.path.exists(src) and (middle < newest or final):
             shutil.copyfile(src, target)
-    keep_from = min(open_from, default=newest - 150)
     for n in numbers:
-        if n < min(keep_from, newest - 150) and (n not in wanted or os.path.exists(wanted[n])):
+        if n < hold_from and (n not in wanted or os.path.exists(wanted[n])):
             os.remove(os.path.join(frames, f"f-{n:05d}.png"))
 
 

@@ -354,8 +354,9 @@ TEST_F(FieldRig, PointerFlowRejectedChangesNothingThenAcceptedStoresTheTipWithin
 TEST_F(FieldRig, RegistrationFlowTouchesTheTablesLandmarksAndStoresItsPoseWithin2mmAndHalfADegree) {
   // The flow refuses a touch whose newest pose was measured over 0.5 s before it (it may
   // be from before the tip got there). With the kernel's 64-report queue a slow reader
-  // loses reports rather than falling behind, so the newest pose is never older than
-  // the queue's 64 ms plus a read, in a sanitizer build too.
+  // loses reports rather than falling seconds behind: the newest pose it has read is at
+  // most 64 reports older than the newest sent (128 ms for a reader at 500 a second),
+  // plus a stall, so this runs in a sanitizer build too.
   // Registration needs the pointer's calibration: without it the flow says so.
   press(Button::ok);
   select(2);  // "Register object"

@@ -4,6 +4,7 @@
 // hands each report to the real-time loop, which checks every sample against the wall
 // scene's depth map and lets the lamp fall when the button is let go. Run under
 // umockdev-wrapper.
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <thread>
@@ -63,7 +64,11 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
 
   tracker::StreamOptions stream_options;
   stream_options.rate_hz = 1000;
-  tracker::TrackerStream stream(stream_options, [&rt](const tracker::PoseReport& r, TimeNs t, TimeNs) {
+  // The held reports that reached the loop: with the 64-report queue a slow reader
+  // (a sanitizer build) loses some of the carry's, so the check is against these.
+  std::atomic<std::uint64_t> held_reports{0};
+  tracker::TrackerStream stream(stream_options, [&rt, &held_reports](const tracker::PoseReport& r, TimeNs t, TimeNs) {
+    if (r.pointer_button) held_reports.fetch_add(1, std::memory_order_relaxed);
     rt.offer(pointer_sample_of(r, t));
   });
 
@@ -101,7 +106,10 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
   EXPECT_EQ(st.dropped, 0u);
   EXPECT_LE(ss.lost, (*emulator)->counters().overflowed) << "every report lost was one the kernel's queue dropped";
   EXPECT_EQ(st.grabs, 1u);
-  EXPECT_GE(st.checked, 2000u) << "the carry's samples were each checked";
+  // Each held sample moved the lamp and was checked, but the one that grabbed it.
+  EXPECT_LE(st.checked, held_reports.load());
+  EXPECT_GE(st.checked + 1, held_reports.load()) << "the carry's samples were each checked";
+  EXPECT_GE(held_reports.load(), 500u) << "the carry reached the loop";
   EXPECT_GT(st.blocked, 100u) << "the wall never stopped it";
   EXPECT_GE(held_reads, 1);  // how often depends on the machine (see tests/app/manipulation_test.cpp)
   EXPECT_LE(worst, kTolerance + kDepthSlack);

@@ -212,7 +212,9 @@ TEST(TrackerHil, UnplugIsNoticedAndStreamingResumesAfterReplugWithNoStalePose) {
 
 TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn) {
   hil::EmulatorOptions options;
-  options.queue_reports = 1000;  // keep emulator stalls out of the count (EmulatorOptions)
+  // Deeper than the kernel's 64: what is under test is that each injected fault is
+  // counted, and a faulty report the queue dropped would never reach the driver.
+  options.queue_reports = 1000;
   auto emulator = start_emulator(options);
   ASSERT_TRUE(emulator);
   tracker::TrackerStream stream(at_1khz());
@@ -230,13 +232,16 @@ TEST(TrackerHil, CorruptedTruncatedAndDroppedReportsAreCountedAndStreamingGoesOn
   const auto before = stream.stats().reports;
   EXPECT_TRUE(wait_for([&] { return stream.stats().reports > before + 50; }, 3000ms))
       << "streaming stopped after the faults";
+  EXPECT_TRUE(stream.stats().connected);
+  stream.stop();
   const auto stats = stream.stats();
+  const auto overflowed = emulator->counters().overflowed;  // read last: it may hold drops after the last read
   EXPECT_EQ(stats.faults[std::size_t(tracker::ReportFault::crc)], 10u);
   EXPECT_EQ(stats.faults[std::size_t(tracker::ReportFault::length)], 5u);
   // Dropped reports show as a gap in the sequence; corrupted and truncated ones were
-  // rejected, so they leave gaps too: 7 + 10 + 5.
-  EXPECT_EQ(stats.lost, 22u + emulator->counters().overflowed);
-  EXPECT_TRUE(stats.connected);
+  // rejected, so they leave gaps too: 7 + 10 + 5, and any overflow of the queue.
+  EXPECT_GE(stats.lost, 22u);
+  EXPECT_LE(stats.lost, 22u + overflowed);
 }
 
 // A device whose crystal runs 500 ppm fast: 0.5 ms per second of error if the host
