@@ -65,6 +65,7 @@ arkiosk_unit_test(core_depth_test SINGLE_THREADED SOURCES core/depth_test.cpp LI
 arkiosk_unit_test(core_transform_test SINGLE_THREADED SOURCES core/transform_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_config_test SINGLE_THREADED SOURCES core/config_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_state_store_test SERIAL SOURCES core/state_store_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_event_log_test SOURCES core/event_log_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_time_test SERIAL SOURCES core/time_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_latest_value_test SOURCES core/latest_value_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_spsc_queue_test SOURCES core/spsc_queue_test.cpp LIBS arkiosk::core)

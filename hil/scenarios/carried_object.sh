@@ -30,14 +30,15 @@ TOML
 # the trajectory, 1-2 s less of the appliance's time.
 write_presses "$dir/presses.json" "ok 10.0" "down 10.5" "down 11.0" "down 11.5" "ok 12.0" "back 12.5"
 run 0 "the appliance follows the carried crate on the emulated devices" -- \
-  "$emulate" --camera carry --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" \
+"$emulate" --events "$dir/emulate.jsonl" --camera carry --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \
   run --max-s 60 --snapshot-dir "$dir" --snapshot view-1=2 --snapshot view-2=4 --snapshot view-3=6 \
   --snapshot view-4=8 --snapshot rest=rest+1 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
 cp "$out" "$dir/run.json"
 cp "$err" "$dir/run.log"
-contains "$err" "menu: drop objects" "the buttons reached Drop objects through the real libgpiod"
-trajectory_origin
+event_true "$dir/events.jsonl" "len(of('menu_command', command='drop objects')) == 1 and len(of('drop_at_rest')) == 1" \
+  "the buttons reached Drop objects through the real libgpiod, once, and the drop came to rest"
+trajectory_origin "$dir/emulate.jsonl"
 PYTHONPATH="$here" /usr/bin/python3 - "$dir/run.json" "$here/../scenes/carry.json" "$trajectory" "$origin" \
   >"$dir/check.json" <<'PY'
 import json, sys

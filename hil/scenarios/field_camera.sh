@@ -20,15 +20,17 @@ captures=()
 for i in $(seq 0 9); do captures+=("ok $(( 3 * i + 3 )).5"); done
 write_presses "$dir/presses.json" "ok 1.0" "ok 1.6" "${captures[@]}" "down 32.0" "ok 32.6" "ok 36.0" "back 36.7"
 run 0 "the appliance calibrates the camera from its menu against the emulated target camera" -- \
-  "$emulate" --target-camera "$views" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" \
+  "$emulate" --target-camera "$views" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \
   run --max-s 90 --snapshot-dir "$dir" --snapshot verdict=35 --snapshot after=38.5 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json"
 cp "$out" "$dir/run.json"
 cp "$err" "$dir/run.log"
-captured=$(grep -c "camera flow: view [0-9]* captured" "$err")
-[ "$captured" -eq 10 ] && echo "ok: ten views were captured" || {
-  echo "FAIL: $captured views captured, 10 wanted"; grep -i "camera flow\|notice\|already" "$err" | tail -5; failures=$((failures + 1)); }
-contains "$err" "camera calibration saved" "the accepted camera calibration was saved"
+event_true "$dir/events.jsonl" "[x['views'] for x in of('camera_view_captured')] == list(range(1, 11))" \
+  "ten views were captured, one per press"
+event_true "$dir/events.jsonl" "[x['verdict'] for x in of('calibration_result', flow='camera')] == ['good']" \
+  "the camera was solved once, and judged good"
+event_true "$dir/events.jsonl" "len(of('calibration_accepted', flow='camera')) == 1 and of('state_saved', name='camera')[0]['path'] == '$dir/state/camera.json'" \
+  "the accepted camera calibration was saved, to camera.json"
 /usr/bin/python3 - "$dir/state/camera.json" >"$dir/check.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))["data"]

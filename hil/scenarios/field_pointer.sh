@@ -19,12 +19,15 @@ TOML
 write_presses "$dir/presses.json" "ok 1.0" "down 1.6" "ok 2.2" "ok 15.0" "back 16.0"
 trajectory="$here/../trajectories/pivot-calibration.json"
 run 0 "the appliance calibrates the pointer from its menu on the emulated devices" -- \
-  "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" \
+  "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \
   run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=14.5 --snapshot after=18 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
 cp "$out" "$dir/run.json"
 cp "$err" "$dir/run.log"
-contains "$err" "pointer calibration saved" "the accepted pointer calibration was saved"
+event_true "$dir/events.jsonl" "[(x['verdict'], x['figures'] is not None) for x in of('calibration_result', flow='pointer')] == [('good', True)]" \
+  "the pointer was solved once, and judged good"
+event_true "$dir/events.jsonl" "len(of('calibration_accepted', flow='pointer')) == 1 and of('state_saved', name='pointer')[0]['path'] == '$dir/state/pointer.json'" \
+  "the accepted pointer calibration was saved, to pointer.json"
 json_true "$out" "j['ended'] == 'snapshots taken' and j['button_events'] == 10" \
   "5 presses and their 5 releases reached the appliance through the real libgpiod, and it ran on"
 /usr/bin/python3 - "$dir/state/pointer.json" >"$dir/check.json" <<'PY'

@@ -27,12 +27,17 @@ write_presses "$dir/presses.json" "ok 1.0" "down 1.6" "down 2.2" "ok 2.8" "ok 4.
   "ok 19.0" "back 19.7"
 trajectory="$here/../trajectories/register-table.json"
 run 0 "the appliance registers the table from its menu on the emulated devices" -- \
-  "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" \
+  "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \
   run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=18 --snapshot after=21.5 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
 cp "$out" "$dir/run.json"
 cp "$err" "$dir/run.log"
-contains "$err" "registration calibration saved" "the accepted registration was saved"
+event_true "$dir/events.jsonl" "sorted(x['index'] for x in of('landmark_touched')) == [0, 1, 2, 3]" \
+  "each of the four landmarks was touched, once"
+event_true "$dir/events.jsonl" "[x['verdict'] for x in of('calibration_result', flow='registration')] == ['good']" \
+  "the registration was solved once, and judged good"
+event_true "$dir/events.jsonl" "len(of('calibration_accepted', flow='registration')) == 1 and of('state_saved', name='object')[0]['path'] == '$dir/state/object.json'" \
+  "the accepted registration was saved, to object.json"
 PYTHONPATH="$here" /usr/bin/python3 - "$dir/state/object.json" "$here/../scenes/table.json" >"$dir/check.json" <<'PY'
 import json, math, sys
 import numpy as np

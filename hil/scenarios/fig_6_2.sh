@@ -9,7 +9,8 @@ set -u
 source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
 source "$(dirname "$0")/scenario.sh"
 play_scene "$1" table "$2"
-contains "$err" "menu: drop objects" "the buttons reached Drop objects through the real libgpiod"
+event_true "$2/events.jsonl" "len(of('menu_command', command='drop objects', scene='table')) == 1 and len(of('drop_at_rest', scene='table')) == 1" \
+  "the buttons reached Drop objects through the real libgpiod, once, and the drop came to rest"
 json_true "$out" "'fig-6.2' in j['figures']" "the figure was taken once they had come to rest"
 python3 - "$out" <<'PY' >"$2/check.json"
 import json, sys

@@ -23,13 +23,13 @@ occlusion = "$occlusion"
 output = "alpha"
 TOML
   run 0 "the appliance renders the $scene scene while the camera moves ($occlusion occlusion)" -- \
-    "$emulate" --camera "$scene" --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$d/arkiosk.toml" \
+    "$emulate" --events "$d/emulate.jsonl" --camera "$scene" --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$d/arkiosk.toml" \
     run --max-s 60 --snapshot-dir "$d" --snapshot view-1=0.5 --snapshot view-2=2.5 --snapshot view-3=4.5 \
     --snapshot view-4=6.5 --exit-after-snapshots \
     --test-emulate-buttons "$dir/no-presses.json" --test-emulate-tracker "$trajectory"
   cp "$out" "$d/run.json"
   cp "$err" "$d/run.log"
-  trajectory_origin
+  trajectory_origin "$d/emulate.jsonl"
   PYTHONPATH="$here" /usr/bin/python3 - "$d/run.json" "$here/../scenes/$scene.json" "$trajectory" "$origin" \
     >"$d/check.json" <<'PY'
 import json, sys

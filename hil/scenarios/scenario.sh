@@ -1,11 +1,11 @@
 # Shared by the scenarios: runs `arkiosk demo --scene SCENE --headless --out DIR` (the
 # real appliance against the emulated devices) and leaves its JSON in $out, its log in
-# $err. Source it after tests/lib/cli_assert.sh.
+# $err and its event stream in DIR/events.jsonl. Source it after tests/lib/cli_assert.sh.
 # usage: play_scene ARKIOSK SCENE DIR [more demo options]
 play_scene() {
   rm -rf "$3"
   mkdir -p "$3"
-  run 0 "the appliance plays the $2 scene on the emulated devices" -- "$1" demo --scene "$2" --headless --out "$3" "${@:4}"
+  run 0 "the appliance plays the $2 scene on the emulated devices" -- "$1" --events "$3/events.jsonl" demo --scene "$2" --headless --out "$3" "${@:4}"
   cp "$out" "$3/demo.json"
 }
 
@@ -69,10 +69,11 @@ write_presses() {
   } >"$file"
 }
 
-# The trajectory's t = 0 (CLOCK_MONOTONIC ns) that arkiosk-emulate printed in $err, in
-# $origin; a failure, and 0, if it printed none.
+# The trajectory's t = 0 (CLOCK_MONOTONIC ns) from arkiosk-emulate's events (EVENTS, its
+# --events), in $origin; a failure, and 0, if they hold none.
+# usage: trajectory_origin EVENTS
 trajectory_origin() {
-  origin=$(sed -n 's/^arkiosk-emulate: trajectory origin \([0-9]*\) ns.*/\1/p' "$err")
+  origin=$(event_value "$1" "of('started')[0]['trajectory_origin_ns']" 2>/dev/null)
   if [ -n "$origin" ]; then echo "ok: the emulator said its trajectory's origin"; else
     echo "FAIL: no trajectory origin from arkiosk-emulate"; failures=$((failures + 1)); origin=0; fi
 }

@@ -25,6 +25,7 @@
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/hil/trajectory.hpp"
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/time.hpp"
 #include "arkiosk/hil_camera/camera_server.hpp"
 #include "arkiosk/hil_camera/target_views.hpp"
@@ -35,6 +36,8 @@ namespace {
 // must see the service manager's SIGTERM itself), once.
 std::atomic<int> stop_signal{0};
 extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
+std::atomic<bool> faults_go{false};
+extern "C" void on_faults_signal(int) { faults_go = true; }
 
 // The target camera with its board moved by the script: each frame shows the view due
 // at its time, counted from the trajectory's origin (the tracker's clock).
@@ -114,6 +117,14 @@ int main(int argc, char** argv) {
                  "may be given again")
       ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--camera-stall-s", stall_s, "how long each camera stall lasts, s")->check(CLI::Range(0.01, 600.0));
+  bool faults_on_usr1 = false;
+  app.add_flag("--faults-on-usr1", faults_on_usr1,
+               "time the faults (--unplug-at, --replug-at, --plug-cycles, --corrupt-percent, --camera-stall-at) "
+               "from a SIGUSR1, which a test sends once COMMAND is up, not from the client's first report: a "
+               "client that reads its tracker while it sets up would otherwise meet faults it has no screen for yet");
+  std::string events_path;
+  app.add_option("--events", events_path,
+                 "write each fault as it is made, and the counters at the end, as JSON lines (docs/events.md)");
   app.add_option("command", command, "the program to run against the tracker")->required();
   try {
     app.parse(argc, argv);
@@ -199,7 +210,15 @@ int main(int argc, char** argv) {
     std::cerr << "arkiosk-emulate: target camera " << target_options.size.width << "x" << target_options.size.height
               << " at " << camera_rate << " Hz on " << shm_name << ", " << views->views.size() << " scripted views\n";
   }
+  if (!events_path.empty()) {
+    if (auto opened = arkiosk::open_events(events_path); !opened) {
+      std::cerr << "arkiosk-emulate: " << opened.error().message << "\n";
+      return 1;
+    }
+  }
   const std::string root = (*emulator)->root_dir();
+  arkiosk::emit_event("started", {{"command", "arkiosk-emulate"}, {"serial", options.serial}, {"plugged", plug_at < 0},
+                                  {"trajectory_origin_ns", (*emulator)->clock_origin_ns()}, {"camera", camera != nullptr}});
   if (plug_at >= 0) {
     (*emulator)->unplug();
     std::cerr << "arkiosk-emulate: tracker " << options.serial << " unplugged; plugging it in " << plug_at
@@ -212,6 +231,7 @@ int main(int argc, char** argv) {
   std::cerr << "arkiosk-emulate: trajectory origin " << (*emulator)->clock_origin_ns() << " ns (CLOCK_MONOTONIC)\n";
   std::signal(SIGTERM, on_stop_signal);
   std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGUSR1, on_faults_signal);
 
   const pid_t child = ::fork();
   if (child < 0) {
@@ -252,30 +272,36 @@ int main(int argc, char** argv) {
       (*emulator)->replug();
       plugged = true;
       std::cerr << "arkiosk-emulate: plugged in " << plug_at << " s after the command started\n";
+      arkiosk::emit_event("tracker_plugged", {{"why", "--plug-at"}, {"after_start_s", plug_at}});
     }
     if (!first_report) {
-      if ((*emulator)->counters().delivered == 0) continue;
+      if ((*emulator)->counters().delivered == 0 || (faults_on_usr1 && !faults_go)) continue;
       first_report = now;
+      if (faults_on_usr1) arkiosk::emit_event("faults_started", {{"after_start_s", std::chrono::duration<double>(now - started).count()}});
     }
     const double t = std::chrono::duration<double>(now - *first_report).count();
     if (unplug_at >= 0 && !unplugged && t >= unplug_at) {
       (*emulator)->unplug();
       unplugged = true;
       std::cerr << "arkiosk-emulate: unplugged " << t << " s after the first report\n";
+      arkiosk::emit_event("tracker_unplugged", {{"why", "--unplug-at"}, {"after_first_report_s", t}});
     }
     if (replug_at >= 0 && unplugged && !replugged && t >= replug_at) {
       (*emulator)->replug();
       replugged = true;
       std::cerr << "arkiosk-emulate: replugged " << t << " s after the first report\n";
+      arkiosk::emit_event("tracker_plugged", {{"why", "--replug-at"}, {"after_first_report_s", t}});
     }
     if (cycles_done < plug_cycles) {
       const double phase = t / cycle_s - 1.0 - cycles_done;  // [0, 0.5): out, [0.5, 1): in
       if (!cycling_out && phase >= 0.0) {
         (*emulator)->unplug();
         cycling_out = true;
+        arkiosk::emit_event("tracker_unplugged", {{"why", "--plug-cycles"}, {"cycle", cycles_done + 1}, {"after_first_report_s", t}});
       } else if (cycling_out && phase >= 0.5) {
         (*emulator)->replug();
         cycling_out = false;
+        arkiosk::emit_event("tracker_plugged", {{"why", "--plug-cycles"}, {"cycle", cycles_done + 1}, {"after_first_report_s", t}});
         if (++cycles_done == plug_cycles)
           std::cerr << "arkiosk-emulate: " << plug_cycles << " unplug/replug cycles done " << t
                     << " s after the first report\n";
@@ -292,6 +318,7 @@ int main(int argc, char** argv) {
     if (camera && stalls_done < stall_at.size() && t >= stall_at[stalls_done]) {
       camera->stall_until(arkiosk::monotonic_ns() + static_cast<arkiosk::TimeNs>(stall_s * 1e9));
       std::cerr << "arkiosk-emulate: camera stalled for " << stall_s << " s, " << t << " s after the first report\n";
+      arkiosk::emit_event("camera_stalled", {{"for_s", stall_s}, {"after_first_report_s", t}, {"stall", stalls_done + 1}});
       ++stalls_done;
     }
   }
@@ -299,5 +326,13 @@ int main(int argc, char** argv) {
     std::cerr << "arkiosk-emulate: " << (*emulator)->counters().corrupted << " of " << (*emulator)->counters().delivered
               << " reports corrupted, " << (*emulator)->counters().overflowed << " overflowed\n";
   if (camera && !camera->error().empty()) std::cerr << "arkiosk-emulate: camera: " << camera->error() << "\n";
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const auto counters = (*emulator)->counters();
+  arkiosk::emit_event("stopped", {{"command", "arkiosk-emulate"}, {"child_exit_code", code},
+                                  {"reports_delivered", counters.delivered}, {"reports_corrupted", counters.corrupted},
+                                  {"reports_overflowed", counters.overflowed}, {"plug_cycles_done", cycles_done},
+                                  {"camera_stalls", stalls_done},
+                                  {"camera_error", camera ? camera->error() : std::string()}});
+  arkiosk::close_events();
+  return code;
 }

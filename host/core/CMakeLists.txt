@@ -4,6 +4,7 @@ arkiosk_module(core KIND core
     src/config.cpp
     src/depth.cpp
     src/error.cpp
+    src/event_log.cpp
     src/file.cpp
     src/gl_projection.cpp
     src/log.cpp

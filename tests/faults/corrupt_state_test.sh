@@ -6,9 +6,9 @@
 #                 (pointer.prev.json, the one before it, is whole: the last good one);
 #   camera.json   is not JSON at all, and has no earlier version.
 # It must come up, set both aside (the bytes kept as they were, nothing deleted), put the
-# last good pointer back and use it, fall back to the scene's camera, say so in the log
-# and in a red band on screen (read back by OCR), and find nothing to set aside when it
-# starts again.
+# last good pointer back and use it, fall back to the scene's camera, say so in its event
+# stream (--events) and in a red band on screen (read back by OCR), and find nothing to
+# set aside when it starts again.
 # usage: corrupt_state_test.sh ARKIOSK ARKIOSK_EMULATE PIVOT_DIR ARTIFACTS_DIR
 set -u
 arkiosk=$1
@@ -39,9 +39,9 @@ echo "pointer.json cut from $size to $((size / 2)) bytes; camera.json holds 18 b
 
 write_headless_run_config "$work/arkiosk.toml" "$state" "$work/frames"
 
-start() {  # LOG: runs the appliance until its 10th frame is on screen, then stops it
+start() {  # NAME: runs the appliance until its 10th frame is on screen, then stops it (NAME.log, NAME.jsonl)
   rm -f "$work"/frames/*.png
-  "$emulate" --camera table -- "$arkiosk" --config "$work/arkiosk.toml" run >"$out" 2>"$1" &
+  "$emulate" --camera table -- "$arkiosk" --config "$work/arkiosk.toml" --events "$work/$1.jsonl" run >"$out" 2>"$work/$1.log" &
   local pid=$! 
   for _ in $(seq 1 1200); do
     [ -e "$work/frames/f-00010.png" ] && break
@@ -51,19 +51,25 @@ start() {  # LOG: runs the appliance until its 10th frame is on screen, then sto
   kill -TERM "$pid" 2>/dev/null
   wait "$pid"
 }
-start "$work/first.log"
+start first
 rc=$?
 [ "$rc" -eq 0 ] && echo "ok: it came up and stopped cleanly (exit 0)" || { echo "FAIL: exit $rc"; tail -20 "$work/first.log"; failures=$((failures + 1)); }
-cp "$work/first.log" "$artifacts/first.log"
-echo "--- what the log said:"
+cp "$work/first.log" "$work/first.jsonl" "$artifacts/"
+echo "--- what the log said, for people:"
 grep "calibration:" "$work/first.log" | sed 's/^.*\] //'
 echo "---"
-contains "$work/first.log" "calibration: pointer.json was unusable (" "the log names the torn pointer document and why"
-contains "$work/first.log" "the last good version, saved " "and says its last good version was put back, with its date"
-contains "$work/first.log" "calibration: camera.json was unusable (" "the log names the corrupt camera document"
-contains "$work/first.log" "no earlier version to put back" "and says there was no earlier version of it"
-contains "$work/first.log" "calibration: pointer: stored (tip " "the appliance runs on the last good pointer"
-contains "$work/first.log" "calibration: camera: not calibrated; using the scene's camera" "and on the scene's camera"
+last_good_ns=$(python3 -c "import json, sys; print(json.load(open(sys.argv[1]))['saved_unix_ns'])" "$work/last-good.json")
+first=$work/first.jsonl
+event_true "$first" "[(x['name'], x['restored'], x['restored_saved_unix_ns']) for x in of('state_set_aside', name='pointer')] == [('pointer', True, $last_good_ns)]" \
+  "the torn pointer document was set aside, once, and its last good version (saved at $last_good_ns) put back"
+event_true "$first" "[(x['restored'], x['restored_saved_unix_ns']) for x in of('state_set_aside', name='camera')] == [(False, None)]" \
+  "the corrupt camera document was set aside, with no earlier version to put back"
+event_true "$first" "len(of('state_set_aside')) == 2" "and nothing else was set aside"
+event_true "$first" "[x['sources']['pointer'] for x in of('calibration_in_use')] == ['stored'] and of('calibration_in_use')[0]['pointer_tip_mm'] > 0" \
+  "the appliance runs on the last good pointer"
+event_true "$first" "[x['sources']['camera'] for x in of('calibration_in_use')] == ['scene']" "and on the scene's camera"
+event_true "$first" "len(of('calibration_in_use')[0]['incidents']) == 2 and len(of('error', module='run')) == 2" \
+  "both are incidents, reported as errors"
 
 # Nothing lost: the bad bytes are kept, the last good document is back in place.
 torn_aside=$(ls "$state"/pointer.json.corrupt-* 2>/dev/null | head -1)
@@ -89,15 +95,14 @@ for phrase in "pointer.json was unusable" "its last good version in use" \
 done
 
 # A second start: nothing more is set aside, and the pointer is still the last good one.
-start "$work/second.log"
+start second
 rc=$?
 [ "$rc" -eq 0 ] && echo "ok: the second start stopped cleanly" || { echo "FAIL: second start exit $rc"; failures=$((failures + 1)); }
-if grep -q "was unusable" "$work/second.log"; then
-  echo "FAIL: the second start set something aside"; grep "was unusable" "$work/second.log"; failures=$((failures + 1))
-else
-  echo "ok: the second start found nothing to set aside"
-fi
-contains "$work/second.log" "calibration: pointer: stored (tip " "and ran on the restored pointer"
+second=$work/second.jsonl
+cp "$second" "$artifacts/"
+event_true "$second" "of('state_set_aside') == [] and of('calibration_in_use')[0]['incidents'] == []" \
+  "the second start found nothing to set aside"
+event_true "$second" "[x['sources']['pointer'] for x in of('calibration_in_use')] == ['stored']" "and ran on the restored pointer"
 [ "$(ls "$state"/*.corrupt-* | wc -l)" -eq 2 ] && echo "ok: still exactly two documents set aside" \
   || { echo "FAIL: $(ls "$state"/*.corrupt-* | wc -l) documents set aside"; failures=$((failures + 1)); }
 finish

@@ -1,19 +1,20 @@
 #!/usr/bin/env python3
 """Beside a long fault run: keeps the frames that show what the user saw, and deletes the rest.
 
-The log names the frame at which the appliance noticed each fault and each return:
-"tracker: lost ... (frame N)", then "tracker: connected ... (frame M)". The appliance
-notices before it draws, so frames N to M-1 are exactly those it drew while it knew the
-tracker was out, and every one of them must say so; frames from M on, until the next
-loss, must not. For each such interval the frame in its middle is kept as
-KEEP/<event>-N.png, whatever the load: a frame a fixed count after the log line fell
-outside a short fault on a busy machine. An interval still open when the run stops ends
-at the newest frame; one open for over 150 frames is sampled 75 frames in. Frames more
-than 150 behind the newest and before every interval still open are deleted once no
-longer wanted, so a run of minutes does not fill the disk. Stops once the file
-STOP exists, after a last pass.
+The appliance's event stream (--events; docs/events.md) gives the frame at which it
+noticed each fault and each return: device_lost (tracker) at frame N, then
+device_connected (tracker) at frame M. The appliance notices before it draws, so frames N
+to M-1 are exactly those it drew while it knew the tracker was out, and every one of them
+must say so; frames from M on, until the next loss, must not. The same for camera_stalled
+and camera_frames_again. For each such interval the frame in its middle is kept as
+KEEP/<event>-N.png, whatever the load: a frame a fixed count after the fault fell outside
+a short fault on a busy machine. An interval still open when the run stops ends at the
+newest frame; one open for over 150 frames is sampled 75 frames in. Frames more than 150
+behind the newest and before every interval still open are deleted once no longer
+wanted, so a run of minutes does not fill the disk. Stops once the file STOP exists,
+after a last pass.
 
-usage: keep_frames.py LOG FRAMES_DIR KEEP_DIR STOP_FILE
+usage: keep_frames.py EVENTS FRAMES_DIR KEEP_DIR STOP_FILE
 """
 import os
 import re
@@ -21,30 +22,36 @@ import shutil
 import sys
 import time
 
-log, frames, keep, stop = sys.argv[1:5]
-# Each fault's start and end, as the log says them; an event's interval runs to the next
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
+import events as event_stream  # noqa: E402
+
+stream, frames, keep, stop = sys.argv[1:5]
+# Each fault's start and end: (tag, type, fields); an event's interval runs to the next
 # event of the same pair.
-PAIRS = (("tracker: lost", "tracker: connected"), ("camera stalled", "camera: frames again"))
-EVENTS = [e for pair in PAIRS for e in pair]
-line_re = re.compile(r"(" + "|".join(re.escape(e) for e in EVENTS) + r").*\(frame (\d+)\)")
+PAIRS = (
+    (("tracker-lost", "device_lost", {"device": "tracker"}), ("tracker-connected", "device_connected", {"device": "tracker"})),
+    (("camera-stalled", "camera_stalled", {}), ("camera-frames-again", "camera_frames_again", {})),
+)
 frame_re = re.compile(r"^f-(\d+)\.png$")
 os.makedirs(keep, exist_ok=True)
 
 
-def intervals(text):
+def intervals(events):
     """(tag, first, last) of each interval; last is None while it is still open."""
     found = []
     for pair in PAIRS:
-        marks = [(m.group(1), int(m.group(2))) for m in line_re.finditer(text) if m.group(1) in pair]
-        for (event, first), nxt in zip(marks, marks[1:] + [None]):
-            tag = f"{event.replace(':', '').replace(' ', '-')}-{first}"
-            found.append((tag, first, None if nxt is None else nxt[1] - 1))
+        marks = sorted(
+            ((x["t_ns"], tag, x["frame"]) for tag, type_, fields in pair for x in event_stream.of(events, type_, **fields)),
+        )
+        marks = [(tag, frame) for _, tag, frame in marks]
+        for (tag, first), nxt in zip(marks, marks[1:] + [None]):
+            found.append((f"{tag}-{first}", first, None if nxt is None else nxt[1] - 1))
     return found
 
 
 def one_pass(final):
     try:
-        text = open(log, errors="replace").read()
+        events = event_stream.load(stream)
     except FileNotFoundError:
         return
     numbers = sorted(int(m.group(1)) for f in os.listdir(frames) if (m := frame_re.match(f)))
@@ -53,7 +60,7 @@ def one_pass(final):
     newest = numbers[-1]
     wanted = {}  # frame number -> where it is kept
     hold_from = newest - 150  # frames before this may go, unless wanted
-    for tag, first, last in intervals(text):
+    for tag, first, last in intervals(events):
         if last is None:
             if final:
                 last = newest

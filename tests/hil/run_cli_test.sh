@@ -5,7 +5,8 @@
 # screen (read back from its frames by tesseract), pick the tracker up when it is
 # plugged in (the frames after it no longer say so), and stop on SIGTERM (sent to the
 # emulator, which passes it on) within the bound, exiting 0 with its summary. Once the
-# tracker is there, the camera's pose must come from its camera receiver.
+# tracker is there, the camera's pose must come from its camera receiver. What the
+# appliance did is read from its event stream (--events), what it showed by OCR.
 # usage: run_cli_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR STOP_BOUND_S PLUG_AT_S
 set -u
 arkiosk=$1
@@ -35,12 +36,13 @@ status_interval_s = 1.0
 scene = "table"
 TOML
 
-"$emulate" --camera table --plug-at "$plug_s" -- "$arkiosk" --config "$work/arkiosk.toml" run >"$out" 2>"$err" &
+events=$work/events.jsonl
+"$emulate" --camera table --plug-at "$plug_s" -- "$arkiosk" --config "$work/arkiosk.toml" --events "$events" run >"$out" 2>"$err" &
 pid=$!
-# The frame on which the tracker was first there, from the log.
+# The frame on which the tracker was first there, from the events.
 connected=""
 for _ in $(seq 1 1200); do
-  connected=$(sed -n 's/.*tracker: connected, .* (frame \([0-9]*\)).*/\1/p' "$err" | head -1)
+  [ -e "$events" ] && connected=$(event_value "$events" "[x['frame'] for x in of('device_connected', device='tracker')][:1]")
   [ -n "$connected" ] && break
   kill -0 "$pid" 2>/dev/null || break
   sleep 0.1
@@ -60,9 +62,10 @@ for _ in $(seq 1 600); do
   [ -e "$work/frames/$(printf 'f-%05d.png' "$after")" ] && break
   sleep 0.1
 done
-# And a status line that says the camera's pose now comes from the tracker.
+# And a status that says the camera's pose now comes from the tracker.
+tracked="len(of('status', camera_pose='tracked')) > 0"
 for _ in $(seq 1 300); do
-  grep -q "camera pose tracked" "$err" && break
+  python3 "$events_py" "$events" true "$tracked" && break
   sleep 0.1
 done
 t0=$(date +%s.%N)
@@ -78,9 +81,15 @@ python3 -c "import sys; sys.exit(0 if $stop_s < $bound_s else 1)" && echo "ok: w
   || { echo "FAIL: it took $stop_s s to stop"; failures=$((failures + 1)); }
 json_true "$out" "j['ended'] == 'signal' and j['tracker_connects'] >= 1 and j['camera_frames'] > 0" \
   "its summary: stopped by the signal, with the tracker connected and camera frames shown"
-contains "$err" "camera: shm" "the emulated camera came up at the start"
-contains "$err" "status: render" "it logged its status at a steady interval"
-contains "$err" "camera pose tracked" "once the tracker is there, the camera's pose comes from its camera receiver"
+cp "$events" "$artifacts/events.jsonl"
+event_true "$events" "[x['source'].startswith('shm ') and x['frame'] == 0 for x in of('device_connected', device='camera')] == [True]" \
+  "the emulated camera came up at the start, once"
+event_true "$events" "len(of('status')) >= 2 and all(0.99 < (b['t_ns'] - a['t_ns']) / 1e9 < 3.0 for a, b in zip(of('status'), of('status')[1:]))" \
+  "it gave its status at a steady interval (1 s)"
+event_true "$events" "$tracked and all(x['camera_pose'] == 'scene' for x in of('frame_presented') if x['frame'] < $connected)" \
+  "once the tracker is there, the camera's pose comes from its camera receiver (and not before)"
+event_true "$events" "of('exit')[-1]['code'] == 0 and of('stopped')[0]['summary']['ended'] == 'signal'" \
+  "the stream ends with the stop and exit 0"
 
 # The screen before and after the plug, read back by OCR.
 before=$((connected - 1))

@@ -60,14 +60,18 @@ for _ in $(seq 1 50); do grep -q listening "$work/listening" && break; sleep 0.1
 max_s=$(python3 -c "print($stall_s + 6)")
 run 0 "the appliance runs with a notify socket and a 2 s watchdog, its real-time loop hung at $stall_s s" -- \
   env NOTIFY_SOCKET="$work/notify" WATCHDOG_USEC=2000000 \
-  "$emulate" --camera wall -- "$arkiosk" --config "$work/arkiosk.toml" run --max-s "$max_s" \
+  "$emulate" --camera wall -- "$arkiosk" --config "$work/arkiosk.toml" --events "$artifacts/events.jsonl" run --max-s "$max_s" \
   --test-stall-realtime-at "$stall_s"
 sleep 0.3
 kill "$listener"; wait "$listener" 2>/dev/null
 cp "$err" "$artifacts/run.log"
-contains "$err" "the pointer moves" "the real-time loop started (the pointer's calibration is in the state)"
-contains "$err" "watchdog: fed every 1.0 s" "it took the watchdog interval from WATCHDOG_USEC"
-contains "$err" "watchdog: not fed: the real-time loop has not ticked" "the log says why the watchdog was starved"
+events=$artifacts/events.jsonl
+event_true "$events" "len(of('manipulation_on')) == 1" "the real-time loop started (the pointer's calibration is in the state)"
+event_true "$events" "[x['feed_every_s'] for x in of('watchdog_on')] == [1.0]" "it took the watchdog interval from WATCHDOG_USEC: fed every 1.0 s"
+event_true "$events" "len(of('watchdog_withheld')) >= 1 and all(x['t_ns'] > of('started')[0]['t_ns'] + $stall_s * 1e9 for x in of('watchdog_withheld'))" \
+  "the watchdog was starved only once the loop hung at $stall_s s"
+event_true "$events" "any(x['module'] == 'run' and x['message'].startswith('watchdog: not fed') for x in of('error'))" \
+  "and that was reported as an error"
 python3 - "$artifacts/notifications.jsonl" >"$artifacts/check.json" <<'PY'
 import json, sys
 got = [json.loads(line) for line in open(sys.argv[1])]

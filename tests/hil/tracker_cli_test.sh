@@ -42,8 +42,8 @@ rm -f "$out.stats"
 contains "$out" '"type":"stats"' "ends with the statistics"
 
 run 0 "stream survives an unplug and a replug" -- "$emulate" --unplug-at 0.6 --replug-at 1.2 -- "$arkiosk" tracker stream --seconds 4
-contains "$out" '"disconnects": 1' "the unplug is counted"
-contains "$out" '"connects": 2' "and the reconnect"
+json_true "$out" "j['disconnects'] == 1" "the unplug is counted"
+json_true "$out" "j['connects'] == 2" "and the reconnect"
 contains "$err" "stopped answering" "the unplug is reported"
 
 run 0 "a trajectory file drives the emulated tracker" -- "$emulate" --trajectory "$trajectories/pivot-calibration.json" -- "$arkiosk" tracker stream --seconds 1

@@ -4,6 +4,9 @@
 #   run WANT_EXIT DESCRIPTION -- COMMAND...   runs COMMAND, checks its exit code
 #   contains FILE TEXT DESCRIPTION            FILE holds TEXT
 #   json_true FILE PYTHON_EXPR DESCRIPTION    the expression over j (FILE as JSON) is true
+#   event_true FILE PYTHON_EXPR DESCRIPTION   the expression over an event stream holds
+#                                             (tests/lib/events.py: e, of(TYPE, **FIELDS))
+#   event_value FILE PYTHON_EXPR              prints the expression's value
 #   finish                                    prints the count; the exit status says it all
 failures=0
 out=$(mktemp) err=$(mktemp)
@@ -33,6 +36,15 @@ json_true() {
     echo "FAIL: $3: not true: $2"; head -c 600 "$1"; echo; failures=$((failures + 1))
   fi
 }
+
+events_py=$(dirname "${BASH_SOURCE[0]}")/events.py
+
+event_true() {
+  if python3 "$events_py" "$1" true "$2"; then echo "ok: $3"; else
+    echo "FAIL: $3: not true of the events in $(basename "$1"): $2"; failures=$((failures + 1)); fi
+}
+
+event_value() { python3 "$events_py" "$1" value "$2"; }
 
 finish() {
   echo "$failures failed"

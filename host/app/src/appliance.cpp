@@ -29,6 +29,7 @@
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/snapshots.hpp"
 #include "arkiosk/app/test_emulation.hpp"
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/transform_json.hpp"
@@ -302,6 +303,9 @@ class Appliance {
   bool stalled_for_test_ = false;
   bool camera_stalled_ = false;  // the open camera has given no frame for kCameraStallNs
   std::uint64_t camera_stalls_ = 0;
+  std::uint64_t camera_connects_ = 0, camera_losses_ = 0;
+  std::optional<Screen> shown_screen_;  // the menu screen last drawn, for its event
+  std::string shown_title_;
   std::vector<std::string> incident_lines_;  // calibration documents set aside, for the banner
   TimeNs incidents_until_ns_ = 0;
 };
@@ -414,6 +418,11 @@ Status Appliance::set_up() {
 Status Appliance::reload_calibration() {
   calibration_ = restore_calibration(*store_, scene_, size_, s_.camera_hfov_deg, s_.world_object);
   for (const auto& note : calibration_.notes) log()->info("calibration: {}", note);
+  nlohmann::json incidents = nlohmann::json::array();
+  for (const auto& incident : calibration_.incidents) incidents.push_back(incident.screen);
+  emit_event("calibration_in_use", {{"sources", calibration_.sources}, {"all_stored", calibration_.all_stored},
+                                    {"pointer_tip_mm", calibration_.tip_in_receiver ? nlohmann::json(1e3 * calibration_.tip_in_receiver->norm()) : nlohmann::json()},
+                                    {"incidents", incidents}});
   // A document set aside is said on screen for a while: whoever is at the box should
   // know that it runs on an older calibration.
   for (const auto& incident : calibration_.incidents) {
@@ -449,12 +458,14 @@ Status Appliance::reload_calibration() {
     auto interaction = start_interaction(registered_, collision_depth_, object, calibration_, s_);
     if (!interaction) {
       log()->warn("manipulation off: {}", interaction.error().message);
+      emit_event("manipulation_off", {{"reason", interaction.error().message}});
     } else {
       interaction_ = std::move(*interaction);
       const std::lock_guard lock(loop_mutex_);
       loop_ = interaction_->loop.get();
       log()->info("the pointer moves {} ({}), checked against {}", object.name, interaction_->loop->stats().scheduling,
                   interaction_->world->describe());
+      emit_event("manipulation_on", {{"object", object.name}, {"scheduling", interaction_->loop->stats().scheduling}});
     }
   }
   return {};
@@ -465,7 +476,10 @@ void Appliance::watch_devices(TimeNs now) {
     auto camera = open_camera_source(request_.camera, s_);
     if (!camera) {
       camera_watch_.down(now, camera.error().message);
-      if (camera_watch_.attempts() == 1) log()->warn("camera missing: {}; retrying every {} s", camera_watch_.why(), s_.appliance_retry_s);
+      if (camera_watch_.attempts() == 1) {
+        log()->warn("camera missing: {}; retrying every {} s", camera_watch_.why(), s_.appliance_retry_s);
+        emit_event("device_missing", {{"device", "camera"}, {"reason", camera_watch_.why()}, {"frame", frames_}});
+      }
     } else if ((*camera)->size().width != size_.width || (*camera)->size().height != size_.height) {
       camera_watch_.down(now, fmt::format("{} gives {}x{} frames, camera.width and camera.height say {}x{}",
                                           (*camera)->describe(), (*camera)->size().width, (*camera)->size().height,
@@ -476,17 +490,23 @@ void Appliance::watch_devices(TimeNs now) {
       camera_watch_.up(now);
       last_frame_ns_ = now;
       log()->info("camera: {} (frame {})", camera_->describe(), frames_);
+      emit_event("device_connected", {{"device", "camera"}, {"source", camera_->describe()}, {"frame", frames_},
+                                      {"connects", ++camera_connects_}, {"disconnects", camera_losses_}});
     }
   }
   if (buttons_watch_.due(now)) {
     auto buttons = gpio::GpioButtons::open(buttons_config(s_), [this](const gpio::ButtonEvent& e) { presses_.push(e); });
     if (!buttons) {
       buttons_watch_.down(now, buttons.error().message);
-      if (buttons_watch_.attempts() == 1) log()->warn("buttons missing: {}; retrying every {} s", buttons_watch_.why(), s_.appliance_retry_s);
+      if (buttons_watch_.attempts() == 1) {
+        log()->warn("buttons missing: {}; retrying every {} s", buttons_watch_.why(), s_.appliance_retry_s);
+        emit_event("device_missing", {{"device", "buttons"}, {"reason", buttons_watch_.why()}, {"frame", frames_}});
+      }
     } else {
       buttons_ = std::move(*buttons);
       buttons_watch_.up(now);
       log()->info("buttons: open on {} (frame {})", s_.buttons_chip, frames_);
+      emit_event("device_connected", {{"device", "buttons"}, {"chip", s_.buttons_chip}, {"frame", frames_}});
     }
   }
   // The tracker's reader thread looks for it itself; this only follows what it says.
@@ -494,9 +514,15 @@ void Appliance::watch_devices(TimeNs now) {
   if (st.connected && !tracker_watch_.present()) {
     tracker_watch_.up(now);
     log()->info("tracker: connected, {} (frame {})", st.device ? st.device->serial : std::string("?"), frames_);
+    emit_event("device_connected", {{"device", "tracker"}, {"serial", st.device ? st.device->serial : std::string()},
+                                    {"frame", frames_}, {"connects", st.connects}, {"disconnects", st.disconnects},
+                                    {"reports", st.reports}, {"lost", st.lost}, {"rejected", st.rejected()}});
   } else if (!st.connected && tracker_watch_.present()) {
     tracker_watch_.down(now, st.disconnect_reason.empty() ? st.status : st.disconnect_reason);
     log()->warn("tracker: lost ({}) (frame {})", tracker_watch_.why(), frames_);
+    emit_event("device_lost", {{"device", "tracker"}, {"reason", tracker_watch_.why()}, {"frame", frames_},
+                               {"connects", st.connects}, {"disconnects", st.disconnects}, {"reports", st.reports},
+                               {"lost", st.lost}, {"rejected", st.rejected()}});
   } else if (!st.connected && !st.status.empty() && st.status != tracker_watch_.why()) {
     tracker_watch_.down(now, st.status);
   }
@@ -515,6 +541,7 @@ void Appliance::next_frame(TimeNs now) {
     if (camera_stalled_) {
       camera_stalled_ = false;
       log()->info("camera: frames again after {:.1f} s without (frame {})", 1e-9 * static_cast<double>(arrived - last_frame_ns_), frames_);
+      emit_event("camera_frames_again", {{"frame", frames_}, {"after_s", 1e-9 * static_cast<double>(arrived - last_frame_ns_)}});
     }
     last_frame_ns_ = arrived;
     ++camera_frames_;
@@ -527,12 +554,16 @@ void Appliance::next_frame(TimeNs now) {
     camera_stalled_ = true;
     ++camera_stalls_;
     log()->warn("camera stalled: no frame for {:.1f} s (frame {})", 1e-9 * static_cast<double>(now - last_frame_ns_), frames_);
+    emit_event("camera_stalled", {{"frame", frames_}, {"without_s", 1e-9 * static_cast<double>(now - last_frame_ns_)},
+                                  {"stalls", camera_stalls_}});
   }
   const bool lost = timed_out && now - last_frame_ns_ > kCameraLostNs;
   if (!timed_out || lost) {
     const std::string why = lost ? fmt::format("no frame for {} s", kCameraLostNs / 1'000'000'000) : frame.error().message;
     camera_stalled_ = false;
     log()->warn("camera lost: {} (frame {})", why, frames_);
+    emit_event("device_lost", {{"device", "camera"}, {"reason", why}, {"frame", frames_},
+                               {"connects", camera_connects_}, {"disconnects", ++camera_losses_}});
     latest_.reset();
     camera_.reset();
     camera_watch_.down(now, why);
@@ -552,6 +583,7 @@ void Appliance::carry_out(std::vector<MenuCommand> commands) {
   bool reload = false;
   for (const MenuCommand& c : commands) {
     log()->info("menu: {}", to_string(c));
+    emit_event("menu_command", {{"command", to_string(c)}});
     if (std::holds_alternative<menu::Accept>(c) || std::holds_alternative<menu::RestoreLastGood>(c) ||
         std::holds_alternative<menu::FactoryReset>(c))
       reload = true;
@@ -645,6 +677,7 @@ void Appliance::feed_watchdog(TimeNs now) {
       return;
     case LoopWatchdog::Decision::withhold:
       log()->error("watchdog: not fed: the real-time loop has not ticked since the last check ({} ticks)", *ticks);
+      emit_event("watchdog_withheld", {{"loop_ticks", *ticks}});
       (void)notifier_.send("STATUS=watchdog not fed: the real-time loop has stopped ticking");
       return;
   }
@@ -669,6 +702,18 @@ void Appliance::log_status(TimeNs now) {
               st.connected ? "connected" : "missing", st.reports, st.lost, st.rejected(), buttons_ ? "open" : "missing", loop,
               camera_tracked_ ? "tracked" : "the scene's", to_string(occlusion_), to_string(output_),
               missing.empty() ? "nothing" : missing);
+  nlohmann::json missing_devices = nlohmann::json::array();
+  for (const DeviceWatch* w : {&camera_watch_, &tracker_watch_, &buttons_watch_})
+    if (!w->present()) missing_devices.push_back(w->name());
+  emit_event("status", {{"render_fps", static_cast<double>(frames_ - frames_at_log_) / dt},
+                        {"camera", camera_ ? (camera_stalled_ ? std::string("stalled") : camera_->status().state) : std::string("missing")},
+                        {"tracker", st.connected ? "connected" : "missing"},
+                        {"tracker_reports", st.reports}, {"tracker_lost", st.lost}, {"tracker_rejected", st.rejected()},
+                        {"buttons", buttons_ ? "open" : "missing"},
+                        {"loop_ticks", interaction_ ? nlohmann::json(interaction_->loop->stats().ticks) : nlohmann::json()},
+                        {"camera_pose", camera_tracked_ ? "tracked" : "scene"},
+                        {"occlusion", to_string(occlusion_)}, {"output", to_string(output_)},
+                        {"missing", missing_devices}, {"frame", frames_}});
   if (auto sent = notifier_.send(fmt::format("STATUS=render {:.1f} fps; missing: {}{}",
                                             static_cast<double>(frames_ - frames_at_log_) / dt,
                                             missing.empty() ? "nothing" : missing,
@@ -730,6 +775,11 @@ Status Appliance::draw(TimeNs now) {
   collect_drop(now);
 
   const MenuView view = menu_->view();
+  if (view.screen != shown_screen_ || view.title != shown_title_) {
+    emit_event("menu_screen", {{"screen", to_string(view.screen)}, {"title", view.title}, {"frame", frames_}});
+    shown_screen_ = view.screen;
+    shown_title_ = view.title;
+  }
   render::Frame f;
   f.occlusion = occlusion_of(occlusion_);
   f.mode = output_of(output_);
@@ -807,7 +857,19 @@ Status Appliance::draw(TimeNs now) {
   if (auto ok = overlay_->draw(compositor_->framebuffer()); !ok) return ok;
   if (auto ok = drawing_->draw(view, compositor_->framebuffer()); !ok) return ok;
   take_snapshots(now);
-  return screen_->display->present(compositor_->framebuffer(), size_);
+  if (auto ok = screen_->display->present(compositor_->framebuffer(), size_); !ok) return ok;
+  // What this frame showed and when its inputs were measured: the camera frame's capture
+  // time, and the camera pose's (the capture time, less how far it was predicted).
+  nlohmann::json banner = nlohmann::json::array();
+  for (const auto& line : lines) banner.push_back(line);
+  emit_event("frame_presented",
+             {{"frame", frames_},
+              {"capture_ns", latest_ ? nlohmann::json(latest_->t_ns) : nlohmann::json()},
+              {"camera_pose", camera_tracked_ ? "tracked" : "scene"},
+              {"pose_ns", latest_ && camera_tracked_ ? nlohmann::json(latest_->t_ns - camera_ahead_ns_) : nlohmann::json()},
+              {"menu", to_string(view.screen)},
+              {"banner", banner}});
+  return {};
 }
 
 // A finished drop: its objects where they came to rest.
@@ -816,6 +878,7 @@ void Appliance::collect_drop(TimeNs now) {
   for (const auto& [i, T] : drop_->rests()) T_world_virtual_[i] = T;
   for (const auto& line : drop_->lines()) log()->info("drop: {}", line);
   drops_.push_back(drop_->results());
+  emit_event("drop_at_rest", {{"results", drops_.back()}, {"frame", frames_}});
   menu_->on_notice("Objects at rest");
   drop_.reset();
   snapshots_->on_rest(now);
@@ -843,6 +906,7 @@ void Appliance::take_snapshots(TimeNs now) {
         snapshot_frames_[spec.name]["tracked_objects"][registered_.real[i].name] = {
             {"pose_in_world", transform_json(T_world_real_[i])}, {"pose", objects_tracked_ ? "tracked" : "registered"}};
     log()->info("snapshot {}: {} (frame {})", spec.name, path, frames_);
+    emit_event("snapshot", {{"name", spec.name}, {"path", path}, {"frame", frames_}});
   }
 }
 
@@ -867,11 +931,14 @@ int Appliance::run() {
   if (const auto interval = notifier_.watchdog_interval()) {
     watchdog_.emplace(*interval);
     log()->info("watchdog: fed every {:.1f} s while the render and real-time loops run", 0.5e-9 * static_cast<double>(*interval));
+    emit_event("watchdog_on", {{"feed_every_s", 0.5e-9 * static_cast<double>(*interval)}});
   }
   if (auto sent = notifier_.send("READY=1\nSTATUS=running"); !sent)
     log()->warn("service notification: {}", sent.error().message);
   log()->info("running on {}; world {}; occlusion {}, output {}; state in {}", screen_->display->describe(),
               s_.world_scene, to_string(occlusion_), to_string(output_), s_.state_dir);
+  emit_event("started", {{"command", "run"}, {"display", screen_->display->describe()}, {"world", s_.world_scene},
+                         {"occlusion", to_string(occlusion_)}, {"output", to_string(output_)}, {"state_dir", s_.state_dir}});
   start_ns_ = last_menu_status_ns_ = last_log_ns_ = monotonic_ns();
   while (!stop_requested && !screen_->display->close_requested()) {
     const TimeNs now = monotonic_ns();
@@ -931,6 +998,7 @@ int Appliance::run() {
                             {"drops", drops_},
                             {"objects", objects},
                             {"state_dir", s_.state_dir}};
+  emit_event("stopped", {{"command", "run"}, {"summary", summary}});
   std::cout << summary.dump(2) << "\n";
   return 0;
 }

@@ -66,6 +66,7 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
       cam && cam->size.width == size.width && cam->size.height == size.height) {
     c.intrinsics = cam->intrinsics;
     c.notes.push_back(fmt::format("camera: stored (fx {:.1f}, fy {:.1f} px)", c.intrinsics.fx, c.intrinsics.fy));
+    c.sources["camera"] = "stored";
     ++stored;
   } else {
     const std::string why = cam ? fmt::format("stored for {}x{}, not {}x{}", cam->size.width, cam->size.height,
@@ -73,36 +74,44 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
                                 : why_not(store, calib::kCameraState, cam.error());
     c.intrinsics = scene_size ? scene.intrinsics : nominal_intrinsics(size, hfov_deg);
     c.notes.push_back(fmt::format("camera: {}; using {}", why, scene_size ? "the scene's camera" : "nominal intrinsics"));
+    c.sources["camera"] = scene_size ? "scene" : "nominal";
   }
   if (auto T = load_recovering(store, calib::kTrackerToWorldState, calib::kTrackerToWorldState,
                                [&] { return calib::load_transform(store, calib::kTrackerToWorldState); }, inc)) {
     c.T_world_tracker = *T;
     c.notes.push_back("tracker in the world: stored");
+    c.sources["tracker_to_world"] = "stored";
     ++stored;
   } else {
     if (scene.rig) c.T_world_tracker = scene.rig->T_world_tracker;
     c.notes.push_back(fmt::format("tracker in the world: {}; using {}", why_not(store, calib::kTrackerToWorldState, T.error()),
                                   scene.rig ? "the scene's rig" : "the world's frame"));
+    c.sources["tracker_to_world"] = scene.rig ? "scene" : "world";
   }
   if (auto T = load_recovering(store, calib::kCameraMountState, calib::kCameraMountState,
                                [&] { return calib::load_transform(store, calib::kCameraMountState); }, inc)) {
     c.T_rcv_camera = *T;
     c.notes.push_back("camera mount: stored");
+    c.sources["camera_mount"] = "stored";
     ++stored;
   } else {
     if (scene.rig) c.T_rcv_camera = scene.rig->T_rcv_camera;
     c.notes.push_back(fmt::format("camera mount: {}; {}", why_not(store, calib::kCameraMountState, T.error()),
                                   scene.rig ? "using the scene's rig" : "the camera stands at the scene's pose"));
+    c.sources["camera_mount"] = scene.rig ? "scene" : "none";
   }
   if (auto tip = load_recovering(store, calib::kPointerState, "pointer_calibration",
                                  [&] { return calib::load_pointer_tip(store); }, inc)) {
     c.tip_in_receiver = *tip;
     c.notes.push_back(fmt::format("pointer: stored (tip {:.1f} mm from the receiver)", 1e3 * tip->norm()));
+    c.sources["pointer"] = "stored";
     ++stored;
   } else {
     c.notes.push_back(fmt::format("pointer: {}; manipulation off", why_not(store, calib::kPointerState, tip.error())));
+    c.sources["pointer"] = "none";
   }
   for (const auto& o : scene.real) c.T_world_real.push_back(o.T_world_object);
+  c.sources["object"] = "scene";
   auto T = load_recovering(store, calib::kObjectState, "object_registration",
                            [&] { return calib::load_transform(store, calib::kObjectState); }, inc);
   auto doc = store.load(calib::kObjectState, "object_registration");
@@ -116,6 +125,7 @@ CalibrationState restore_calibration(const StateStore& store, const render::Scen
     if (i < scene.real.size()) {
       c.T_world_real[i] = *T;
       c.notes.push_back(fmt::format("{}: registered (stored)", scene.real[i].name));
+      c.sources["object"] = "stored";
       ++stored;
     } else {
       c.notes.push_back(fmt::format("object registration: stored for '{}', which the scene does not have; using "

@@ -20,6 +20,7 @@
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/tracker_commands.hpp"
 #include "arkiosk/camera/shared_frames.hpp"
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/test_hooks.hpp"
 
@@ -33,6 +34,7 @@ constexpr int kUsage = 2;
 struct Options {
   std::string config_path;
   std::string log_level;
+  std::string events_path;
 };
 
 // Loads the configuration: --config if given (it must exist), else the box's default
@@ -165,6 +167,8 @@ int run_cli(int argc, char** argv) {
   app.add_option("--config", options.config_path, "configuration file (TOML)")
       ->check(CLI::ExistingFile);
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error, critical, off");
+  app.add_option("--events", options.events_path,
+                 "write what happens as JSON lines to this file, for programs to read (docs/events.md)");
 
   // The action to run once the configuration is loaded.
   std::function<int(const Settings&)> action;
@@ -256,7 +260,16 @@ int run_cli(int argc, char** argv) {
     std::cerr << app.help();
     return kUsage;
   }
-  return action(settings);
+  if (!options.events_path.empty()) {
+    if (auto opened = open_events(options.events_path); !opened) {
+      std::cerr << "arkiosk: " << opened.error().message << "\n";
+      return kFailed;
+    }
+  }
+  const int rc = action(settings);
+  emit_event("exit", {{"code", rc}});
+  close_events();
+  return rc;
 }
 
 }  // namespace arkiosk::app

@@ -1,5 +1,6 @@
 #include "arkiosk/app/demo_command.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/calib/stored.hpp"
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/file.hpp"
 #include "arkiosk/core/log.hpp"
 
@@ -146,6 +148,7 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
   const fs::path trajectories = fs::path(ARKIOSK_SCENES_DIR) / ".." / "trajectories";
   log()->info("the paper's story on emulated devices, {}: {} scene(s), figures to {}", window ? "in a window" : "headless",
               chosen.size(), out.string());
+  emit_event("started", {{"command", "demo"}, {"scenes", chosen.size()}, {"out", out.string()}, {"window", window}});
 
   nlohmann::json figures = nlohmann::json::object(), videos = nlohmann::json::object(),
                  runs = nlohmann::json::object();
@@ -190,8 +193,18 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
       argv.push_back("--snapshot");
       argv.push_back(s);
     }
+    // The run's own events go into the demo's stream, each marked with its scene.
+    const fs::path run_events = dir / "events.jsonl";
+    if (events_open()) {
+      const auto program = std::find(argv.begin(), argv.end(), self.string());
+      argv.insert(program + 1, {"--events", run_events.string()});
+    }
     log()->info("{}: {} ...", story.scene, story.figures.front());
+    emit_event("scene_started", {{"scene", story.scene}, {"occlusion", story.occlusion}});
     const int rc = run_child(argv, dir / "summary.json");
+    if (events_open())
+      if (auto forwarded = forward_events(run_events, {{"scene", story.scene}}); !forwarded)
+        log()->error("{}: the run's events: {}", story.scene, forwarded.error().message);
     auto text = read_file(dir / "summary.json");
     const auto summary = nlohmann::json::parse(text ? *text : std::string(), nullptr, false);
     for (std::size_t i = 0; i < story.snapshots.size(); ++i) {
@@ -199,6 +212,8 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
       if (summary.is_object() && summary.contains("snapshots") && summary["snapshots"].contains(name)) {
         figures[name] = summary["snapshots"][name];
         log()->info("{}: {}", story.figures[i], summary["snapshots"][name].get<std::string>());
+        emit_event("figure_written", {{"scene", story.scene}, {"name", name}, {"path", figures[name]},
+                                      {"what", story.figures[i]}});
       } else {
         log()->error("{}: {} was not taken (the run exited {})", story.scene, name, rc);
         ok = false;
@@ -206,12 +221,14 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
     }
     if (!window) videos[story.scene] = video.string();
     runs[story.scene] = summary.is_object() ? summary : nlohmann::json();
+    emit_event("scene_done", {{"scene", story.scene}, {"exit_code", rc}, {"summary", runs[story.scene]},
+                              {"video", window ? nlohmann::json() : nlohmann::json(video.string())}});
     if (rc != 0) ok = false;
   }
   fs::remove_all(scratch, ec);
-  std::cout << nlohmann::json{{"figures", figures}, {"videos", videos}, {"runs", runs}, {"out", out.string()}, {"ok", ok}}
-                   .dump(2)
-            << "\n";
+  const nlohmann::json result = {{"figures", figures}, {"videos", videos}, {"runs", runs}, {"out", out.string()}, {"ok", ok}};
+  emit_event("stopped", {{"command", "demo"}, {"summary", result}});
+  std::cout << result.dump(2) << "\n";
   (ok ? log()->info("demo done: the figures and videos are in {}", out.string())
       : log()->error("demo FAILED: see above"));
   return ok ? 0 : 1;

@@ -1,6 +1,6 @@
-#include <algorithm>
 #include "arkiosk/app/field_calibration.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -9,7 +9,9 @@
 #include <fmt/format.h>
 
 #include "arkiosk/calib/stored.hpp"
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
+#include "arkiosk/core/transform_json.hpp"
 
 namespace arkiosk::app {
 namespace {
@@ -107,6 +109,7 @@ void FieldCalibration::carry_out(std::span<const MenuCommand> commands, Menu& me
       accept(accepted->flow, menu);
     } else if (const auto* rejected = std::get_if<menu::Reject>(&command)) {
       log()->info("{} calibration rejected: nothing saved", to_string(rejected->flow));
+      emit_event("calibration_rejected", {{"flow", to_string(rejected->flow)}});
       if (flow_ == rejected->flow) flow_.reset();
       registration_result_.reset();
     } else if (std::holds_alternative<menu::SaveCalibration>(command)) {
@@ -202,6 +205,7 @@ void FieldCalibration::capture_view(Menu& menu) {
   views_.push_back(seen_->view);
   view_size_ = seen_->size;
   log()->info("camera flow: view {} captured ({} corners)", views_.size(), seen_->view.points.size());
+  emit_event("camera_view_captured", {{"views", views_.size()}, {"corners", seen_->view.points.size()}});
   menu.on_view_captured(static_cast<int>(views_.size()));
   menu.on_target_seen(true, coverage_hint());
 }
@@ -253,8 +257,19 @@ void FieldCalibration::record_landmark(int index, Menu& menu) {
   const Vec3& p = touched_[static_cast<std::size_t>(index)];
   log()->info("registration: landmark {} '{}' at ({:.4f}, {:.4f}, {:.4f}) m from {} samples", index + 1,
               setup_.landmarks[static_cast<std::size_t>(index)].name, p.x(), p.y(), p.z(), n);
+  emit_event("landmark_touched", {{"index", index}, {"name", setup_.landmarks[static_cast<std::size_t>(index)].name},
+                                  {"p_tracker", {p.x(), p.y(), p.z()}}, {"samples", n}});
   menu.on_landmark_touched(index);
 }
+
+namespace {
+// A solve's outcome for the event stream: its verdict and figures (the document's data
+// that Accept would save; null when it failed).
+void solved_event(Flow flow, Verdict verdict, const std::string& message, const nlohmann::json& figures) {
+  emit_event("calibration_result",
+             {{"flow", to_string(flow)}, {"verdict", to_string(verdict)}, {"message", message}, {"figures", figures}});
+}
+}  // namespace
 
 void FieldCalibration::solve(Flow flow, Menu& menu) {
   if (flow_ != flow) return;
@@ -262,17 +277,20 @@ void FieldCalibration::solve(Flow flow, Menu& menu) {
     case Flow::camera: {
       if (views_.empty()) {
         menu.on_camera_solved(0, Verdict::failed, "No views captured");
+        solved_event(flow, Verdict::failed, "No views captured", nullptr);
         return;
       }
       auto c = calib::calibrate_planar(views_, view_size_, setup_.camera);
       if (!c) {
         log()->warn("camera solve failed: {}", c.error().message);
+        solved_event(flow, Verdict::failed, c.error().message, nullptr);
         menu.on_camera_solved(0, Verdict::failed, c.error().message);
         return;
       }
       log()->info("camera solve: {}", c->message);
       const Verdict v = c->verdict == calib::CalibrationVerdict::ok ? Verdict::good : Verdict::poor;
       menu.on_camera_solved(c->rms_px, v, c->message);
+      solved_event(flow, v, c->message, calib::camera_document(*c).data);
       camera_result_ = std::move(*c);
       return;
     }
@@ -281,12 +299,14 @@ void FieldCalibration::solve(Flow flow, Menu& menu) {
       auto p = calib::calibrate_pivot(poses_, setup_.pivot);
       if (!p) {
         log()->warn("pointer solve failed: {}", p.error().message);
+        solved_event(flow, Verdict::failed, p.error().message, nullptr);
         menu.on_pointer_solved(0, Verdict::failed, p.error().message);
         return;
       }
       log()->info("pointer solve: {}", p->message);
       const Verdict v = p->verdict == calib::PivotVerdict::ok ? Verdict::good : Verdict::poor;
       menu.on_pointer_solved(p->rms_m, v, p->message);
+      solved_event(flow, v, p->message, calib::pointer_document(*p).data);
       pointer_result_ = std::move(*p);
       return;
     }
@@ -296,12 +316,16 @@ void FieldCalibration::solve(Flow flow, Menu& menu) {
       auto r = calib::register_points(model, touched_, {}, setup_.registration);
       if (!r) {
         log()->warn("registration failed: {}", r.error().message);
+        solved_event(flow, Verdict::failed, r.error().message, nullptr);
         menu.on_registration_solved(0, Verdict::failed, r.error().message);
         return;
       }
       log()->info("registration of {}: {}", setup_.object, r->message);
       const Verdict v = r->verdict == calib::RegistrationVerdict::ok ? Verdict::good : Verdict::poor;
       menu.on_registration_solved(r->fre_m, v, r->message);
+      solved_event(flow, v, r->message,
+                   {{"fre_m", r->fre_m}, {"landmarks", touched_.size()}, {"object", setup_.object},
+                    {"pose_in_world", transform_json(r->T_world_model)}});
       registration_result_ = std::move(*r);
       return;
     }
@@ -335,6 +359,7 @@ void FieldCalibration::accept(Flow flow, Menu& menu) {
     return;
   }
   log()->info("{} calibration saved to {}", to_string(flow), store_.path_of(name).string());
+  emit_event("calibration_accepted", {{"flow", to_string(flow)}, {"path", store_.path_of(name).string()}});
   menu.on_notice(fmt::format("Saved: {} calibration", to_string(flow)));
 }
 

@@ -21,6 +21,7 @@
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/calib/stored.hpp"
 #include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/gpio/buttons.hpp"
 #include "arkiosk/render/compositor.hpp"
@@ -153,6 +154,8 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
 
   log()->info("field calibration on {} with {}; press OK for the menu", (*screen).display->describe(),
               (*camera)->describe());
+  emit_event("started", {{"command", "calibrate field"}, {"display", (*screen).display->describe()},
+                         {"camera", (*camera)->describe()}, {"state_dir", s.state_dir}});
   const TimeNs start = monotonic_ns();
   TimeNs last_status = start;
   std::uint64_t frames = 0, frames_at_status = 0, reports_at_status = 0;
@@ -160,6 +163,8 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   std::vector<std::string> accepted;
   bool exit_menu = false;
   std::optional<camera::CapturedFrame> latest;
+  std::optional<Screen> shown_screen;  // the menu screen last drawn, for its event
+  std::string shown_title;
   while (!exit_menu && !stop_requested && !(*screen).display->close_requested()) {
     const TimeNs now = monotonic_ns();
     if (r.max_s > 0 && now - start > s_to_ns(r.max_s)) {
@@ -179,6 +184,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
     for (auto commands = menu->take_commands(); !commands.empty(); commands = menu->take_commands()) {
       for (const MenuCommand& c : commands) {
         log()->info("menu: {}", to_string(c));
+        emit_event("menu_command", {{"command", to_string(c)}});
         if (std::holds_alternative<menu::ExitMenu>(c)) exit_menu = true;
         if (const auto* a = std::get_if<menu::Accept>(&c)) accepted.emplace_back(to_string(a->flow));
       }
@@ -201,6 +207,11 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
       last_status = now;
     }
     const MenuView view = menu->view();
+    if (view.screen != shown_screen || view.title != shown_title) {
+      emit_event("menu_screen", {{"screen", to_string(view.screen)}, {"title", view.title}, {"frame", frames}});
+      shown_screen = view.screen;
+      shown_title = view.title;
+    }
     render::Frame f;
     f.occlusion = render::Occlusion::none;
     if (latest) f.video = latest->image;
@@ -231,6 +242,9 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
     if (auto ok = (*markers)->draw((*compositor)->framebuffer()); !ok) return failed(ok.error());
     if (auto ok = (*drawing)->draw(view, (*compositor)->framebuffer()); !ok) return failed(ok.error());
     if (auto ok = (*screen).display->present((*compositor)->framebuffer(), size); !ok) return failed(ok.error());
+    emit_event("frame_presented", {{"frame", frames},
+                                   {"capture_ns", latest ? nlohmann::json(latest->t_ns) : nlohmann::json()},
+                                   {"menu", to_string(view.screen)}});
     ++frames;
   }
   stream.stop();
@@ -243,6 +257,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
                             {"tracker_reports", st.reports},
                             {"button_events", (*buttons)->stats().events},
                             {"ended", exit_menu ? "menu closed" : stop_requested ? "signal" : "time or window"}};
+  emit_event("stopped", {{"command", "calibrate field"}, {"summary", summary}});
   std::cout << summary.dump(2) << "\n";
   return 0;
 }

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/file.hpp"
 #include "arkiosk/core/time.hpp"
 
@@ -101,6 +102,7 @@ Status StateStore::save(std::string_view name, const StateDocument& doc) const {
   }
   if (auto saved = write_file_atomically(final_path, bytes, temp_for(final_path.filename().string())); !saved)
     return not_saved(saved.error());
+  emit_event("state_saved", {{"name", name}, {"kind", doc.kind}, {"path", final_path.string()}});
   return {};
 }
 
@@ -118,6 +120,8 @@ Result<std::string> StateStore::set_aside(std::string_view name, std::string_vie
   std::string done = "set aside as " + aside.filename().string();
   const fs::path previous = previous_path_of(name);
   auto text = read_file(previous);
+  nlohmann::json event = {{"name", name}, {"path", path.string()}, {"aside", aside.string()},
+                          {"restored", false}, {"restored_saved_unix_ns", nullptr}};
   if (!text) {
     done += "; no earlier version to put back";
   } else if (auto doc = parse_state_document(*text, previous.string(), expected_kind); !doc) {
@@ -129,12 +133,15 @@ Result<std::string> StateStore::set_aside(std::string_view name, std::string_vie
     char when[32] = "an unknown time";
     if (std::tm utc{}; gmtime_r(&saved, &utc)) std::strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", &utc);
     done += "; the last good version, saved " + std::string(when) + ", put back";
+    event["restored"] = true;
+    event["restored_saved_unix_ns"] = doc->saved_unix_ns;
   }
   // The renames must survive a power cut too.
   if (const int fd = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); fd >= 0) {
     ::fsync(fd);
     ::close(fd);
   }
+  emit_event("state_set_aside", event);
   return done;
 }
 

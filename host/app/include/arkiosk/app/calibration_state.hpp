@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/state_store.hpp"
 #include "arkiosk/core/transform.hpp"
@@ -37,6 +39,10 @@ struct CalibrationState {
   // One line per item, where it came from: "camera: stored (RMS 0.12 px)",
   // "pointer: not calibrated (manipulation off)", ...
   std::vector<std::string> notes;
+  // The same for programs (the event stream): item -> "stored", "scene" (the scene's
+  // camera, rig or poses), "nominal" (intrinsics), "world" (the tracker's frame is the
+  // world's) or "none" (no pointer; no camera mount).
+  nlohmann::json sources = nlohmann::json::object();
   bool all_stored = false;  // every item came from the store
   struct Incident {
     std::string log;     // "camera.json was unusable (why): set aside as ...; ... put back"

@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include <spdlog/logger.h>
+#include <spdlog/sinks/sink.h>
 
 #include "arkiosk/core/error.hpp"
 
@@ -15,6 +16,11 @@ std::shared_ptr<spdlog::logger> logger(std::string_view module);
 
 // One of trace, debug, info, warn, error, critical, off; applies to every logger.
 Status set_log_level(std::string_view level);
+
+// Adds a sink beside stderr to every logger, made or still to make, until removed (the
+// event stream mirrors the log's errors this way). A sink must not log.
+void add_log_sink(std::shared_ptr<spdlog::sinks::sink> sink);
+void remove_log_sink(const std::shared_ptr<spdlog::sinks::sink>& sink);
 
 inline constexpr const char* kLogLevels[] = {"trace", "debug", "info", "warn",
                                              "error", "critical", "off"};
