@@ -109,8 +109,10 @@ event_true "$events" "[x['connects'] for x in of('device_connected', device='tra
   "and each return (and the first plug), counting them 1 to $((cycles + 1))"
 event_true "$events" "all(a['t_ns'] < b['t_ns'] < c['t_ns'] for a, b, c in zip(of('device_connected', device='tracker'), of('device_lost', device='tracker'), of('device_connected', device='tracker')[1:]))" \
   "losses and returns alternate"
-event_true "$events" "all(any(b.startswith('Tracker missing: ') for b in f['banner']) for f in of('frame_presented') if any(l['frame'] <= f['frame'] < c['frame'] for l, c in zip(of('device_lost', device='tracker'), of('device_connected', device='tracker')[1:])))" \
-  "every frame drawn while it was out put it in the red band (OCR reads some of them below)"
+# The red band's line, whole: why the tracker went, then why it is not back.
+out_lines="['Tracker missing: tracker AKT-EMU-00000001 at /dev/hidraw0 stopped answering: No such device. Retrying.', 'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.']"
+event_true "$events" "all([b for b in f['banner'] if b.startswith('Tracker')][:1] in ([m] for m in $out_lines) for f in of('frame_presented') if any(l['frame'] <= f['frame'] < c['frame'] for l, c in zip(of('device_lost', device='tracker'), of('device_connected', device='tracker')[1:])))" \
+  "every frame drawn while it was out says so in the red band, in one of its two whole messages (OCR reads some below)"
 event_true "$events" "not any(any(b.startswith('Tracker missing') for b in f['banner']) for f in of('frame_presented') if any(c['frame'] <= f['frame'] < l['frame'] for c, l in zip(of('device_connected', device='tracker'), of('device_lost', device='tracker') + [{'frame': 10**9}])))" \
   "and no frame drawn while it was there did"
 json_true "$out" "j['tracker_connects'] == $cycles + 1 and j['tracker_disconnects'] == $cycles" "the summary counts $((cycles + 1)) connects and $cycles disconnects"
@@ -138,6 +140,8 @@ event_true "$events" "len(of('camera_frames_again')) == 2 and all(1.8 <= x['afte
 event_true "$events" "of('device_lost', device='camera') == [] and len(of('device_connected', device='camera')) == 1" \
   "a 2 s stall does not lose the camera (no reopen)"
 json_true "$out" "j['camera_stalls'] == 2" "the summary counts 2 stalls"
+event_true "$events" "all(any(re.fullmatch(r'Camera stalled: no frame for [0-9]+[.][0-9] s', b) for b in f['banner']) for f in of('frame_presented') if any(s['frame'] <= f['frame'] < a['frame'] for s, a in zip(of('camera_stalled'), of('camera_frames_again')))) and not any(b.startswith('Camera') for f in of('frame_presented') for b in f['banner'] if not any(s['frame'] <= f['frame'] < a['frame'] for s, a in zip(of('camera_stalled'), of('camera_frames_again'))))" \
+  "every frame drawn during a stall, and only those, says 'Camera stalled: no frame for N.N s', whole"
 screens "camera-stalled" "Camera stalled" yes "during a stall the screen says 'Camera stalled'"
 screens "camera-frames-again" "Camera stalled" not "once frames come again it no longer does"
 finish

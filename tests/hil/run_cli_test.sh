@@ -88,6 +88,8 @@ event_true "$events" "len(of('status')) >= 2 and all(0.99 < (b['t_ns'] - a['t_ns
   "it gave its status at a steady interval (1 s)"
 event_true "$events" "$tracked and all(x['camera_pose'] == 'scene' for x in of('frame_presented') if x['frame'] < $connected)" \
   "once the tracker is there, the camera's pose comes from its camera receiver (and not before)"
+event_true "$events" "all('Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.' in f['banner'] for f in of('frame_presented') if f['frame'] < $connected) and not any(b.startswith('Tracker') for f in of('frame_presented') if f['frame'] >= $connected for b in f['banner'])" \
+  "the red band says, whole, 'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.' on every frame before the plug, and on none after"
 event_true "$events" "of('exit')[-1]['code'] == 0 and of('stopped')[0]['summary']['ended'] == 'signal'" \
   "the stream ends with the stop and exit 0"
 

@@ -10,12 +10,13 @@ is one being written (or cut short by a full disk) and is left out.
 As a program:
   events.py FILE true EXPR     exits 0 when EXPR holds, 1 when not
   events.py FILE value EXPR    prints EXPR's value (a list one item a line)
-EXPR is Python over e (every event, in order) and of(TYPE, **FIELDS) (the events of that
-type whose fields equal those given), e.g.
+EXPR is Python over e (every event, in order), of(TYPE, **FIELDS) (the events of that
+type whose fields equal those given) and re, e.g.
   events.py run.jsonl true "len(of('device_lost', device='tracker')) == 3"
 Exit 3 when the stream is malformed or EXPR cannot be evaluated.
 """
 import json
+import re
 import sys
 
 
@@ -62,7 +63,7 @@ def main(argv):
     except (OSError, MalformedStream) as error:
         print(f"events.py: {error}", file=sys.stderr)
         return 3
-    names = {"e": e, "of": lambda type_, **fields: of(e, type_, **fields)}
+    names = {"e": e, "of": lambda type_, **fields: of(e, type_, **fields), "re": re}
     try:
         # The test's own expression; its names as globals, so comprehensions see them too.
         value = eval(expr, {"__builtins__": __builtins__, **names})
