@@ -259,7 +259,7 @@ int main(int argc, char** argv) {
   bool cycling_out = false;  // within a cycle's unplugged half
   std::size_t stalls_done = 0;
   std::sort(stall_at.begin(), stall_at.end());
-  std::uint64_t corrupted_asked = 0;
+  std::uint64_t corrupted_asked = 0, delivered_before = 0;  // reports before the faults' clock started
   int status = 0;
   while (::waitpid(child, &status, WNOHANG) == 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -277,6 +277,7 @@ int main(int argc, char** argv) {
     if (!first_report) {
       if ((*emulator)->counters().delivered == 0 || (faults_on_usr1 && !faults_go)) continue;
       first_report = now;
+      delivered_before = (*emulator)->counters().delivered;
       if (faults_on_usr1) arkiosk::emit_event("faults_started", {{"after_start_s", std::chrono::duration<double>(now - started).count()}});
     }
     const double t = std::chrono::duration<double>(now - *first_report).count();
@@ -308,8 +309,10 @@ int main(int argc, char** argv) {
       }
     }
     if (corrupt_percent > 0) {
-      const auto want = static_cast<std::uint64_t>(1e-2 * corrupt_percent *
-                                                   static_cast<double>((*emulator)->counters().delivered));
+      // A share of the reports since the faults began, spread over them (not a burst of
+      // the setup's share at the start).
+      const auto want = static_cast<std::uint64_t>(
+          1e-2 * corrupt_percent * static_cast<double>((*emulator)->counters().delivered - delivered_before));
       if (want > corrupted_asked) {
         (*emulator)->corrupt_next(static_cast<unsigned>(want - corrupted_asked));
         corrupted_asked = want;

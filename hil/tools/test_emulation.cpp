@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "arkiosk/app/test_emulation.hpp"
+#include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/time.hpp"
 #include "arkiosk/hil/motions.hpp"
@@ -140,6 +141,8 @@ Result<std::shared_ptr<void>> start_test_emulation(const TestEmulation& emulatio
                       emulation.tracker_trajectory.empty()
                           ? std::string()
                           : ", tracker playing " + emulation.tracker_trajectory.string());
+  emit_event("test_emulation", {{"buttons", emulation.buttons_script.string()},
+                                {"tracker", emulation.tracker_trajectory.string()}});
   return std::shared_ptr<void>(e, e.get());
 }
 

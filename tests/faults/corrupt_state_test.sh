@@ -82,6 +82,9 @@ cmp -s "$state/pointer.json" "$work/last-good.json" && echo "ok: pointer.json is
   || { echo "FAIL: pointer.json is not the last good document"; failures=$((failures + 1)); }
 [ ! -e "$state/camera.json" ] && echo "ok: no camera.json is left in place" || { echo "FAIL: camera.json is still there"; failures=$((failures + 1)); }
 
+# What the screen said: the band's lines whole from the events, and read back by OCR.
+event_true "$first" "sorted(of('calibration_in_use')[0]['incidents']) == ['camera.json was unusable: set aside, no good version to use', 'pointer.json was unusable: set aside, its last good version in use'] and set(of('calibration_in_use')[0]['incidents']) <= set(of('frame_presented', frame=10)[0]['banner'])" \
+  "the 10th frame's red band says, whole, 'pointer.json was unusable: set aside, its last good version in use' and 'camera.json was unusable: set aside, no good version to use'"
 # What the screen said, read back by OCR from the 10th frame.
 cp "$work/frames/f-00010.png" "$artifacts/corrupt-state.png" 2>/dev/null
 text=$(OMP_THREAD_LIMIT=1 tesseract "$work/frames/f-00010.png" stdout -l eng --psm 3 2>/dev/null | tr '\n' ' ' | tr -s ' ')

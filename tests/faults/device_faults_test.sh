@@ -109,12 +109,13 @@ event_true "$events" "[x['connects'] for x in of('device_connected', device='tra
   "and each return (and the first plug), counting them 1 to $((cycles + 1))"
 event_true "$events" "all(a['t_ns'] < b['t_ns'] < c['t_ns'] for a, b, c in zip(of('device_connected', device='tracker'), of('device_lost', device='tracker'), of('device_connected', device='tracker')[1:]))" \
   "losses and returns alternate"
-# The red band's line, whole: why the tracker went, then why it is not back.
-out_lines="['Tracker missing: tracker AKT-EMU-00000001 at /dev/hidraw0 stopped answering: No such device. Retrying.', 'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.']"
-event_true "$events" "all([b for b in f['banner'] if b.startswith('Tracker')][:1] in ([m] for m in $out_lines) for f in of('frame_presented') if any(l['frame'] <= f['frame'] < c['frame'] for l, c in zip(of('device_lost', device='tracker'), of('device_connected', device='tracker')[1:])))" \
-  "every frame drawn while it was out says so in the red band, in one of its two whole messages (OCR reads some below)"
-event_true "$events" "not any(any(b.startswith('Tracker missing') for b in f['banner']) for f in of('frame_presented') if any(c['frame'] <= f['frame'] < l['frame'] for c, l in zip(of('device_connected', device='tracker'), of('device_lost', device='tracker') + [{'frame': 10**9}])))" \
-  "and no frame drawn while it was there did"
+# The red band's line, whole, on every frame: why the tracker went, then why it is not
+# back, each as the events gave it; nothing once it is back (OCR reads a sample below).
+echo "  frames whose band is wrong: $(event_value "$events" "str(band_mismatches('tracker', 'Tracker')[:3])")"
+event_true "$events" "band_mismatches('tracker', 'Tracker') == []" \
+  "every frame drawn while it was out says why in the red band, whole, and no frame while it was there does"
+event_true "$events" "{b for f in of('frame_presented') for b in f['banner'] if b.startswith('Tracker')} >= {'Tracker missing: tracker AKT-EMU-00000001 at /dev/hidraw0 stopped answering: No such device. Retrying.', 'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.'}" \
+  "among them 'Tracker missing: tracker AKT-EMU-00000001 at /dev/hidraw0 stopped answering: No such device. Retrying.' and 'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.'"
 json_true "$out" "j['tracker_connects'] == $cycles + 1 and j['tracker_disconnects'] == $cycles" "the summary counts $((cycles + 1)) connects and $cycles disconnects"
 echo "  first loss: $(event_value "$events" "of('device_lost', device='tracker')[0]")"
 screens "tracker-lost" "Tracker missing" yes "while it is out the screen says 'Tracker missing'"

@@ -54,6 +54,9 @@ def one_pass(final):
         events = event_stream.load(stream)
     except FileNotFoundError:
         return
+    except event_stream.MalformedStream as error:  # the test's own check reports it; keep deleting
+        print(f"keep_frames.py: {error}", file=sys.stderr)
+        events = []
     numbers = sorted(int(m.group(1)) for f in os.listdir(frames) if (m := frame_re.match(f)))
     if not numbers:
         return

@@ -9,7 +9,8 @@ artifacts=$2
 source "$(dirname "$0")/../lib/cli_assert.sh"
 rm -rf "$artifacts"
 mkdir -p "$artifacts"
-run 0 "the demo plays every scene" -- "$arkiosk" demo --headless --out "$artifacts"
+events=$artifacts/events.jsonl
+run 0 "the demo plays every scene" -- "$arkiosk" --events "$events" demo --headless --out "$artifacts"
 cat "$out"
 json_true "$out" "j['ok'] and sorted(j['figures']) == ['fig-4.1', 'fig-5.1', 'fig-5.2', 'fig-6.1', 'fig-6.2']" \
   "it names the five figures"
@@ -26,5 +27,6 @@ for name, path in j["figures"].items():
 for scene, path in j["videos"].items():
     assert os.path.getsize(path) > 20000, (scene, os.path.getsize(path))
 PY
-contains "$err" "the demo's state holds the emulated pointer's calibration" "it says the pointer calibration is the emulation's"
+event_true "$events" "[x['scene'] for x in of('pointer_seeded')] == ['wall'] and of('calibration_in_use', scene='wall')[0]['sources']['pointer'] == 'stored'" \
+  "the wall's run had the emulated pointer's calibration in its state, and used it"
 finish

@@ -32,12 +32,14 @@ cat >"$work/presses.json" <<'JSON'
 JSON
 
 run 0 "a pointer calibration from the field menu, buttons and tracker emulated in the process" -- \
-  "$emulate" --camera table -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
+  "$emulate" --camera table -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" --events "$work/events.jsonl" calibrate field \
   --camera emulated --display headless --video "$work/field.mp4" --max-s 60 \
   --test-emulate-buttons "$work/presses.json" --test-emulate-tracker "$trajectories/pivot-calibration.json"
 cat "$out"
-contains "$err" "TEST EMULATION" "the process says it runs emulated devices"
-contains "$err" "pointer calibration saved" "the accepted pointer calibration was saved"
+event_true "$work/events.jsonl" "[x['tracker'].endswith('pivot-calibration.json') for x in of('test_emulation')] == [True]" \
+  "the process says it runs emulated devices"
+event_true "$work/events.jsonl" "[x['verdict'] for x in of('calibration_result', flow='pointer')] == ['good'] and len(of('calibration_accepted', flow='pointer')) == 1 and of('state_saved', name='pointer')[0]['path'].endswith('/state/pointer.json')" \
+  "the pointer was solved, judged good, accepted and saved to pointer.json"
 json_true "$out" "j['ended'] == 'menu closed' and j['accepted'] == ['pointer']" "it ended when Back closed the menu"
 json_true "$out" "j['button_events'] in (9, 10)" "5 presses and 4 releases (Back's comes after the menu closed), once each, through the real libgpiod"
 python3 - "$work/state/pointer.json" >"$work/tip.json" <<'PY'

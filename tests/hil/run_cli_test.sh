@@ -84,12 +84,14 @@ json_true "$out" "j['ended'] == 'signal' and j['tracker_connects'] >= 1 and j['c
 cp "$events" "$artifacts/events.jsonl"
 event_true "$events" "[x['source'].startswith('shm ') and x['frame'] == 0 for x in of('device_connected', device='camera')] == [True]" \
   "the emulated camera came up at the start, once"
-event_true "$events" "len(of('status')) >= 2 and all(0.99 < (b['t_ns'] - a['t_ns']) / 1e9 < 3.0 for a, b in zip(of('status'), of('status')[1:]))" \
+event_true "$events" "len(of('status')) >= 2 and all(1.0 <= x['interval_s'] < 3.0 for x in of('status'))" \
   "it gave its status at a steady interval (1 s)"
 event_true "$events" "$tracked and all(x['camera_pose'] == 'scene' for x in of('frame_presented') if x['frame'] < $connected)" \
   "once the tracker is there, the camera's pose comes from its camera receiver (and not before)"
-event_true "$events" "all('Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.' in f['banner'] for f in of('frame_presented') if f['frame'] < $connected) and not any(b.startswith('Tracker') for f in of('frame_presented') if f['frame'] >= $connected for b in f['banner'])" \
-  "the red band says, whole, 'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.' on every frame before the plug, and on none after"
+event_true "$events" "band_mismatches('tracker', 'Tracker') == [] and not any(b.startswith('Tracker') for f in of('frame_presented') if f['frame'] >= $connected for b in f['banner'])" \
+  "on every frame before the plug the red band says, whole, why the tracker is missing, and on none after"
+event_true "$events" "'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.' in of('frame_presented', frame=$connected - 1)[0]['banner']" \
+  "on the frame before the plug: 'Tracker missing: no tracker (USB 1209:000a) is attached. Retrying.'"
 event_true "$events" "of('exit')[-1]['code'] == 0 and of('stopped')[0]['summary']['ended'] == 'signal'" \
   "the stream ends with the stop and exit 0"
 

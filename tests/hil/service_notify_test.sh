@@ -70,7 +70,7 @@ event_true "$events" "len(of('manipulation_on')) == 1" "the real-time loop start
 event_true "$events" "[x['feed_every_s'] for x in of('watchdog_on')] == [1.0]" "it took the watchdog interval from WATCHDOG_USEC: fed every 1.0 s"
 event_true "$events" "len(of('watchdog_withheld')) >= 1 and all(x['t_ns'] > of('started')[0]['t_ns'] + $stall_s * 1e9 for x in of('watchdog_withheld'))" \
   "the watchdog was starved only once the loop hung at $stall_s s"
-event_true "$events" "any(x['module'] == 'run' and x['message'].startswith('watchdog: not fed') for x in of('error'))" \
+event_true "$events" "all(any(x['module'] == 'run' and 0 <= w['t_ns'] - x['t_ns'] < 1e9 for x in of('error')) for w in of('watchdog_withheld'))" \
   "and that was reported as an error"
 python3 - "$artifacts/notifications.jsonl" >"$artifacts/check.json" <<'PY'
 import json, sys

@@ -11,7 +11,7 @@ As a program:
   events.py FILE true EXPR     exits 0 when EXPR holds, 1 when not
   events.py FILE value EXPR    prints EXPR's value (a list one item a line)
 EXPR is Python over e (every event, in order), of(TYPE, **FIELDS) (the events of that
-type whose fields equal those given) and re, e.g.
+type whose fields equal those given), band_mismatches(DEVICE, NAME) (see below) and re, e.g.
   events.py run.jsonl true "len(of('device_lost', device='tracker')) == 3"
 Exit 3 when the stream is malformed or EXPR cannot be evaluated.
 """
@@ -53,6 +53,27 @@ def of(events, type_, **fields):
     return [x for x in events if x["type"] == type_ and all(x.get(k) == v for k, v in fields.items())]
 
 
+def band_mismatches(events, device, name):
+    """The frames whose red band does not say, whole, what the events say of DEVICE (named
+    NAME on screen): while it is out (after a device_lost or device_missing, until the next
+    device_connected) exactly one line "NAME missing: REASON. Retrying." with the latest
+    reason given (its trailing dots and spaces dropped, as the appliance does); while it is
+    there, none. A device event comes before the frame it was noticed for. Returns
+    (frame, wanted, shown) for each frame that is wrong."""
+    marks = [x for x in events if x["type"] in ("device_lost", "device_missing", "device_connected")
+             and x.get("device") == device]
+    wrong, i, reason = [], 0, None
+    for frame in of(events, "frame_presented"):
+        while i < len(marks) and marks[i]["t_ns"] < frame["t_ns"]:
+            reason = None if marks[i]["type"] == "device_connected" else marks[i]["reason"]
+            i += 1
+        wanted = [] if reason is None else [f"{name} missing: {reason.rstrip('. ')}. Retrying."]
+        shown = [line for line in frame["banner"] if line.startswith(f"{name} missing")]
+        if shown != wanted:
+            wrong.append((frame["frame"], wanted, shown))
+    return wrong
+
+
 def main(argv):
     if len(argv) != 4 or argv[2] not in ("true", "value"):
         print(__doc__.strip(), file=sys.stderr)
@@ -63,7 +84,8 @@ def main(argv):
     except (OSError, MalformedStream) as error:
         print(f"events.py: {error}", file=sys.stderr)
         return 3
-    names = {"e": e, "of": lambda type_, **fields: of(e, type_, **fields), "re": re}
+    names = {"e": e, "of": lambda type_, **fields: of(e, type_, **fields), "re": re,
+             "band_mismatches": lambda device, name: band_mismatches(e, device, name)}
     try:
         # The test's own expression; its names as globals, so comprehensions see them too.
         value = eval(expr, {"__builtins__": __builtins__, **names})

@@ -317,6 +317,7 @@ Status Appliance::set_up() {
   tracker_watch_ = DeviceWatch("Tracker", retry);
   buttons_watch_ = DeviceWatch("Buttons", retry);
   tracker_watch_.down(monotonic_ns(), "no tracker found yet");
+  emit_event("device_missing", {{"device", "tracker"}, {"reason", tracker_watch_.why()}, {"frame", 0}});
   std::vector<SnapshotSpec> specs;
   for (const std::string& text : request_.snapshots) {
     auto spec = parse_snapshot(text);
@@ -461,8 +462,10 @@ Status Appliance::reload_calibration() {
       emit_event("manipulation_off", {{"reason", interaction.error().message}});
     } else {
       interaction_ = std::move(*interaction);
-      const std::lock_guard lock(loop_mutex_);
-      loop_ = interaction_->loop.get();
+      {
+        const std::lock_guard lock(loop_mutex_);  // the tracker's listener takes it for every report
+        loop_ = interaction_->loop.get();
+      }
       log()->info("the pointer moves {} ({}), checked against {}", object.name, interaction_->loop->stats().scheduling,
                   interaction_->world->describe());
       emit_event("manipulation_on", {{"object", object.name}, {"scheduling", interaction_->loop->stats().scheduling}});
@@ -525,6 +528,7 @@ void Appliance::watch_devices(TimeNs now) {
                                {"lost", st.lost}, {"rejected", st.rejected()}});
   } else if (!st.connected && !st.status.empty() && st.status != tracker_watch_.why()) {
     tracker_watch_.down(now, st.status);
+    emit_event("device_missing", {{"device", "tracker"}, {"reason", tracker_watch_.why()}, {"frame", frames_}});
   }
 }
 
@@ -705,7 +709,7 @@ void Appliance::log_status(TimeNs now) {
   nlohmann::json missing_devices = nlohmann::json::array();
   for (const DeviceWatch* w : {&camera_watch_, &tracker_watch_, &buttons_watch_})
     if (!w->present()) missing_devices.push_back(w->name());
-  emit_event("status", {{"render_fps", static_cast<double>(frames_ - frames_at_log_) / dt},
+  emit_event("status", {{"interval_s", dt}, {"render_fps", static_cast<double>(frames_ - frames_at_log_) / dt},
                         {"camera", camera_ ? (camera_stalled_ ? std::string("stalled") : camera_->status().state) : std::string("missing")},
                         {"tracker", st.connected ? "connected" : "missing"},
                         {"tracker_reports", st.reports}, {"tracker_lost", st.lost}, {"tracker_rejected", st.rejected()},

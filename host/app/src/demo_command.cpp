@@ -164,6 +164,7 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
       }
       log()->info("{}: the demo's state holds the emulated pointer's calibration (tip {:.0f} mm)", story.scene,
                   1e3 * kDemoTip.norm());
+      emit_event("pointer_seeded", {{"scene", story.scene}, {"tip_mm", 1e3 * kDemoTip.norm()}});
     }
     const fs::path video = out / (story.scene + ".mp4");
     const std::string config = fmt::format(

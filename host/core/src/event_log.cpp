@@ -9,6 +9,7 @@
 #include <utility>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <spdlog/sinks/base_sink.h>
 #include <unistd.h>
 
@@ -55,6 +56,13 @@ class ErrorEvents final : public spdlog::sinks::base_sink<std::mutex> {
 
 Status open_events(const std::filesystem::path& path) {
   close_events();
+  // A FIFO or a socket would block the render loop while its reader is slow, and kill the
+  // process (SIGPIPE) once it goes: a file, or a character device such as /dev/null.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISCHR(st.st_mode)) {
+    return fail(Errc::io, "--events " + path.string() + ": not a file (a FIFO or socket would stall the appliance " +
+                              "when its reader stops); give a file");
+  }
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) {
     return fail(Errc::io, "--events " + path.string() + ": cannot create it: " + std::strerror(errno));

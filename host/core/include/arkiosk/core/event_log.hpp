@@ -21,7 +21,9 @@
 namespace arkiosk {
 
 // Starts the process's stream in PATH (created, or truncated: one run, one stream), and
-// mirrors the log's errors into it. Errors: io, naming the path. Opening it again moves it.
+// mirrors the log's errors into it (those the log level lets through, from then on).
+// PATH must be a file or a character device. Errors: io, naming the path. Opening it
+// again moves it.
 Status open_events(const std::filesystem::path& path);
 
 // Whether a stream is open.
@@ -32,8 +34,9 @@ bool events_open();
 void emit_event(std::string_view type, const nlohmann::json& fields = nlohmann::json::object());
 
 // Appends the events of another stream (a child process's, now ended), each with `extra`'s
-// fields added and its own t_ns kept: how `demo` includes the runs it starts. Lines that
-// are not events are skipped. Errors: io when the file cannot be read.
+// fields added and its own t_ns kept: how `demo` includes the runs it starts. The lines
+// stay in time order only if this process emitted nothing while the child ran (demo
+// waits on it). Lines that are not events are skipped. Errors: as read_file().
 Status forward_events(const std::filesystem::path& path, const nlohmann::json& extra);
 
 // Closes the stream (at exit; further events are dropped).
