@@ -692,8 +692,12 @@ void Appliance::log_status(TimeNs now) {
   const double dt = 1e-9 * static_cast<double>(now - last_log_ns_);
   const auto st = stream_->stats();
   std::string missing;
-  for (const DeviceWatch* w : {&camera_watch_, &tracker_watch_, &buttons_watch_})
-    if (!w->present()) missing += (missing.empty() ? "" : ", ") + w->name();
+  nlohmann::json missing_devices = nlohmann::json::array();
+  for (const DeviceWatch* w : {&camera_watch_, &tracker_watch_, &buttons_watch_}) {
+    if (w->present()) continue;
+    missing += (missing.empty() ? "" : ", ") + w->name();
+    missing_devices.push_back(w->name());
+  }
   std::string loop = "off";
   if (interaction_) {
     const LoopStats ls = interaction_->loop->stats();
@@ -706,9 +710,6 @@ void Appliance::log_status(TimeNs now) {
               st.connected ? "connected" : "missing", st.reports, st.lost, st.rejected(), buttons_ ? "open" : "missing", loop,
               camera_tracked_ ? "tracked" : "the scene's", to_string(occlusion_), to_string(output_),
               missing.empty() ? "nothing" : missing);
-  nlohmann::json missing_devices = nlohmann::json::array();
-  for (const DeviceWatch* w : {&camera_watch_, &tracker_watch_, &buttons_watch_})
-    if (!w->present()) missing_devices.push_back(w->name());
   emit_event("status", {{"interval_s", dt}, {"render_fps", static_cast<double>(frames_ - frames_at_log_) / dt},
                         {"camera", camera_ ? (camera_stalled_ ? std::string("stalled") : camera_->status().state) : std::string("missing")},
                         {"tracker", st.connected ? "connected" : "missing"},
@@ -863,16 +864,16 @@ Status Appliance::draw(TimeNs now) {
   take_snapshots(now);
   if (auto ok = screen_->display->present(compositor_->framebuffer(), size_); !ok) return ok;
   // What this frame showed and when its inputs were measured: the camera frame's capture
-  // time, and the camera pose's (the capture time, less how far it was predicted).
-  nlohmann::json banner = nlohmann::json::array();
-  for (const auto& line : lines) banner.push_back(line);
-  emit_event("frame_presented",
-             {{"frame", frames_},
-              {"capture_ns", latest_ ? nlohmann::json(latest_->t_ns) : nlohmann::json()},
-              {"camera_pose", camera_tracked_ ? "tracked" : "scene"},
-              {"pose_ns", latest_ && camera_tracked_ ? nlohmann::json(latest_->t_ns - camera_ahead_ns_) : nlohmann::json()},
-              {"menu", to_string(view.screen)},
-              {"banner", banner}});
+  // time, and the camera pose's (the capture time, less how far it was predicted). Built
+  // only when a stream is open: this runs every frame.
+  if (events_open())
+    emit_event("frame_presented",
+               {{"frame", frames_},
+                {"capture_ns", latest_ ? nlohmann::json(latest_->t_ns) : nlohmann::json()},
+                {"camera_pose", camera_tracked_ ? "tracked" : "scene"},
+                {"pose_ns", latest_ && camera_tracked_ ? nlohmann::json(latest_->t_ns - camera_ahead_ns_) : nlohmann::json()},
+                {"menu", to_string(view.screen)},
+                {"banner", lines}});
   return {};
 }
 
