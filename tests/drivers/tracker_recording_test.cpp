@@ -88,6 +88,17 @@ TEST(TrackerRecording, BadFilesAreRefusedNamingWhatIsWrong) {
   EXPECT_NE(parse_recording(bad_length, "x.aktrec").error().message.find("claims 99 bytes"),
             std::string::npos);
   EXPECT_EQ(load_recording("/nonexistent.aktrec").error().code, Errc::not_found);
+  // A count out of unsigned's range, negative or fractional is named, not converted.
+  for (const char* rate : {"2e56", "-1", "1.5", "4294967296", "\"1000\""}) {
+    const auto r = parse_recording(std::string("AKTREC\n{\"format\": \"arkiosk-tracker-recording\", \"version\": 1, "
+                                               "\"device\": {\"rate_hz\": ") + rate + "}}\n", "x.aktrec");
+    ASSERT_FALSE(r) << rate;
+    EXPECT_EQ(r.error().message, "x.aktrec: the recording's \"device\".rate_hz is not an integer from 0 to 4294967295")
+        << rate;
+  }
+  EXPECT_EQ(parse_recording("AKTREC\n{\"format\": \"arkiosk-tracker-recording\", \"version\": 1, "
+                            "\"device\": {\"serial\": 7}}\n", "x.aktrec").error().message,
+            "x.aktrec: the recording's \"device\".serial is not a string");
 }
 
 TEST(TrackerRecording, ReplayKeepsTheRecordedSpacingAndThenEnds) {

@@ -2,6 +2,8 @@
 
 #include <cerrno>
 #include <cstring>
+#include <limits>
+#include <utility>
 #include <thread>
 #include <unistd.h>
 
@@ -51,16 +53,24 @@ Result<Recording> parse_recording(std::string_view bytes, std::string_view sourc
   const auto device = header.find("device");
   if (device == header.end() || !device->is_object())
     return fail(Errc::parse, where + ": the recording's header has no \"device\"");
-  try {
-    out.device.serial = device->value("serial", "");
-    out.device.protocol_version = device->value("protocol_version", 0u);
-    out.device.firmware_version = device->value("firmware_version", 0u);
-    out.device.receiver_count = device->value("receivers", 0u);
-    out.device.min_rate_hz = device->value("min_rate_hz", 0u);
-    out.device.max_rate_hz = device->value("max_rate_hz", 0u);
-    out.device.rate_hz = device->value("rate_hz", 0u);
-  } catch (const nlohmann::json::exception&) {
-    return fail(Errc::parse, where + ": the recording's \"device\" has fields of the wrong type");
+  const auto serial = device->find("serial");
+  if (serial != device->end() && !serial->is_string())
+    return fail(Errc::parse, where + ": the recording's \"device\".serial is not a string");
+  if (serial != device->end()) out.device.serial = serial->get<std::string>();
+  // Each count is an integer from 0 to UINT_MAX (absent: 0). value<unsigned>() would take
+  // 2e56 or -1 and convert it out of range (UBSan, found by fuzz_tracker_recording).
+  const std::pair<const char*, unsigned*> counts[] = {
+      {"protocol_version", &out.device.protocol_version}, {"firmware_version", &out.device.firmware_version},
+      {"receivers", &out.device.receiver_count},          {"min_rate_hz", &out.device.min_rate_hz},
+      {"max_rate_hz", &out.device.max_rate_hz},           {"rate_hz", &out.device.rate_hz}};
+  for (const auto& [key, field] : counts) {
+    const auto v = device->find(key);
+    if (v == device->end()) continue;
+    if (!v->is_number_unsigned() || v->get<std::uint64_t>() > std::numeric_limits<unsigned>::max()) {
+      return fail(Errc::parse, where + ": the recording's \"device\"." + key + " is not an integer from 0 to " +
+                                   std::to_string(std::numeric_limits<unsigned>::max()));
+    }
+    *field = static_cast<unsigned>(v->get<std::uint64_t>());
   }
 
   std::size_t at = header_end + 1;
