@@ -20,18 +20,19 @@ writer_pid=
 trap 'rm -rf "$out" "$err" "$work"; [ -n "$writer_pid" ] && kill -9 "$writer_pid" 2>/dev/null; rm -f "/dev/shm$shm"' EXIT
 
 run 0 "camera --help" -- "$arkiosk" camera --help
-contains "$out" "grab" "lists grab"
+help_true "$out" "s['Subcommands'] == {'list', 'grab'}" "lists grab, beside list"
 if [ -n "$with_libcamera" ]; then
   run 0 "camera list with no camera attached" -- "$arkiosk" camera list
   json_true "$out" "j == []" "prints an empty JSON list"
-  contains "$err" "no camera is attached" "and says so"
+  says "$err" "no camera is attached: libcamera found none" "and says so"
   run 1 "grab from libcamera with no camera" -- "$arkiosk" camera grab --source libcamera --out "$work/x.png"
-  contains "$err" "no camera" "says there is none"
+  says "$err" "no camera is attached (libcamera found none)" "says there is none"
   run 1 "grab from an unknown libcamera id" -- "$arkiosk" camera grab --source libcamera:imx477 --out "$work/x.png"
-  contains "$err" "no camera" "says there is none"
+  says "$err" "no camera is attached (libcamera found none)" "says there is none"
 else
   run 1 "camera list without libcamera" -- "$arkiosk" camera list
-  contains "$err" "built without libcamera support" "says the build lacks it"
+  says "$err" "built without libcamera support (install libcamera-dev, configure with -DARKIOSK_WITH_LIBCAMERA=ON)" \
+    "says the build lacks it"
 fi
 
 run 0 "record a sequence with render show" -- "$arkiosk" render show --scene "$data/scene.json" \
@@ -48,16 +49,16 @@ assert grabbed == recorded, "differs from frame 3"
 assert grabbed != other, "the frames do not differ: the test would not see a wrong frame"
 PY
 run 1 "grab from a missing file" -- "$arkiosk" camera grab --source "file:$work/none.mkv" --out "$work/x.png"
-contains "$err" "none.mkv: no such file" "names the file"
+says "$err" "$work/none.mkv: no such file" "names the file"
 run 1 "an unknown source is refused" -- "$arkiosk" camera grab --source webcam --out "$work/x.png"
-contains "$err" "give libcamera, libcamera:ID, file" "naming the choices"
-contains "$err" "shm:NAME or emulated" "shm and emulated among them"
+says "$err" "camera source 'webcam': give libcamera, libcamera:ID, file (camera.file), file:PATH, shm (camera.shm), shm:NAME or emulated" \
+  "naming the choices, shm and emulated among them"
 
 # A shared camera in another process. The writer says "ready" once the channel exists.
 start_writer() {
   "$shm_writer" "$shm" "$1" 32x24 100 >"$work/writer.out" 2>&1 &
   writer_pid=$!
-  for _ in $(seq 100); do grep -q ready "$work/writer.out" && return; sleep 0.05; done
+  for _ in $(seq 100); do said "$work/writer.out" ready && return; sleep 0.05; done
   echo "FAIL: the shared camera writer did not start"; cat "$work/writer.out"; failures=$((failures + 1))
 }
 start_writer rgb24
@@ -76,25 +77,30 @@ run 0 "grab the emulated camera the emulator names" -- env ARKIOSK_EMULATED_CAME
 json_true "$out" "j['width'] == 32 and j['format'] == 'RGB24'" "reads the same shared camera"
 kill -TERM "$writer_pid"; wait "$writer_pid"; writer_pid=
 run 1 "grab after the writer closed" -- "$arkiosk" camera grab --source "shm:$shm" --out "$work/x.png"
-contains "$err" "no shared camera '$shm': is arkiosk-emulate --camera running?" "says there is none, and what would make one"
+says "$err" "no shared camera '$shm': is arkiosk-emulate --camera running?" "says there is none, and what would make one"
 
 start_writer nv12
 run 0 "grab NV12 from a shared camera" -- "$arkiosk" camera grab --source "shm:$shm" --out "$work/nv12.png"
 json_true "$out" "j['format'] == 'NV12' and j['width'] == 32" "reports an NV12 frame"
+dead_pid=$writer_pid  # the message names it
 kill -KILL "$writer_pid"; wait "$writer_pid" 2>/dev/null; writer_pid=
 run 1 "grab after the writer died" -- "$arkiosk" camera grab --source "shm:$shm" --out "$work/x.png"
-contains "$err" "is gone; start arkiosk-emulate --camera again" "says the writer is gone"
+says "$err" "shared camera '$shm': its writer (pid $dead_pid) is gone; start arkiosk-emulate --camera again" \
+  "says the writer is gone"
 rm -f "/dev/shm$shm"
 
 run 1 "the emulated camera outside the emulator" -- env -u ARKIOSK_EMULATED_CAMERA "$arkiosk" camera grab --source emulated --out "$work/x.png"
-contains "$err" "ARKIOSK_EMULATED_CAMERA is not set; run arkiosk under \`arkiosk-emulate --camera SCENE\`" "says to run under the emulator"
+says "$err" "camera source 'emulated': ARKIOSK_EMULATED_CAMERA is not set; run arkiosk under \`arkiosk-emulate --camera SCENE\`, or give --source shm:NAME" \
+  "says to run under the emulator"
 run 1 "a shared camera name without its slash" -- "$arkiosk" camera grab --source shm:cam --out "$work/x.png"
-contains "$err" "shared camera name 'cam': give '/' then" "says what a name looks like"
+says "$err" "shared camera name 'cam': give '/' then 1 to 254 characters without '/', such as /arkiosk-cam-1234" \
+  "says what a name looks like"
 printf '[camera]\nsource = "shm"\n' >"$work/shm.toml"
 run 1 "camera.source shm without camera.shm" -- "$arkiosk" --config "$work/shm.toml" camera grab --out "$work/x.png"
-contains "$err" "camera.shm is empty" "names the key to set"
+says "$err" "camera source 'shm': camera.shm is empty; give the shared camera's name, such as /arkiosk-cam-1234, or --source shm:NAME" \
+  "names the key to set"
 printf '[camera]\nsource = "shm"\nshm = "%s"\n' "$shm" >"$work/shm.toml"
 run 1 "camera.shm naming no camera" -- "$arkiosk" --config "$work/shm.toml" camera grab --out "$work/x.png"
-contains "$err" "no shared camera '$shm'" "opens the configured name"
+says "$err" "no shared camera '$shm': is arkiosk-emulate --camera running?" "opens the configured name"
 
 finish

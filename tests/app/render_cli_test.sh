@@ -11,16 +11,24 @@ with_window=${3:-}
 with_kms=${4:-}
 source "$(dirname "$0")/../lib/cli_assert.sh"
 lib="$(cd "$(dirname "$0")/../lib" && pwd)"
+src=$(cd "$(dirname "$0")/../.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$out" "$err" "$work"' EXIT
 
 run 0 "render frame --help" -- "$arkiosk" render frame --help
-contains "$out" "--mode" "lists --mode"
+help_true "$out" "'--mode' in s['Options']" "lists --mode"
 run 0 "render frame, model-based, luma key" -- "$arkiosk" render frame --scene "$data/scene.json" \
   --mode model --output luma --out "$work/model.png"
+# The GL renderer's name is the driver's, not arkiosk's ("llvmpipe (LLVM 15.0.6, 256 bits)"
+# here; it differs by machine): read it from this frame's line, then match every frame's
+# line whole with it.
+line=$(grep -F ' 320x240 luma-key frame, model occlusion (hard edges), on ' "$err")
+renderer=${line#* on }; renderer=${renderer%: "$work/model.png"}
+says "$err" "320x240 luma-key frame, model occlusion (hard edges), on $renderer: $work/model.png" \
+  "says what it drew, on which renderer, into which file"
 run 0 "render frame, depth-based from the artificial depth map" -- "$arkiosk" render frame \
   --scene "$data/scene.json" --mode depth --output luma --out "$work/depth.png"
-contains "$err" "artificial one" "says where the depth came from"
+says "$err" "the scene has no depth map: using the real objects' artificial one (paper, 4.2)" "says where the depth came from"
 cmp -s "$work/model.png" "$work/depth.png" && echo "ok: both occlusion modes give the same frame" || {
   echo "FAIL: model- and depth-based frames differ"; failures=$((failures + 1)); }
 
@@ -39,21 +47,22 @@ test "$(stat -c %s "$work/real.akd")" -eq $((16 + 4 * 320 * 240)) && echo "ok: .
 rm -f "$work/tetra.obj"
 run 1 "a scene whose OBJ is missing is refused" -- "$arkiosk" render frame --scene "$work/with-depth.json" \
   --out "$work/x.png"
-contains "$err" "tetra.obj" "naming the file"
+# After the OBJ's path is tinyobjloader's own message.
+says "$err" "$work/with-depth.json: virtual[1].mesh.obj: $work/tetra.obj: Cannot open file [$work/tetra.obj]" "naming the file"
 printf '{"arkiosk_scene": 2}' >"$work/v2.json"
 run 1 "a newer scene version is refused" -- "$arkiosk" render frame --scene "$work/v2.json" --out "$work/x.png"
-contains "$err" "scene version 2 is not supported" "naming the version"
+says "$err" "$work/v2.json: scene version 2 is not supported; this build reads version 1" "naming the version"
 run 1 "an unknown mode is refused" -- "$arkiosk" render frame --scene "$data/scene.json" --mode fancy --out "$work/x.png"
-contains "$err" "--mode must be model, depth or none" "naming the choices"
+says "$err" "--mode must be model, depth or none, not 'fancy'" "naming the choices"
 run 1 "an unknown edge mode is refused" -- "$arkiosk" render frame --scene "$data/scene.json" --edges fuzzy --out "$work/x.png"
-contains "$err" "--edges must be hard or soft" "naming the choices"
+says "$err" "--edges must be hard or soft, not 'fuzzy'" "naming the choices"
 
 # Output modes, edges and overlays; the configuration gives the defaults, flags override.
 run 0 "render frame, depth view" -- "$arkiosk" render frame --scene "$data/scene.json" --output depth --out "$work/dv.png"
-contains "$err" "depth-view frame" "says it is the depth view"
+says "$err" "320x240 depth-view frame, model occlusion (hard edges), on $renderer: $work/dv.png" "says it is the depth view"
 run 0 "render frame, soft edges, wireframe and bounds" -- "$arkiosk" render frame --scene "$data/scene.json" \
   --edges soft --wireframe --bounds --out "$work/soft.png"
-contains "$err" "(soft edges)" "says the edges are soft"
+says "$err" "320x240 composite frame, model occlusion (soft edges), on $renderer: $work/soft.png" "says the edges are soft"
 printf '[render]\noutput = "luma"\n' >"$work/luma.toml"
 run 0 "render.output from the configuration" -- "$arkiosk" --config "$work/luma.toml" render frame \
   --scene "$data/scene.json" --out "$work/config-luma.png"
@@ -80,24 +89,26 @@ test "$(ls "$work/show"/f-*.png | wc -l)" -eq 12 && test -s "$work/show/v.mkv" &
   echo "FAIL: show's files"; failures=$((failures + 1)); }
 run 1 "render show on KMS without /dev/dri fails clearly" -- "$arkiosk" render show --scene "$data/scene.json" \
   --display kms --device /dev/dri/card9 --frames 1
-if [ -n "$with_kms" ]; then contains "$err" "/dev/dri" "naming the device"
-else contains "$err" "built without KMS support" "saying the build lacks it"; fi
+if [ -n "$with_kms" ]; then says "$err" "cannot open DRM device /dev/dri/card9: No such file or directory" "naming the device"
+else says "$err" "the KMS display: arkiosk was built without KMS support (configure with -DARKIOSK_WITH_KMS=ON and libgbm-dev, libdrm-dev)" \
+  "saying the build lacks it"; fi
 run 1 "render show in a window without a display fails clearly" -- env -u DISPLAY -u WAYLAND_DISPLAY \
   "$arkiosk" render show --scene "$data/scene.json" --display window --frames 1
 if [ -n "$with_window" ]; then
-  contains "$err" "xvfb-run" "saying what would work"
+  says "$err" "no X/Wayland display: set DISPLAY or run under xvfb-run" "saying what would work"
   run 0 "render show in a window under Xvfb" -- xvfb-run -a "$arkiosk" render show --scene "$data/scene.json" \
     --display window --frames 20 --spin 3
   json_true "$out" "j['frames'] == 20 and j['display'].startswith('window')" "presents 20 frames in the window"
 else
-  contains "$err" "built without GLFW support" "saying the build lacks it"
+  says "$err" "the window display: arkiosk was built without GLFW support (configure with -DARKIOSK_WITH_GLFW=ON and libglfw3-dev)" \
+    "saying the build lacks it"
 fi
 run 2 "endless frames are for a window only" -- "$arkiosk" render show --scene "$data/scene.json" \
   --display headless --frames 0
-contains "$err" "--frames 0" "naming the option"
+says "$err" "--frames 0 (until the window closes) needs --display window; give a number of frames" "naming the option"
 run 1 "a headless video of an unknown kind is refused" -- "$arkiosk" render show --scene "$data/scene.json" \
   --display headless --frames 1 --video "$work/v.webm"
-contains "$err" "v.webm" "naming the file"
+says "$err" "video '$work/v.webm': unknown extension '.webm'; use .mp4 (mp4v), .mkv (FFV1) or .avi (MJPG)" "naming the file"
 
 # The paper's scenes by name, at 1280x720: each written to the artifacts folder to look at.
 artifacts=${ARKIOSK_ARTIFACTS:-$work/artifacts}
@@ -105,7 +116,7 @@ mkdir -p "$artifacts"
 for scene in table doorway wall; do
   run 0 "render frame --scene $scene (composite with model-based occlusion)" -- "$arkiosk" render frame \
     --scene "$scene" --out "$artifacts/$scene.png"
-  contains "$err" "1280x720 composite frame" "at 1280x720"
+  says "$err" "1280x720 composite frame, model occlusion (hard edges), on $renderer: $artifacts/$scene.png" "at 1280x720"
 done
 run 0 "render frame --scene doorway with depth-based occlusion" -- "$arkiosk" render frame --scene doorway \
   --mode depth --out "$artifacts/doorway-depth.png"
@@ -122,9 +133,11 @@ for name in ['table', 'doorway', 'wall', 'doorway-depth', 'table-wireframe']:
     assert len(seen) > 150, (name, len(seen))  # textured rooms, not flat colours (the table: 326)
 PY
 run 1 "an unknown scene name is refused" -- "$arkiosk" render frame --scene kitchen --out "$work/x.png"
-contains "$err" "no scene 'kitchen'" "naming it and where it looked"
+# Where it looks: the installed scenes, then the build's ARKIOSK_SCENES_DIR (the sources' by default).
+says "$err" "no scene 'kitchen': not a file, and not a scene name (table, doorway, wall, carry) in /usr/share/arkiosk/scenes, $src/hil/scenes" \
+  "naming it and where it looked"
 
 run 1 "a depth map in an unknown format is refused" -- "$arkiosk" render depth --scene "$data/scene.json" --out "$work/d.tiff"
-contains "$err" ".png (16-bit mm) or .akd (float32 m)" "naming the formats"
+says "$err" "$work/d.tiff: a depth map is written as .png (16-bit mm) or .akd (float32 m)" "naming the formats"
 
 finish

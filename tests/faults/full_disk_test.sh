@@ -18,8 +18,8 @@ if ! mount -t tmpfs -o size=512k,mode=0755 arkiosk-full-disk "$disk" 2>/dev/null
   echo "SKIP: cannot mount a tmpfs here (needs root); a full disk was not tried"
   exit 77
 fi
-before=$(mktemp)
-trap 'umount "$disk"; rmdir "$disk"; rm -f "$out" "$err" "$before"' EXIT
+before=$(mktemp) pid_file=$(mktemp)
+trap 'umount "$disk"; rmdir "$disk"; rm -f "$out" "$err" "$before" "$pid_file"' EXIT
 state=$disk/state
 clean=(--poses "$pivot/pivotCalibrationData.txt" --units mm)
 outliers=(--poses "$pivot/pivotCalibrationDataWithOutliers.txt" --units mm --robust)
@@ -35,14 +35,20 @@ unchanged() {  # WHAT
   [ "$temps" -eq 0 ] && echo "ok: $1: no temporary file left" || { echo "FAIL: $1: $temps temporary files left"; failures=$((failures + 1)); }
 }
 
+# A save's temporary files are named for its process, ".pointer.json.tmp-PID-N" (N counts
+# the process's temporary files from 0): the failing saves are run through this, which
+# keeps the pid, so that their messages are known whole.
+known_pid() { bash -c 'echo $$ >"$0"; exec "$@"' "$pid_file" "$@"; }
+
 # 1. Not a byte free.
 dd if=/dev/zero of="$disk/fill" bs=4k 2>/dev/null
 echo "free on the state's disk: $(df -k --output=avail "$disk" | tail -1 | tr -d ' ') KiB"
-run 1 "with the disk full, the save fails" -- "$arkiosk" calibrate pointer "${outliers[@]}" --save --state-dir "$state"
+run 1 "with the disk full, the save fails" -- known_pid "$arkiosk" calibrate pointer "${outliers[@]}" --save --state-dir "$state"
 echo "it said: $(grep -i 'space\|not saved' "$err" | sed 's/^.*\] //' | tr '\n' '|')"
-contains "$err" "No space left on device" "the message says the disk is full"
-contains "$err" "$state/" "and names the file it could not write"
-contains "$err" "not saved: the stored pointer calibration is left as it was" "and that nothing was replaced"
+# Its first write, the last good copy, is the one that fails.
+says "$err" "state document 'pointer' not saved (the stored one is unchanged): cannot write $state/.pointer.prev.json.tmp-$(cat "$pid_file")-0: No space left on device" \
+  "the message says the disk is full, and names the file it could not write"
+says "$err" "not saved: the stored pointer calibration is left as it was" "and that nothing was replaced"
 unchanged "full disk"
 [ ! -e "$state/pointer.prev.json" ] && echo "ok: no partial last good copy either" || { echo "FAIL: a pointer.prev.json appeared"; failures=$((failures + 1)); }
 
@@ -51,8 +57,10 @@ rm "$disk/fill"
 avail_kib=$(df -k --output=avail "$disk" | tail -1 | tr -d ' ')
 dd if=/dev/zero of="$disk/fill" bs=1k count=$((avail_kib - 4)) 2>/dev/null
 echo "free on the state's disk: $(df -k --output=avail "$disk" | tail -1 | tr -d ' ') KiB"
-run 1 "with one page free, the save fails" -- "$arkiosk" calibrate pointer "${outliers[@]}" --save --state-dir "$state"
-contains "$err" "No space left on device" "the message says the disk is full"
+run 1 "with one page free, the save fails" -- known_pid "$arkiosk" calibrate pointer "${outliers[@]}" --save --state-dir "$state"
+# The last good copy is written (temporary file 0), the new document (1) is not.
+says "$err" "state document 'pointer' not saved (the stored one is unchanged): cannot write $state/.pointer.json.tmp-$(cat "$pid_file")-1: No space left on device" \
+  "the message says the disk is full"
 unchanged "one page free"
 
 # 3. Room again.

@@ -6,6 +6,7 @@ set -u
 arkiosk=$1
 emulate=$2
 source "$(dirname "$0")/../lib/cli_assert.sh"
+src=$(cd "$(dirname "$0")/../.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work" "$out" "$err"' EXIT
 
@@ -13,7 +14,10 @@ run 0 "grab a frame of the emulated table scene" -- "$emulate" --camera table --
   "$arkiosk" camera grab --source emulated --skip 2 --out "$work/grab.png"
 json_true "$out" "j['width'] == 1280 and j['height'] == 720 and j['source'].startswith('shm /arkiosk-cam-')" \
   "1280x720 from the shared camera"
-contains "$err" "riding on the camera receiver" "the camera rides on the rig's camera receiver"
+# The shared camera's name holds the emulator's pid: the grab's JSON names it.
+shm=$(python3 -c "import json, sys; print(json.load(open(sys.argv[1]))['source'].split()[1])" "$out")
+says "$err" "arkiosk-emulate: camera 1280x720 at 30 Hz on $shm, riding on the camera receiver" \
+  "the camera rides on the rig's camera receiver"
 run 0 "grab the doorway scene" -- "$emulate" --camera doorway -- \
   "$arkiosk" camera grab --source emulated --out "$work/doorway.png"
 
@@ -38,7 +42,10 @@ json_true "$work/agree.json" "j['table'] > 0.75" "the grabbed table frame is the
 json_true "$work/agree.json" "j['doorway'] < 0.3" "and the doorway frame is not"
 
 run 2 "an unknown camera scene is refused" -- "$emulate" --camera nowhere -- "$arkiosk" camera list
-contains "$err" "no scene 'nowhere'" "naming it"
+# Where it looks: the installed scenes, then the sources' (arkiosk-emulate is built to run from the tree).
+says "$err" "arkiosk-emulate: --camera: no scene 'nowhere': not a file, and not a scene name (table, doorway, wall, carry) in /usr/share/arkiosk/scenes, $src/hil/scenes" \
+  "naming it"
 run 1 "the emulated source without arkiosk-emulate" -- "$arkiosk" camera grab --source emulated --out "$work/x.png"
-contains "$err" "arkiosk-emulate --camera" "says how to get one"
+says "$err" "camera source 'emulated': ARKIOSK_EMULATED_CAMERA is not set; run arkiosk under \`arkiosk-emulate --camera SCENE\`, or give --source shm:NAME" \
+  "says how to get one"
 finish

@@ -26,6 +26,8 @@ write_headless_run_config "$work/arkiosk.toml" "$work/state" "$work/frames"
 ) >"$out" 2>"$err" &
 runner=$!
 pid=""
+# Waits for "tracker: connected, SERIAL (frame N)" in the log: a wait, not a check (N
+# differs every run), and --events would hold one more descriptor than the list below.
 for _ in $(seq 1 600); do
   [ -z "$pid" ] && pid=$(pgrep -n -f "^$arkiosk --config $work/arkiosk.toml run" || true)
   [ -n "$pid" ] && [ -e "$work/frames/f-00020.png" ] && grep -q "tracker: connected" "$err" && break
@@ -78,12 +80,14 @@ wait "$runner"
 cp "$work/arkiosk.toml" "$work/open.toml"
 chmod 0666 "$work/open.toml"
 run 2 "a world-writable configuration file is refused" -- "$arkiosk" --config "$work/open.toml" run --max-s 1
-contains "$err" "configuration file $work/open.toml is writable by every user (mode 0666); refused" "the message names it and its mode"
+says "$err" "configuration file $work/open.toml is writable by every user (mode 0666); refused: make it writable by its owner only (chmod o-w)" \
+  "the message names it and its mode"
 chmod 0644 "$work/open.toml"
 chmod 0777 "$work/state"
 before=$(ls -A "$work/state" | sort | tr '\n' ' ')
 run 1 "a world-writable state directory is refused" -- "$arkiosk" --config "$work/open.toml" run --max-s 1
-contains "$err" "state directory $work/state is writable by every user (mode 0777); refused" "the message names it"
+says "$err" "state.dir: state directory $work/state is writable by every user (mode 0777); refused: make it writable by its owner only (chmod o-w)" \
+  "the message names it"
 [ "$(ls -A "$work/state" | sort | tr '\n' ' ')" = "$before" ] && echo "ok: and nothing in it changed" \
   || { echo "FAIL: the state directory changed"; failures=$((failures + 1)); }
 chmod 0755 "$work/state"
@@ -93,8 +97,8 @@ if [ "$(id -u)" -eq 0 ]; then
   chown 4242:4242 "$work/state/pointer.json"
   run 0 "a state document owned by another user is refused, and the appliance still comes up" -- \
     "$emulate" --camera table -- "$arkiosk" --config "$work/open.toml" run --max-s 3
-  contains "$err" "state document $work/state/pointer.json is owned by uid 4242; refused" "the log names it and its owner"
-  contains "$err" "pointer: unreadable" "the pointer counts as unreadable"
+  says "$err" "calibration: pointer: unreadable (state document $work/state/pointer.json is owned by uid 4242; refused: it must belong to root or to uid $(id -u), which runs arkiosk); manipulation off" \
+    "the log names it and its owner, and the pointer counts as unreadable"
   [ -e "$work/state/pointer.json" ] && ! ls "$work/state" | grep -q corrupt && echo "ok: the document is left where it is, not set aside" \
     || { echo "FAIL: the refused document was moved"; failures=$((failures + 1)); }
 else
