@@ -14,17 +14,22 @@ begin_scenario "$1" "$2"
 views="$here/../trajectories/target-views.json"
 
 write_run_config "$dir/arkiosk.toml" "$dir" table 640 480 </dev/null
-# Times from when the process's button driver has opened its four lines, 1-2 s after the
-# target camera's script started; view i is up from 3 + 3i s to 6 + 3i s of its clock.
+# Times on the emulator's clock (arkiosk-emulate's start, its target camera's t = 0), so
+# that each OK captures the view it is meant for however long the appliance took to start:
+# view i is up from 8 + 3i s to 11 + 3i s, captured 1.5 s into it; the menu is walked to
+# the flow at 6 s, once the buttons are open (1-2 s after the start here, about 5 s beside
+# a heavy neighbour). Solve is pressed at 38.6 s, and the verdict accepted 3.4 s later.
 captures=()
-for i in $(seq 0 9); do captures+=("ok $(( 3 * i + 3 )).5"); done
-write_presses "$dir/presses.json" "ok 1.0" "ok 1.6" "${captures[@]}" "down 32.0" "ok 32.6" "ok 36.0" "back 36.7"
+for i in $(seq 0 9); do captures+=("ok $(( 3 * i + 9 )).5"); done
+CLOCK=emulator write_presses "$dir/presses.json" "ok 6.0" "ok 6.6" "${captures[@]}" "down 38.0" "ok 38.6" "ok 42.0" \
+  "back 42.7"
 run 0 "the appliance calibrates the camera from its menu against the emulated target camera" -- \
   "$emulate" --target-camera "$views" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \
-  run --max-s 90 --snapshot-dir "$dir" --snapshot verdict=35 --snapshot after=38.5 --exit-after-snapshots \
+  run --max-s 90 --snapshot-dir "$dir" --snapshot verdict=verdict+1 --snapshot after=verdict+4.5 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json"
 cp "$out" "$dir/run.json"
 cp "$err" "$dir/run.log"
+event_true "$dir/events.jsonl" "of('error') == []" "no error (a press due before the buttons opened would be one)"
 event_true "$dir/events.jsonl" "[x['views'] for x in of('camera_view_captured')] == list(range(1, 11))" \
   "ten views were captured, one per press"
 event_true "$dir/events.jsonl" "[x['verdict'] for x in of('calibration_result', flow='camera')] == ['good']" \

@@ -21,17 +21,20 @@ run 0 "the pointer is calibrated first, against the emulated tracker's pivot" --
 test -s "$dir/state/pointer.json" && echo "ok: the pointer calibration was stored" || {
   echo "FAIL: no pointer calibration stored"; failures=$((failures + 1)); }
 
-# Times from when the process's button driver has opened its four lines, 1-2 s after
-# arkiosk-emulate started the trajectory's clock (the in-process tracker keeps to it); its holds are at 4-7.5, 8-11.5, 12-15.5 and 16-19.5 s.
-write_presses "$dir/presses.json" "ok 1.0" "down 1.6" "down 2.2" "ok 2.8" "ok 4.5" "ok 8.5" "ok 12.5" "ok 16.5" \
-  "ok 19.0" "back 19.7"
+# Times on the emulator's clock (the trajectory's t = 0, arkiosk-emulate's start), so that each OK lands in the
+# middle of its hold however long the appliance took to start: the holds are at 0-13.5,
+# 14-17.5, 18-21.5 and 22-25.5 s, and the menu is walked to the flow at 8-9.8 s, once the
+# buttons are open (1-2 s after the start here, about 5 s beside a heavy neighbour).
+CLOCK=emulator write_presses "$dir/presses.json" "ok 8.0" "down 8.6" "down 9.2" "ok 9.8" "ok 11.75" "ok 15.75" \
+  "ok 19.75" "ok 23.75" "ok 26.0" "back 26.7"
 trajectory="$here/../trajectories/register-table.json"
 run 0 "the appliance registers the table from its menu on the emulated devices" -- \
   "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \
-  run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=18 --snapshot after=21.5 --exit-after-snapshots \
+  run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=verdict+1 --snapshot after=verdict+3.5 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
 cp "$out" "$dir/run.json"
 cp "$err" "$dir/run.log"
+event_true "$dir/events.jsonl" "of('error') == []" "no error (a press due before the buttons opened would be one)"
 event_true "$dir/events.jsonl" "sorted(x['index'] for x in of('landmark_touched')) == [0, 1, 2, 3]" \
   "each of the four landmarks was touched, once"
 event_true "$dir/events.jsonl" "[x['verdict'] for x in of('calibration_result', flow='registration')] == ['good']" \

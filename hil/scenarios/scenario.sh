@@ -53,13 +53,16 @@ write_run_config() {
 }
 
 # The emulated buttons' script: each "BUTTON AT_S" held 80 ms with 5 ms of contact
-# bounce, AT_S counted from when the process's button driver has opened its lines.
-# usage: write_presses FILE "ok 1.0" "down 1.6" ...
+# bounce, AT_S counted from when the process's button driver has opened its lines; with
+# CLOCK=emulator in the environment, from the emulated devices' t = 0 instead (their
+# trajectory's and camera script's: app/test_emulation.hpp), for presses that must land
+# in a pose or a view of those scripts.
+# usage: [CLOCK=emulator] write_presses FILE "ok 1.0" "down 1.6" ...
 write_presses() {
   local file=$1 sep="" press button at
   shift
   {
-    echo '{"presses": ['
+    echo "{\"clock\": \"${CLOCK:-open}\", \"presses\": ["
     for press in "$@"; do
       read -r button at <<<"$press"
       echo "$sep  {\"button\": \"$button\", \"at_s\": $at, \"hold_ms\": 80, \"bounce_ms\": 5}"

@@ -296,8 +296,10 @@ def registration_trajectory():
     """The registration flow through `arkiosk run` (hil/scenarios/field_registration.sh):
     the pointer's tip held on each of the table's landmarks in turn, 3.5 s each at another
     angle, the camera and the object receiver where pivot-calibration.json has them. The
-    scenario presses OK during each hold: the holds are long because the tracker's script
-    starts with the process and the buttons' once the appliance is up, 1-2 s later."""
+    scenario presses its buttons on this trajectory's clock (its button script's "clock":
+    "emulator"), OK in the middle of each hold; the first hold starts late enough for a
+    slow start of the appliance (1-2 s here, about 5 s beside a heavy neighbour) to open
+    its buttons and the menu to be walked to the flow before it."""
     with open(os.path.join(HERE, "table.json")) as f:
         table_doc = json.load(f)
     with open(os.path.join(HERE, "..", "trajectories", "pivot-calibration.json")) as f:
@@ -358,7 +360,10 @@ def moving_camera_trajectories():
 def target_views():
     """The camera flow through `arkiosk run` (hil/scenarios/field_camera.sh): the target
     camera's truth (a 640x480 pinhole, no distortion) and ten board views held 3 s each
-    from 3 s, spread over the image and tilted up to 30 degrees, as a technician would."""
+    from 8 s, spread over the image and tilted up to 30 degrees, as a technician would.
+    The scenario presses its buttons on this script's clock (its button script's "clock":
+    "emulator"); the 8 s give a slow start of the appliance (about 5 s beside a heavy
+    neighbour) time to open its buttons and walk the menu to the flow."""
     K = {"fx": 600.0, "fy": 598.0, "cx": 326.0, "cy": 238.0, "width": 640, "height": 480}
     square = 0.025
     board_centre = [4 * square, 2.5 * square, 0.0]  # of 9 x 6 inner corners
@@ -382,9 +387,9 @@ def target_views():
         "camera": K, "board": {"columns": 9, "rows": 6, "square_m": square}, "views": views})
 
 
-TARGET_FIRST_VIEW_S = 3.0
+TARGET_FIRST_VIEW_S = 8.0
 TARGET_VIEW_EVERY_S = 3.0
-REGISTRATION_FIRST_TOUCH_S = 4.0
+REGISTRATION_FIRST_TOUCH_S = 10.0
 REGISTRATION_TOUCH_EVERY_S = 4.0
 REGISTRATION_HOLD_S = 3.5
 

@@ -41,7 +41,12 @@ struct Emulation {
   }
 };
 
-Result<std::vector<hil::ScriptedPress>> load_presses(const std::filesystem::path& path) {
+struct PressScript {
+  std::vector<hil::ScriptedPress> presses;
+  bool on_emulator_clock = false;  // "clock": "emulator"; else from the buttons' open
+};
+
+Result<PressScript> load_presses(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) return fail(Errc::not_found, path.string() + ": cannot read the button script");
   std::stringstream text;
@@ -51,8 +56,17 @@ Result<std::vector<hil::ScriptedPress>> load_presses(const std::filesystem::path
     return fail(Errc::parse, path.string() + ": not a button script: want {\"presses\": [{\"button\": \"ok\", "
                                              "\"at_s\": 1.0, \"hold_ms\": 80, \"bounce_ms\": 5}, ...]}");
   }
+  PressScript script;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "clock" && value.is_string() && (value == "open" || value == "emulator")) {
+      script.on_emulator_clock = value == "emulator";
+    } else if (key != "presses") {
+      return fail(Errc::parse, path.string() + (key == "clock" ? ": clock: 'open' or 'emulator'"
+                                                               : ": unknown key '" + key + "' (presses, clock)"));
+    }
+  }
   static constexpr const char* kButtons[] = {"up", "down", "ok", "back"};
-  std::vector<hil::ScriptedPress> presses;
+  std::vector<hil::ScriptedPress>& presses = script.presses;
   for (std::size_t i = 0; i < j["presses"].size(); ++i) {
     const auto& p = j["presses"][i];
     const std::string where = fmt::format("{}: presses[{}]", path.string(), i);
@@ -90,7 +104,25 @@ Result<std::vector<hil::ScriptedPress>> load_presses(const std::filesystem::path
     }
     presses.push_back(press);
   }
-  return presses;
+  return script;
+}
+
+// The script as play() takes it, from the moment the buttons opened: on the emulator's
+// clock its times move back by how long after its t = 0 that was. Fails naming the first
+// press that was due before then (it would reach no one).
+Result<std::vector<hil::ScriptedPress>> from_buttons_open(PressScript script, std::optional<TimeNs> script_origin_ns,
+                                                          TimeNs opened_ns) {
+  if (!script.on_emulator_clock) return std::move(script.presses);
+  const double opened_ms = 1e-6 * static_cast<double>(opened_ns - *script_origin_ns);
+  for (std::size_t i = 0; i < script.presses.size(); ++i) {
+    if (script.presses[i].at_ms < opened_ms) {
+      return fail(Errc::timeout, fmt::format("button script: presses[{}] at {:.1f} s on the emulator's clock was "
+                                             "due before the buttons opened at {:.1f} s; none is played",
+                                             i, 1e-3 * script.presses[i].at_ms, 1e-3 * opened_ms));
+    }
+  }
+  for (hil::ScriptedPress& press : script.presses) press.at_ms -= opened_ms;
+  return std::move(script.presses);
 }
 
 }  // namespace
@@ -99,43 +131,59 @@ Result<std::shared_ptr<void>> start_test_emulation(const TestEmulation& emulatio
   auto e = std::make_shared<Emulation>();
   auto presses = load_presses(emulation.buttons_script);
   if (!presses) return tl::unexpected(presses.error());
+  // arkiosk-emulate's t = 0 (its trajectory's and its camera's), when it runs this process.
+  std::optional<TimeNs> shared_origin;
+  if (const char* env = std::getenv(hil::kTrajectoryOriginEnv)) {
+    char* end = nullptr;
+    errno = 0;
+    const long long ns = std::strtoll(env, &end, 10);
+    if (end == env || *end != '\0' || errno == ERANGE || ns <= 0 || ns > monotonic_ns()) {
+      return fail(Errc::invalid_argument, fmt::format("{}='{}': expected CLOCK_MONOTONIC nanoseconds, not later than now",
+                                                      hil::kTrajectoryOriginEnv, env));
+    }
+    shared_origin = ns;
+  }
+  std::optional<TimeNs> script_origin_ns = shared_origin;  // the emulated devices' t = 0
   if (!emulation.tracker_trajectory.empty()) {
     auto trajectory = hil::load_trajectory(emulation.tracker_trajectory);
     if (!trajectory) return tl::unexpected(trajectory.error());
+    // The kernel's 64-report hidraw queue (EmulatorOptions' default): when the emulation's
+    // socket path stalls, reports are lost as on the box, and the tracker's counters say so.
     hil::EmulatorOptions options;
-    options.queue_reports = 5000;  // the emulation's socket path stalls at times (EmulatorOptions)
     // Under arkiosk-emulate, whose camera plays the same trajectory, keep to its t = 0:
     // our device time s is then its time s + (our origin - its origin).
     auto shift_s = std::make_shared<std::atomic<double>>(0.0);
-    std::optional<TimeNs> shared_origin;
-    if (const char* env = std::getenv(hil::kTrajectoryOriginEnv)) {
-      char* end = nullptr;
-      errno = 0;
-      const long long ns = std::strtoll(env, &end, 10);
-      if (end == env || *end != '\0' || errno == ERANGE || ns <= 0 || ns > monotonic_ns()) {
-        return fail(Errc::invalid_argument, fmt::format("{}='{}': expected CLOCK_MONOTONIC nanoseconds, not later than now",
-                                                        hil::kTrajectoryOriginEnv, env));
-      }
-      shared_origin = ns;
-      shift_s->store(ns_to_s(monotonic_ns() - ns));  // until the emulator says its own origin
-    }
+    // Until the tracker below says its own origin:
+    if (shared_origin) shift_s->store(ns_to_s(monotonic_ns() - *shared_origin));
     auto tracker = hil::TrackerEmulator::start(
         hil::motion_from([t = std::move(*trajectory), shift_s](double s) { return t.at(s + shift_s->load()); }),
         options);
     if (!tracker) return tl::unexpected(tracker.error());
     if (shared_origin) shift_s->store(ns_to_s((*tracker)->clock_origin_ns() - *shared_origin));
+    script_origin_ns = shared_origin.value_or((*tracker)->clock_origin_ns());
     e->tracker = std::move(*tracker);
+  }
+  if (presses->on_emulator_clock && !script_origin_ns) {
+    return fail(Errc::invalid_argument, emulation.buttons_script.string() +
+                                            ": clock 'emulator' needs arkiosk-emulate or a tracker trajectory "
+                                            "(--test-emulate-tracker)");
   }
   auto chip = hil::GpioChipEmulator::start();
   if (!chip) return tl::unexpected(chip.error());
   e->chip = std::move(*chip);
-  e->starter = std::thread([raw = e.get(), script = std::move(*presses)]() mutable {
+  e->starter = std::thread([raw = e.get(), script = std::move(*presses), script_origin_ns]() mutable {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (!raw->stopping && raw->chip->counters().requests < 4) {
       if (std::chrono::steady_clock::now() > deadline) return;  // the buttons never opened
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    if (!raw->stopping) raw->chip->play(std::move(script));
+    if (raw->stopping) return;
+    auto timed = from_buttons_open(std::move(script), script_origin_ns, monotonic_ns());
+    if (!timed) {
+      logger("hil")->error("{}", timed.error().message);  // also an error event
+      return;
+    }
+    raw->chip->play(std::move(*timed));
   });
   logger("hil")->warn("TEST EMULATION: buttons from {}{} (never on a real box)", emulation.buttons_script.string(),
                       emulation.tracker_trajectory.empty()

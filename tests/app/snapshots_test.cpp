@@ -25,6 +25,10 @@ TEST(Snapshots, SpecsAreParsed) {
   EXPECT_EQ(c->trigger, SnapshotTrigger::blocked);
   EXPECT_DOUBLE_EQ(c->delay_s, 0.0);
   EXPECT_TRUE(c->wireframe);
+  auto d = parse_snapshot("shown=verdict+1.5");
+  ASSERT_TRUE(d) << d.error().message;
+  EXPECT_EQ(d->trigger, SnapshotTrigger::verdict);
+  EXPECT_DOUBLE_EQ(d->delay_s, 1.5);
 }
 
 TEST(Snapshots, BadSpecsAreNamedWithWhatIsWrong) {
@@ -67,6 +71,20 @@ TEST(Snapshots, EachIsDueOnceAfterItsTriggerAndDelay) {
   EXPECT_TRUE(sc.wireframe_due(25 * kS));
   EXPECT_EQ(sc.due(25 * kS).at(0).name, "hit");
   EXPECT_FALSE(sc.wireframe_due(25 * kS));
+  EXPECT_TRUE(sc.all_taken());
+}
+
+TEST(Snapshots, AVerdictSnapshotCountsFromTheFirstVerdictShownNotFromTheFirstFrame) {
+  auto schedule = SnapshotSchedule::create({*parse_snapshot("shown=verdict+1.5"), *parse_snapshot("late=2")});
+  ASSERT_TRUE(schedule);
+  SnapshotSchedule& sc = *schedule;
+  sc.on_first_frame(1 * kS);
+  EXPECT_EQ(sc.due(3 * kS).at(0).name, "late");
+  EXPECT_TRUE(sc.due(100 * kS).empty());  // no verdict yet
+  sc.on_verdict(200 * kS);
+  sc.on_verdict(201 * kS);  // only the first counts
+  EXPECT_TRUE(sc.due(200 * kS + kS).empty());
+  EXPECT_EQ(sc.due(201 * kS + kS / 2).at(0).name, "shown");
   EXPECT_TRUE(sc.all_taken());
 }
 

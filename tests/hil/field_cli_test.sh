@@ -55,16 +55,37 @@ test -s "$work/field.mp4" && echo "ok: the menu's video was written" || { echo "
 run 1 "without umockdev's preload the emulation says what is missing" -- \
   "$arkiosk" --config "$work/arkiosk.toml" calibrate field --camera emulated --display headless \
   --test-emulate-buttons "$work/presses.json"
-contains "$err" "umockdev" "the message names umockdev"
+says "$err" "the emulated GPIO chip needs umockdev's preload: run this program as 'umockdev-wrapper PROGRAM' (or with LD_PRELOAD=libumockdev-preload.so.0)" \
+  "the message names umockdev"
 run 1 "a bad button script is named" -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
   --test-emulate-buttons "$trajectories/pivot-calibration.json"
-contains "$err" "not a button script" "the message says what the file should be"
+says "$err" "$trajectories"'/pivot-calibration.json: not a button script: want {"presses": [{"button": "ok", "at_s": 1.0, "hold_ms": 80, "bounce_ms": 5}, ...]}' \
+  "the message says what the file should be"
 echo '{"presses": [{"button": "ok", "at_s": 1, "hold": 500}]}' >"$work/typo.json"
 run 1 "an unknown key in a press is named" -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
   --test-emulate-buttons "$work/typo.json"
-contains "$err" "unknown key 'hold'" "the message names the key"
+says "$err" "$work/typo.json: presses[0]: unknown key 'hold' (button, at_s, hold_ms, bounce_ms)" "the message names the key"
 run 1 "a trajectory origin that is not a time is named" -- env ARKIOSK_TRAJECTORY_ORIGIN_NS=soon \
   umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
   --test-emulate-buttons "$work/presses.json" --test-emulate-tracker "$trajectories/pivot-calibration.json"
-contains "$err" "ARKIOSK_TRAJECTORY_ORIGIN_NS='soon'" "the message names the variable and its value"
+says "$err" "ARKIOSK_TRAJECTORY_ORIGIN_NS='soon': expected CLOCK_MONOTONIC nanoseconds, not later than now" \
+  "the message names the variable and its value"
+echo '{"clock": "later", "presses": []}' >"$work/clock.json"
+run 1 "an unknown clock is named" -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field \
+  --test-emulate-buttons "$work/clock.json"
+says "$err" "$work/clock.json: clock: 'open' or 'emulator'" "the message gives the two clocks"
+echo '{"clock": "emulator", "presses": [{"button": "ok", "at_s": 1.0}]}' >"$work/early.json"
+run 1 "the emulator's clock without an emulator is refused" -- env -u ARKIOSK_TRAJECTORY_ORIGIN_NS \
+  umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" calibrate field --test-emulate-buttons "$work/early.json"
+says "$err" "$work/early.json: clock 'emulator' needs arkiosk-emulate or a tracker trajectory (--test-emulate-tracker)" \
+  "the message says what gives that clock"
+# A press at 0 s on the emulator's clock was due before the buttons could open (1-2 s
+# after arkiosk-emulate starts): none is played, and the event stream says why.
+echo '{"clock": "emulator", "presses": [{"button": "ok", "at_s": 0.0}, {"button": "down", "at_s": 30.0}]}' \
+  >"$work/too-early.json"
+run 0 "a press due before the buttons opened is an error, and none is played" -- \
+  "$emulate" --camera table -- umockdev-wrapper "$arkiosk" --config "$work/arkiosk.toml" --events "$work/early.jsonl" \
+  calibrate field --camera emulated --display headless --max-s 3 --test-emulate-buttons "$work/too-early.json"
+event_true "$work/early.jsonl" "[x['message'].split(' was due')[0] for x in of('error')] == [\"button script: presses[0] at 0.0 s on the emulator's clock\"] and of('menu_command') == [] and {x['screen'] for x in of('menu_screen')} <= {'closed'}" \
+  "one error names the press, and no press reached the menu"
 finish

@@ -15,18 +15,18 @@ TEST(TargetViews, TheCameraFlowsScriptLoads) {
   auto views = load_target_views(std::string(ARKIOSK_TRAJECTORY_DIR) + "/target-views.json");
   ASSERT_TRUE(views) << views.error().message;
   // make_scenes.py's truth: a 640x480 pinhole, fx 600, fy 598, cx 326, cy 238; ten
-  // views 3 s apart from 3 s, then the board out of view.
+  // views 3 s apart from 8 s, then the board out of view.
   EXPECT_EQ(views->camera.size.width, 640);
   EXPECT_EQ(views->camera.size.height, 480);
   EXPECT_DOUBLE_EQ(views->camera.intrinsics.fx, 600.0);
   EXPECT_DOUBLE_EQ(views->camera.intrinsics.cy, 238.0);
   ASSERT_EQ(views->views.size(), 11u);
-  EXPECT_FALSE(views->at(2.9)) << "before the first view the board is out of view";
-  ASSERT_TRUE(views->at(3.0));
-  ASSERT_TRUE(views->at(5.9));
-  EXPECT_TRUE(views->at(3.0)->isApprox(*views->at(5.9)));
-  ASSERT_TRUE(views->at(6.0));
-  EXPECT_FALSE(views->at(6.0)->isApprox(*views->at(5.9))) << "the next view is another pose";
+  EXPECT_FALSE(views->at(7.9)) << "before the first view the board is out of view";
+  ASSERT_TRUE(views->at(8.0));
+  ASSERT_TRUE(views->at(10.9));
+  EXPECT_TRUE(views->at(8.0)->isApprox(*views->at(10.9)));
+  ASSERT_TRUE(views->at(11.0));
+  EXPECT_FALSE(views->at(11.0)->isApprox(*views->at(10.9))) << "the next view is another pose";
   EXPECT_FALSE(views->at(1e6)) << "after the last view the board is out of view";
 }
 

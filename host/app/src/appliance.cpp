@@ -780,6 +780,7 @@ Status Appliance::draw(TimeNs now) {
   collect_drop(now);
 
   const MenuView view = menu_->view();
+  if (view.screen == Screen::verdict) snapshots_->on_verdict(now);
   if (view.screen != shown_screen_ || view.title != shown_title_) {
     emit_event("menu_screen", {{"screen", to_string(view.screen)}, {"title", view.title}, {"frame", frames_}});
     shown_screen_ = view.screen;
@@ -1019,8 +1020,9 @@ void add_run_command(CLI::App& app, const std::function<void(CLI::App*, Action)>
   add_display_options(*c, r->display);
   c->add_option("--snapshot", r->snapshots,
                 "keep a frame as SNAPSHOT_DIR/NAME.png: NAME=SECONDS (after the first camera frame), NAME=rest[+S] "
-                "(after a drop came to rest), NAME=blocked[+S] (after the pointer's object was stopped); ',wireframe' "
-                "draws the real models' wireframe in it. Repeatable");
+                "(after a drop came to rest), NAME=blocked[+S] (after the pointer's object was stopped), "
+                "NAME=verdict[+S] (after a field calibration's verdict was shown); ',wireframe' draws the real "
+                "models' wireframe in it. Repeatable");
   c->add_option("--snapshot-dir", r->snapshot_dir, "where the snapshots go")->capture_default_str();
   c->add_flag("--exit-after-snapshots", r->exit_after_snapshots, "stop once every snapshot is taken");
   if constexpr (kTestHooks) {

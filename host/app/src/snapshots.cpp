@@ -25,8 +25,8 @@ Result<double> seconds(std::string_view text, std::string_view spec) {
 Result<SnapshotSpec> parse_snapshot(std::string_view spec) {
   const auto bad = [&](const std::string& why) {
     return fail(Errc::invalid_argument,
-                fmt::format("snapshot '{}': {} (NAME=SECONDS, NAME=rest[+S] or NAME=blocked[+S], then ,wireframe if "
-                            "wanted)",
+                fmt::format("snapshot '{}': {} (NAME=SECONDS, NAME=rest[+S], NAME=blocked[+S] or NAME=verdict[+S], then "
+                            ",wireframe if wanted)",
                             spec, why));
   };
   const auto eq = spec.find('=');
@@ -48,8 +48,10 @@ Result<SnapshotSpec> parse_snapshot(std::string_view spec) {
     trigger = rest.substr(0, plus);
     delay = rest.substr(plus + 1);
   }
-  if (trigger == "rest" || trigger == "blocked") {
-    out.trigger = trigger == "rest" ? SnapshotTrigger::rest : SnapshotTrigger::blocked;
+  if (trigger == "rest" || trigger == "blocked" || trigger == "verdict") {
+    out.trigger = trigger == "rest"      ? SnapshotTrigger::rest
+                  : trigger == "blocked" ? SnapshotTrigger::blocked
+                                         : SnapshotTrigger::verdict;
     if (!delay.empty() || rest.size() > trigger.size()) {
       auto d = seconds(delay, spec);
       if (!d) return tl::unexpected(d.error());
@@ -73,10 +75,15 @@ Result<SnapshotSchedule> SnapshotSchedule::create(std::vector<SnapshotSpec> spec
 }
 
 std::optional<TimeNs> SnapshotSchedule::when(const SnapshotSpec& s) const {
-  const std::optional<TimeNs>& base =
-      s.trigger == SnapshotTrigger::time ? first_frame_ : s.trigger == SnapshotTrigger::rest ? rest_ : blocked_;
-  if (!base) return std::nullopt;
-  return *base + s_to_ns(s.delay_s);
+  const std::optional<TimeNs>* base = &first_frame_;
+  switch (s.trigger) {
+    case SnapshotTrigger::time: break;
+    case SnapshotTrigger::rest: base = &rest_; break;
+    case SnapshotTrigger::blocked: base = &blocked_; break;
+    case SnapshotTrigger::verdict: base = &verdict_; break;
+  }
+  if (!*base) return std::nullopt;
+  return **base + s_to_ns(s.delay_s);
 }
 
 std::vector<SnapshotSpec> SnapshotSchedule::due(TimeNs now_ns) {

@@ -6,6 +6,7 @@
 //   fig-5.1=3           3 s after the first camera frame
 //   fig-6.2=rest+0.5    0.5 s after the dropped objects have all come to rest
 //   fig-6.1=blocked+0.3 0.3 s after the pointer's object was first stopped by the real world
+//   verdict=verdict+0.5 0.5 s after a field calibration's verdict screen was first shown
 //   fig-4.1=2,wireframe the registered real models drawn as a wireframe in that frame
 //
 // NAME is the file's stem: letters, digits, '.', '-' and '_'. Pure: parsed and scheduled
@@ -20,7 +21,7 @@
 
 namespace arkiosk::app {
 
-enum class SnapshotTrigger { time, rest, blocked };
+enum class SnapshotTrigger { time, rest, blocked, verdict };
 
 struct SnapshotSpec {
   std::string name;
@@ -41,6 +42,7 @@ class SnapshotSchedule {
   void on_first_frame(TimeNs t_ns) { mark(first_frame_, t_ns); }
   void on_rest(TimeNs t_ns) { mark(rest_, t_ns); }
   void on_blocked(TimeNs t_ns) { mark(blocked_, t_ns); }
+  void on_verdict(TimeNs t_ns) { mark(verdict_, t_ns); }
   // The snapshots due at now (each once), in the order asked.
   std::vector<SnapshotSpec> due(TimeNs now_ns);
   // Whether the frame drawn at now_ns is to carry the wireframe (a wireframe snapshot is due).
@@ -56,7 +58,7 @@ class SnapshotSchedule {
   std::optional<TimeNs> when(const SnapshotSpec& s) const;
   std::vector<SnapshotSpec> specs_;
   std::vector<std::string> taken_;
-  std::optional<TimeNs> first_frame_, rest_, blocked_;
+  std::optional<TimeNs> first_frame_, rest_, blocked_, verdict_;
 };
 
 }  // namespace arkiosk::app

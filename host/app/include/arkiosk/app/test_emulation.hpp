@@ -22,7 +22,12 @@ struct TestEmulation {
   // four buttons on an emulated gpiochip0 (lines BTN_UP, BTN_DOWN, BTN_OK, BTN_BACK, the
   // [buttons] defaults), pressed at these times after the process has requested all
   // four lines (when its button driver opened). bounce_ms up to 50, below hold_ms;
-  // presses of one button may not overlap; unknown keys are refused.
+  // presses of one button may not overlap; unknown keys are refused. With
+  // "clock": "emulator" the times count from the emulated devices' t = 0 instead
+  // (arkiosk-emulate's start, its trajectory's and its camera's; or this process's
+  // tracker's), so a press lands in the pose or view it is meant for however long the
+  // process took to start; a press that was due before the buttons opened is an error,
+  // and then none is played.
   std::filesystem::path buttons_script;
   // Optional: a tracker trajectory (hil/trajectories, the arkiosk-trajectory format)
   // played by an emulated tracker in this process.
