@@ -18,7 +18,7 @@ option(ARKIOSK_BUILD_TESTS "Build the unit and HIL tests" ON)
 # of files, fuzz replays. The ci preset, whose build is there for the program at full
 # speed (its HIL, process, scenario, device-fault and bench tests), leaves them to
 # asan-ubsan, which runs every test (docs/testing.md).
-option(ARKIOSK_UNTIMED_TESTS "Build and run the tests that keep no real time" ON)
+option(ARKIOSK_FULL_SPEED_TESTS_ONLY "Build and run only the tests that need the program at full speed without a sanitizer (the ci build; tests/full_speed_tests.cmake)" OFF)
 option(ARKIOSK_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(ARKIOSK_FUZZ "Build tests/fuzz as libFuzzer binaries (needs clang)" OFF)
 set(ARKIOSK_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address;undefined' or 'thread'")

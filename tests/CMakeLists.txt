@@ -8,6 +8,15 @@ if(NOT ARKIOSK_TEST_HOOKS)
                       "hooks on.")
 endif()
 
+# The ci build (ARKIOSK_FULL_SPEED_TESTS_ONLY) builds and runs only the tests that need
+# the program at full speed and no sanitizer runtime beside it (full_speed_tests.cmake);
+# asan-ubsan runs every other test, and tsan those whose code starts threads.
+if(ARKIOSK_FULL_SPEED_TESTS_ONLY)
+  include(full_speed_tests.cmake)
+  include(test_costs.cmake)
+  return()
+endif()
+
 # ctest runs tests side by side (scripts/test passes -j). A unit test that measures time
 # runs alone instead, so a neighbour's load cannot fail it: SERIAL here. The device and
 # process-level tests hold with a neighbour (the rule at the end of this file).
@@ -16,8 +25,7 @@ endif()
 # ThreadSanitizer only finds races between threads, so the TSan build leaves out the
 # tests whose code starts none (pure computation, parsers, one-shot commands; Mesa's
 # and Ceres' own workers are not instrumented): SINGLE_THREADED here, and
-# `if(NOT ARKIOSK_TSAN)` round the process-level ones. The asan-ubsan build runs them
-# all; the ci build leaves out those that keep no real time (ARKIOSK_UNTIMED_TESTS).
+# `if(NOT ARKIOSK_TSAN)` round the process-level ones. The asan-ubsan build runs them all.
 #
 # arkiosk_unit_test(<name> [SERIAL] [SINGLE_THREADED] SOURCES <files> LIBS <targets>
 #                   [TIMEOUT <seconds per test>] [ENVIRONMENT <VAR=value>]
@@ -29,9 +37,6 @@ endif()
 function(arkiosk_unit_test name)
   cmake_parse_arguments(T "SERIAL;SINGLE_THREADED" "TIMEOUT;ENVIRONMENT" "SOURCES;LIBS;DEFINES" ${ARGN})
   if(T_SINGLE_THREADED AND ARKIOSK_TSAN)
-    return()
-  endif()
-  if(NOT T_SERIAL AND NOT ARKIOSK_UNTIMED_TESTS)
     return()
   endif()
   if(NOT T_TIMEOUT)
@@ -147,9 +152,8 @@ add_test(NAME app_cli
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
 set_tests_properties(app_cli PROPERTIES TIMEOUT 120 ENVIRONMENT
   "${ARKIOSK_LLVMPIPE_ASAN};TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
-# One-shot commands (no thread of ours, no real time): not in the TSan build, nor where
-# the untimed tests are off (the ci build).
-if(NOT ARKIOSK_TSAN AND ARKIOSK_UNTIMED_TESTS)
+# One-shot commands (no thread of ours): not in the TSan build.
+if(NOT ARKIOSK_TSAN)
 add_test(NAME app_calibration_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/calibration_cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data" "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
@@ -184,9 +188,7 @@ add_test(NAME docs_module_graph
 add_test(NAME etc_example_config
   COMMAND bash -c "tail -n +4 \"$1\" | diff -u - <(\"$0\" --config \"$1\" config show)"
           $<TARGET_FILE:arkiosk> "${PROJECT_SOURCE_DIR}/etc/arkiosk.toml")
-if(ARKIOSK_UNTIMED_TESTS)
-  add_subdirectory(fuzz)
-endif()
+add_subdirectory(fuzz)
 
 # The Yocto layer (issue 10) without bitbake: oelint-adv reports nothing on it,
 # systemd-analyze verifies and rates the unit, the udev rule names the firmware's
@@ -345,32 +347,6 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
-# `arkiosk demo --headless --out DIR` (the README's first command): every figure's PNG
-# and every scene's video, from the real appliance on the emulated devices. Its story is
-# timed for a build at full speed (the lamp is grabbed 5 s after arkiosk-emulate starts
-# the trajectory's clock), so the sanitizer builds, several times slower to come up, leave it out.
-if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
-  add_test(NAME hil_demo_cli
-    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/hil/demo_cli_test.sh" $<TARGET_FILE:arkiosk> "${CMAKE_BINARY_DIR}/artifacts/demo")
-  set_tests_properties(hil_demo_cli PROPERTIES TIMEOUT 600
-    ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>;ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
-endif()
-
-# The paper's figures end to end (hil/scenarios): the real appliance on the emulated
-# devices, its outcome checked against the scene's geometry. Timed like the demo, so
-# not in the sanitizer builds.
-if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE)
-  # One per figure, one per field flow through `arkiosk run`, and the moving camera.
-  foreach(_scenario fig_4_1 fig_5_1 fig_5_2 fig_6_1 fig_6_2 field_camera field_pointer field_registration
-                    moving_camera carried_object)
-    add_test(NAME hil_scenario_${_scenario}
-      COMMAND bash "${PROJECT_SOURCE_DIR}/hil/scenarios/${_scenario}.sh" $<TARGET_FILE:arkiosk>
-              "${CMAKE_BINARY_DIR}/artifacts/scenarios/${_scenario}")
-    set_tests_properties(hil_scenario_${_scenario} PROPERTIES TIMEOUT 300
-      ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>")
-  endforeach()
-endif()
-
 # The real arkiosk process in its field menu, with the test-only in-process emulation.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
   add_test(NAME hil_field_cli
@@ -441,8 +417,8 @@ arkiosk_unit_test(app_menu_drawing_test SINGLE_THREADED SOURCES app/menu_drawing
 # calibration at start (set aside, the last good one put back, said on screen), SIGKILL
 # inside saves (100 kills, never a torn document), and a full disk during a save (a tmpfs
 # of its own: needs root, else skipped). Single-process file work: TSan has nothing to
-# find, and no real time (not where the untimed tests are off).
-if(NOT ARKIOSK_TSAN AND ARKIOSK_UNTIMED_TESTS)
+# find.
+if(NOT ARKIOSK_TSAN)
   add_test(NAME fault_killed_save
     COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/faults/killed_save_test.py" $<TARGET_FILE:arkiosk>
             "${CMAKE_CURRENT_SOURCE_DIR}/data/pivot")
@@ -476,31 +452,9 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
     ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1;TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 endif()
 
-# No network socket, every descriptor in docs/security.md, bad permissions refused. Not in
-# the sanitizer builds: their runtimes hold descriptors of their own, which are not the
-# program's.
-if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND NOT ARKIOSK_SANITIZE)
-  add_test(NAME security_run
-    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/security/security_test.sh" $<TARGET_FILE:arkiosk> $<TARGET_FILE:arkiosk-emulate>
-            "${PROJECT_SOURCE_DIR}/docs/security.md")
-  set_tests_properties(security_run PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+# In a build without a sanitizer, the tests that need one without (the ci build runs
+# these alone: above).
+if(NOT ARKIOSK_SANITIZE)
+  include(full_speed_tests.cmake)
 endif()
-
-# The process-level tests and the HIL cases run the appliance, its emulated devices or
-# a display, and run side by side, two at a time on two cores: each holds with one core
-# kept busy beside it, which is all a neighbour can take (docs/testing.md, "Strict": the
-# stress-ng runs). The longest start first, so that a fresh clone (no CTestCostData.txt
-# yet) does not end on one of them alone: COST is its seconds in the slowest build.
-set(_arkiosk_long_tests fault_devices=127 hil_scenario_field_camera=40 hil_scenario_moving_camera=38
-    fault_killed_save=51 hil_scenario_field_registration=28 app_render_cli=29 hil_service_notify=25
-    hil_tracker_cli=22 hil_field_cli=22 hil_run_cli=20 hil_scenario_carried_object=24 app_cli=44
-    app_camera_cli=30 hil_scenario_field_pointer=20 hil_demo_cli=19)
-get_property(_arkiosk_tests DIRECTORY PROPERTY TESTS)
-foreach(_entry IN LISTS _arkiosk_long_tests)
-  string(REPLACE "=" ";" _entry "${_entry}")
-  list(GET _entry 0 _test)
-  list(GET _entry 1 _cost)
-  if(_test IN_LIST _arkiosk_tests)
-    set_tests_properties(${_test} PROPERTIES COST ${_cost})
-  endif()
-endforeach()
+include(test_costs.cmake)

@@ -7,6 +7,6 @@
 arkiosk_unit_test(drivers_camera_libcamera_test SOURCES drivers/camera_libcamera_test.cpp
   LIBS arkiosk::camera
   ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
-if(ARKIOSK_WITH_LIBCAMERA AND TARGET drivers_camera_libcamera_test)  # not built when ARKIOSK_UNTIMED_TESTS is off
+if(ARKIOSK_WITH_LIBCAMERA AND TARGET drivers_camera_libcamera_test)
   target_compile_definitions(drivers_camera_libcamera_test PRIVATE ARKIOSK_TEST_WITH_LIBCAMERA)
 endif()
