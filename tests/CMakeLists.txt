@@ -402,6 +402,7 @@ arkiosk_unit_test(app_calibration_state_test SINGLE_THREADED SOURCES app/calibra
   DEFINES ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 # The field menu's state machine (issue 8), without drawing or devices.
 arkiosk_unit_test(app_menu_test SINGLE_THREADED SOURCES app/menu_test.cpp LIBS arkiosk::app)
+arkiosk_unit_test(app_menu_events_test SINGLE_THREADED SOURCES app/menu_events_test.cpp LIBS arkiosk::app)
 # systemd's notify protocol and the watchdog's rule (issue 10), against a socket of the test's own.
 arkiosk_unit_test(app_service_notify_test SINGLE_THREADED SOURCES app/service_notify_test.cpp LIBS arkiosk::app)
 # The app's side of the field flows (issue 8) without devices, SIGKILL during saves included.

@@ -47,5 +47,7 @@ PY
 cat "$dir/check.json"
 json_true "$dir/check.json" "max(j['error_percent'].values()) < 1.0" "fx, fy, cx and cy within 1 % of the pinhole's"
 json_true "$dir/check.json" "j['size'] == [640, 480]" "the calibration is stored for the target camera's 640x480 image"
+event_true "$dir/events.jsonl" "(r := of('calibration_result', flow='camera')[0]) and [(x['title'], x['body'], x['legend']) for x in of('menu_screen', screen='verdict')][:1] == [('Calibrate camera', [f\"RMS {r['figures']['rms_px']:.2f} px: good\", r['message']], 'OK: accept  Back: reject')]" \
+  "the verdict screen says it whole: the figure and its verdict, the solver's message, OK to accept"
 screen_reads "$dir/verdict.png" '*Calibrate camera*good*accept*' "the verdict screen reads the result as good, OK to accept"
 finish

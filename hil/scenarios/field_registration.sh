@@ -56,5 +56,7 @@ PY
 cat "$dir/check.json"
 json_true "$dir/check.json" "j['error_mm'] < 2.0 and j['error_deg'] < 0.5" \
   "the stored pose is the table's within 2 mm and 0.5 degrees"
+event_true "$dir/events.jsonl" "(r := of('calibration_result', flow='registration')[0]) and [(x['title'], x['body'], x['legend']) for x in of('menu_screen', screen='verdict')][:1] == [('Register object', [f\"FRE {r['figures']['fre_m'] * 1e3:.2f} mm: good\", r['message']], 'OK: accept  Back: reject')]" \
+  "the verdict screen says it whole: the figure and its verdict, the solver's message, OK to accept"
 screen_reads "$dir/verdict.png" '*Register object*good*accept*' "the verdict screen reads the fit as good, OK to accept"
 finish

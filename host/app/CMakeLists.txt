@@ -12,6 +12,7 @@ arkiosk_module(app KIND app
     src/manipulation.cpp
     src/menu.cpp
     src/menu_drawing.cpp
+    src/menu_events.cpp
     src/realtime_loop.cpp
     src/render_commands.cpp
     src/scene_physics.cpp

@@ -22,6 +22,7 @@
 #include "arkiosk/app/field_command.hpp"
 #include "arkiosk/app/inbox.hpp"
 #include "arkiosk/app/menu_drawing.hpp"
+#include "arkiosk/app/menu_events.hpp"
 #include "arkiosk/app/realtime_loop.hpp"
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/scene_physics.hpp"
@@ -304,8 +305,7 @@ class Appliance {
   bool camera_stalled_ = false;  // the open camera has given no frame for kCameraStallNs
   std::uint64_t camera_stalls_ = 0;
   std::uint64_t camera_connects_ = 0, camera_losses_ = 0;
-  std::optional<Screen> shown_screen_;  // the menu screen last drawn, for its event
-  std::string shown_title_;
+  MenuScreenEvents menu_events_;
   std::vector<std::string> incident_lines_;  // calibration documents set aside, for the banner
   TimeNs incidents_until_ns_ = 0;
 };
@@ -781,11 +781,7 @@ Status Appliance::draw(TimeNs now) {
 
   const MenuView view = menu_->view();
   if (view.screen == Screen::verdict) snapshots_->on_verdict(now);
-  if (view.screen != shown_screen_ || view.title != shown_title_) {
-    emit_event("menu_screen", {{"screen", to_string(view.screen)}, {"title", view.title}, {"frame", frames_}});
-    shown_screen_ = view.screen;
-    shown_title_ = view.title;
-  }
+  menu_events_.on_view(view, frames_);
   render::Frame f;
   f.occlusion = occlusion_of(occlusion_);
   f.mode = output_of(output_);

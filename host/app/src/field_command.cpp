@@ -15,6 +15,7 @@
 #include "arkiosk/app/field_calibration.hpp"
 #include "arkiosk/app/inbox.hpp"
 #include "arkiosk/app/menu_drawing.hpp"
+#include "arkiosk/app/menu_events.hpp"
 #include "arkiosk/app/realtime_loop.hpp"
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/settings.hpp"
@@ -163,8 +164,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   std::vector<std::string> accepted;
   bool exit_menu = false;
   std::optional<camera::CapturedFrame> latest;
-  std::optional<Screen> shown_screen;  // the menu screen last drawn, for its event
-  std::string shown_title;
+  MenuScreenEvents menu_events;
   while (!exit_menu && !stop_requested && !(*screen).display->close_requested()) {
     const TimeNs now = monotonic_ns();
     if (r.max_s > 0 && now - start > s_to_ns(r.max_s)) {
@@ -207,11 +207,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
       last_status = now;
     }
     const MenuView view = menu->view();
-    if (view.screen != shown_screen || view.title != shown_title) {
-      emit_event("menu_screen", {{"screen", to_string(view.screen)}, {"title", view.title}, {"frame", frames}});
-      shown_screen = view.screen;
-      shown_title = view.title;
-    }
+    menu_events.on_view(view, frames);
     render::Frame f;
     f.occlusion = render::Occlusion::none;
     if (latest) f.video = latest->image;
