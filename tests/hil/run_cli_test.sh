@@ -4,7 +4,9 @@
 # appliance starts. The real process must come up anyway, say "Tracker missing" on
 # screen (read back from its frames by tesseract), pick the tracker up when it is
 # plugged in (the frames after it no longer say so), and stop on SIGTERM (sent to the
-# emulator, which passes it on) within the bound, exiting 0 with its summary. Once the
+# emulator, which passes it on) within the bound, exiting 0 with its summary. The bound
+# is the appliance's: from the signal to its "exit" event (CLOCK_MONOTONIC, as the events
+# are stamped), not the emulator's own teardown after it. Once the
 # tracker is there, the camera's pose must come from its camera receiver. What the
 # appliance did is read from its event stream (--events), what it showed by OCR.
 # usage: run_cli_test.sh ARKIOSK ARKIOSK_EMULATE ARTIFACTS_DIR STOP_BOUND_S PLUG_AT_S
@@ -16,7 +18,8 @@ bound_s=$4
 plug_s=$5
 source "$(dirname "$0")/../lib/cli_assert.sh"
 work=$(mktemp -d)
-trap 'rm -rf "$work" "$out" "$err"' EXIT
+# Whatever happens, the events and the appliance's log stay beside the frames for a post-mortem.
+trap 'cp -f "$work/events.jsonl" "$artifacts/" 2>/dev/null; cp -f "$err" "$artifacts/stderr.log"; rm -rf "$work" "$out" "$err"' EXIT
 mkdir -p "$artifacts" "$work/frames"
 rm -f "$artifacts"/*.png
 
@@ -69,19 +72,20 @@ for _ in $(seq 1 300); do
   sleep 0.1
 done
 t0=$(date +%s.%N)
+t0_ns=$(python3 -c 'import time; print(time.monotonic_ns())')
 kill -TERM "$pid"
 wait "$pid"
 rc=$?
 t1=$(date +%s.%N)
 cat "$out"
-stop_s=$(python3 -c "print(f'{$t1 - $t0:.3f}')")
-echo "SIGTERM to exit: $stop_s s (bound $bound_s s)"
+exit_ns=$(event_value "$events" "[x['t_ns'] for x in of('exit')][-1:]")
+stop_s=$(python3 -c "print(f'{(${exit_ns:-0} - $t0_ns) * 1e-9:.3f}')")
+echo "SIGTERM to the appliance's exit: $stop_s s (bound $bound_s s); to the emulator's: $(python3 -c "print(f'{$t1 - $t0:.3f}')") s"
 [ "$rc" -eq 0 ] && echo "ok: it exited 0 on SIGTERM" || { echo "FAIL: exit $rc on SIGTERM"; tail -20 "$err"; failures=$((failures + 1)); }
-python3 -c "import sys; sys.exit(0 if $stop_s < $bound_s else 1)" && echo "ok: within $bound_s s" \
-  || { echo "FAIL: it took $stop_s s to stop"; failures=$((failures + 1)); }
+[ -n "$exit_ns" ] && python3 -c "import sys; sys.exit(0 if 0 < $stop_s < $bound_s else 1)" && echo "ok: within $bound_s s" \
+  || { echo "FAIL: it took $stop_s s to stop (or gave no exit event)"; failures=$((failures + 1)); }
 json_true "$out" "j['ended'] == 'signal' and j['tracker_connects'] >= 1 and j['camera_frames'] > 0" \
   "its summary: stopped by the signal, with the tracker connected and camera frames shown"
-cp "$events" "$artifacts/events.jsonl"
 event_true "$events" "[x['source'].startswith('shm ') and x['frame'] == 0 for x in of('device_connected', device='camera')] == [True]" \
   "the emulated camera came up at the start, once"
 event_true "$events" "len(of('status')) >= 2 and all(1.0 <= x['interval_s'] < 3.0 for x in of('status'))" \
