@@ -13,8 +13,8 @@ endforeach()
 string(APPEND _text "}  // namespace arkiosk::render::shaders\n")
 file(CONFIGURE OUTPUT "${_shader_header}" CONTENT "${_text}" @ONLY)
 
-# The overlay's font: stb_truetype (Debian's libstb, which also holds the implementation)
-# and DejaVu Sans from fonts-dejavu-core, whose paths are compiled in as the default.
+# The overlay's font: stb_truetype (its implementation from Debian's libstb, or compiled
+# here: below) and DejaVu Sans from fonts-dejavu-core, whose paths are compiled in as the default.
 arkiosk_find_pkgconfig(STB stb libstb-dev)
 set(_dejavu_dirs /usr/share/fonts/truetype/dejavu)
 find_file(ARKIOSK_FONT DejaVuSans.ttf PATHS ${_dejavu_dirs} DOC "the text overlay's default font")
@@ -26,8 +26,29 @@ if(NOT ARKIOSK_FONT OR NOT ARKIOSK_BOLD_FONT)
     "  or name the files with -DARKIOSK_FONT=... -DARKIOSK_BOLD_FONT=...")
 endif()
 
+# Debian's stb.pc names its libstb, which holds the implementations. A headers-only stb
+# (the Yocto layer's recipe) names no library: then stb_truetype's implementation is
+# compiled here. The box preset compiles it here too, so CI builds what the box does.
+get_target_property(_stb_libs PkgConfig::STB INTERFACE_LINK_LIBRARIES)
+if(_stb_libs)
+  set(_stb_default OFF)
+else()
+  set(_stb_default ON)
+endif()
+option(ARKIOSK_STB_IMPLEMENTATION "compile stb_truetype's implementation (for an stb without libstb)" ${_stb_default})
+if(ARKIOSK_STB_IMPLEMENTATION)
+  set(_stb_sources src/stb_truetype_implementation.cpp)
+  set(_stb_link "")
+  # Sean Barrett's code, not ours: our warnings are not its warnings.
+  set_source_files_properties(src/stb_truetype_implementation.cpp PROPERTIES COMPILE_OPTIONS "-w")
+else()
+  set(_stb_sources "")
+  set(_stb_link PkgConfig::STB)
+endif()
+
 arkiosk_module(render KIND render
   SOURCES
+    ${_stb_sources}
     src/compositor.cpp
     src/gl_context.cpp
     src/gl_program.cpp
@@ -40,7 +61,8 @@ arkiosk_module(render KIND render
     src/video_textures.cpp
     src/world_view.cpp
   MODULES core world
-  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader PkgConfig::STB)
-target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
+  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader ${_stb_link})
+get_target_property(_stb_includes PkgConfig::STB INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated" ${_stb_includes})
 target_compile_definitions(arkiosk_render PRIVATE ARKIOSK_FONT="${ARKIOSK_FONT}" ARKIOSK_BOLD_FONT="${ARKIOSK_BOLD_FONT}")
 set(ARKIOSK_SHADER_DIR "${CMAKE_CURRENT_SOURCE_DIR}/shaders" PARENT_SCOPE)

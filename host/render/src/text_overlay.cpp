@@ -1,7 +1,7 @@
 #include "arkiosk/render/text_overlay.hpp"
 
 #include <GLES3/gl3.h>
-#include <stb_truetype.h>  // the implementation is Debian's libstb
+#include <stb_truetype.h>  // the implementation: Debian's libstb, or stb_truetype_implementation.cpp
 
 #include <algorithm>
 #include <cmath>
