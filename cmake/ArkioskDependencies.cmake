@@ -42,6 +42,7 @@ function(arkiosk_backend option description)
     while(args)
       list(POP_FRONT args prefix module debian)
       arkiosk_find_pkgconfig(${prefix} ${module} ${debian} ${option})
+      set(${prefix}_VERSION "${${prefix}_VERSION}" PARENT_SCOPE)  # e.g. GPIOD_VERSION picks the API
     endwhile()
     set(state "ON")
   else()

@@ -201,6 +201,13 @@ if(NOT ARKIOSK_TSAN)
   set_tests_properties(meta_layer PROPERTIES TIMEOUT 120)
   add_test(NAME cmake_install_layout
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/meta_layer/install_layout_test.sh" "${CMAKE_BINARY_DIR}")
+  # A library from a side folder (scripts/side-packages: libgpiod 2) is found through the
+  # build's RPATH; the installed program has none, as a package's must not, so the test
+  # says where that library is.
+  if(ARKIOSK_WITH_GPIOD AND pkgcfg_lib_GPIOD_gpiod MATCHES "/build/side/")
+    get_filename_component(_side_lib_dir "${pkgcfg_lib_GPIOD_gpiod}" DIRECTORY)
+    set_tests_properties(cmake_install_layout PROPERTIES ENVIRONMENT "LD_LIBRARY_PATH=${_side_lib_dir}")
+  endif()
 endif()
 
 # Configuration itself: missing dependencies are named, backends switch off explicitly.
@@ -269,6 +276,10 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_GPIOD)
   add_executable(hil_gpio_test hil/gpio_hil_test.cpp)
   target_link_libraries(hil_gpio_test PRIVATE arkiosk::hil_gpio arkiosk::gpio GTest::gtest_main arkiosk_project_options)
   arkiosk_hil_gtest(hil_gpio hil_gpio_test 120)
+  # The emulated chip's v2 ABI with the kernel's structs, whichever libgpiod is built.
+  add_executable(hil_gpio_uapi_v2_test hil/gpio_uapi_v2_hil_test.cpp)
+  target_link_libraries(hil_gpio_uapi_v2_test PRIVATE arkiosk::hil_gpio GTest::gtest_main arkiosk_project_options)
+  arkiosk_hil_gtest(hil_gpio_uapi_v2 hil_gpio_uapi_v2_test 60)
 endif()
 # Both emulators in one process on the shared testbed: the tracker through hidapi and
 # the buttons through libgpiod at once, through an unplug, a replug and a stop.

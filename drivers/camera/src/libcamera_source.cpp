@@ -574,8 +574,9 @@ Result<std::vector<CameraInfo>> list_cameras() {
   std::vector<CameraInfo> out;
   for (const auto& camera : (*manager)->cameras()) {
     const lc::ControlList& properties = camera->properties();
-    out.push_back(
-        {camera->id(), properties.get(lc::properties::Model).value_or(""), location_name(properties)});
+    // Model is a std::string before libcamera 0.6 and a std::string_view since.
+    out.push_back({camera->id(), std::string(properties.get(lc::properties::Model).value_or("")),
+                   location_name(properties)});
   }
   return out;
 }

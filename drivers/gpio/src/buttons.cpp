@@ -90,9 +90,12 @@ struct GpioButtons::Impl {
       const TimeNs now = monotonic_ns() - kEdgeLatencyNs;
       for (std::size_t i = 0; i < kButtonCount; ++i) deliver(i, now);
       if (edge_count || delivered) {
+        std::uint64_t lost = 0;
+        for (const auto& line : lines) lost += line->lost();
         const std::lock_guard lock(stats_mutex);
         stats.edges += edge_count;
         stats.events += delivered;
+        stats.lost_edges = lost;
       }
       if (broken) std::this_thread::sleep_for(std::chrono::milliseconds(100));  // not a busy loop on a broken line
     }

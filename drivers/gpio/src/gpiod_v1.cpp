@@ -11,13 +11,6 @@
 namespace arkiosk::gpio::detail {
 namespace {
 
-bool is_number(const std::string& s) {
-  if (s.empty() || s.size() > 6) return false;
-  for (char c : s)
-    if (c < '0' || c > '9') return false;
-  return true;
-}
-
 class GpiodV1Line final : public LineEvents {
  public:
   GpiodV1Line(gpiod_chip* chip, gpiod_line* line, std::string name) : chip_(chip), line_(line), name_(std::move(name)) {}
@@ -50,17 +43,6 @@ class GpiodV1Line final : public LineEvents {
   gpiod_line* line_;
   std::string name_;
 };
-
-// Whether any GPIO chip node exists. A lookup tries several opens by name, label and
-// number; with no chip at all the answer needs none. (It matters under umockdev 0.17:
-// its preload leaks a socket for every failed open of a /dev node, and aborts after 50,
-// which a kiosk retrying its missing buttons every second reached in under a minute.)
-bool any_gpio_chip() {
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator("/dev", ec))
-    if (entry.path().filename().string().starts_with("gpiochip")) return true;
-  return false;
-}
 
 }  // namespace
 

@@ -36,10 +36,9 @@ SRCREV ??= "${AUTOREV}"
 
 inherit cmake pkgconfig systemd useradd
 
-# The device backends, each of which CMake can switch off (ARKIOSK_WITH_*). gpiod (the
-# menu's buttons) is not on by default yet: the driver speaks libgpiod 1, and this
-# release ships libgpiod 2 (docs/deploy.md).
-PACKAGECONFIG ??= "libcamera hidapi kms"
+# The device backends, each of which CMake can switch off (ARKIOSK_WITH_*). gpiod is the
+# field menu's buttons: the driver speaks libgpiod 1 or 2, whichever the release has.
+PACKAGECONFIG ??= "libcamera hidapi kms gpiod"
 PACKAGECONFIG[libcamera] = "-DARKIOSK_WITH_LIBCAMERA=ON,-DARKIOSK_WITH_LIBCAMERA=OFF,libcamera"
 PACKAGECONFIG[hidapi] = "-DARKIOSK_WITH_HIDAPI=ON,-DARKIOSK_WITH_HIDAPI=OFF,hidapi libusb1"
 PACKAGECONFIG[gpiod] = "-DARKIOSK_WITH_GPIOD=ON,-DARKIOSK_WITH_GPIOD=OFF,libgpiod"

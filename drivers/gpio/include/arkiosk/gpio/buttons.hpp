@@ -99,6 +99,7 @@ struct ButtonsStats {
   std::uint64_t edges = 0;   // raw edges read from the kernel
   std::uint64_t events = 0;  // events delivered
   std::uint64_t read_errors = 0;
+  std::uint64_t lost_edges = 0;  // dropped by the kernel from a full queue (libgpiod 2 sees them)
   std::string status;        // what happened last, for people
 };
 

@@ -1,8 +1,15 @@
 #pragma once
 // The emulated GPIO chip: /dev/gpiochip0 served by umockdev in this process, so that the
-// real libgpiod (and drivers/gpio above it) runs against it: chip and line info, and
-// both-edge event requests whose events come with kernel-style CLOCK_MONOTONIC stamps.
-// Buttons are pressed by script, with their timing and contact bounce.
+// real libgpiod (and drivers/gpio above it) runs against it. It answers both of the
+// kernel's character-device ABIs, so libgpiod 1 and 2 both run on it:
+// - v1: chip and line info, both-edge event requests (gpioevent_data), line values;
+// - v2: line info and its watch (gpio_v2_line_info_changed read from the chip fd), line
+//   requests of one or more lines with flags and debounce attributes, their values and
+//   new configurations, and gpio_v2_line_event with the request's and the line's
+//   sequence numbers, from a queue of the kernel's size that drops its oldest when full.
+// Events come with kernel-style CLOCK_MONOTONIC stamps (REALTIME when a v2 request asks).
+// Buttons are pressed by script, with their timing and contact bounce. The lines are
+// inputs: an output request is refused (EPERM), and debounce is recorded, not applied.
 //
 // In one process only (notes/hil-umockdev.md): an event request returns a new fd, which
 // umockdev cannot pass between processes. The process must run under umockdev's preload
@@ -36,7 +43,8 @@ struct ScriptedPress {
 struct GpioChipCounters {
   std::uint64_t edges = 0;         // level changes made (bounce included)
   std::uint64_t events_queued = 0; // edge events handed to a requesting client
-  std::uint64_t requests = 0;      // event requests granted
+  std::uint64_t requests = 0;      // event requests granted (v1 and v2)
+  std::uint64_t events_dropped = 0; // the oldest event, dropped from a full queue
 };
 
 class GpioChipEmulator {
