@@ -62,7 +62,7 @@ struct GpioChipEmulator::Impl {
     std::uint32_t line_seqno = 0;                   // v2: this line's events so far
     std::string consumer;
     // The request's own, on its leader (a v1 request's line leads itself):
-    std::vector<unsigned> members;  // v2: the offsets, in the request's order
+    std::vector<unsigned> members;  // the offsets, in the request's order (v1: its one line)
     std::uint32_t seqno = 0;        // v2: the request's events so far
     std::size_t capacity = 16;      // the kernel's queue: the oldest event goes when it is full
     std::deque<Event> queue;
@@ -282,9 +282,8 @@ struct GpioChipEmulator::Impl {
   void release(unsigned offset) {  // mutex held
     Line& line = *lines[offset];
     if (line.abi == 0) return;
-    Line& lead = *lines[line.abi == 2 ? line.leader : offset];
-    const std::vector<unsigned> members = lead.abi == 2 ? lead.members : std::vector<unsigned>{lead.offset};
-    for (unsigned m : members) {
+    Line& lead = *lines[line.leader];
+    for (unsigned m : lead.members) {
       Line& member = *lines[m];
       member.abi = 0;
       member.eventflags = member.handleflags = 0;
@@ -321,6 +320,7 @@ struct GpioChipEmulator::Impl {
     line.eventflags = req.eventflags;
     line.handleflags = req.handleflags;
     line.leader = line.offset;
+    line.members = {line.offset};
     // Not yet as the kernel, whose v1 queue holds 16 and drops the newest when full: the
     // v1 driver has no larger queue to ask for (docs/gpio.md).
     line.capacity = std::numeric_limits<std::size_t>::max();
