@@ -11,8 +11,8 @@
 #include <csignal>
 #include <cstdlib>
 #include <functional>
-#include <iostream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <sys/wait.h>
 #include <thread>
@@ -32,6 +32,29 @@
 #include "arkiosk/render/scene.hpp"
 
 namespace {
+
+// A line to stderr in one write(2). The program under test writes to the same stderr,
+// and std::cerr, unbuffered, writes each << piece apart: a log line of the program's
+// could land in the middle of ours (a test once read "arkiosk-emulate: unplugged
+// [time] [tracker] [warning] ..." as one line). Say{} << ... << "\n"; is written whole.
+class Say {
+ public:
+  Say() = default;
+  Say(const Say&) = delete;
+  Say& operator=(const Say&) = delete;
+  ~Say() {
+    const std::string line = text_.str();
+    [[maybe_unused]] const ssize_t written = ::write(STDERR_FILENO, line.data(), line.size());
+  }
+  template <typename T>
+  Say& operator<<(const T& value) {
+    text_ << value;
+    return *this;
+  }
+
+ private:
+  std::ostringstream text_;
+};
 // A stop asked of the emulator is passed on to the command (the appliance under test
 // must see the service manager's SIGTERM itself), once.
 std::atomic<int> stop_signal{0};
@@ -138,7 +161,7 @@ int main(int argc, char** argv) {
   if (!camera_scene.empty()) {
     auto loaded = arkiosk::render::load_named_scene(camera_scene, ARKIOSK_SOURCE_SCENES);
     if (!loaded) {
-      std::cerr << "arkiosk-emulate: --camera: " << loaded.error().message << "\n";
+      Say{} << "arkiosk-emulate: --camera: " << loaded.error().message << "\n";
       return 2;
     }
     scene = std::move(*loaded);
@@ -148,14 +171,14 @@ int main(int argc, char** argv) {
   if (!trajectory_file.empty()) {
     auto trajectory = arkiosk::hil::load_trajectory(trajectory_file);
     if (!trajectory) {
-      std::cerr << "arkiosk-emulate: " << trajectory.error().message << "\n";
+      Say{} << "arkiosk-emulate: " << trajectory.error().message << "\n";
       return 2;
     }
     poses = [t = *trajectory](double s) { return t.at(s); };
   }
   auto emulator = arkiosk::hil::TrackerEmulator::start(arkiosk::hil::motion_from(poses), options);
   if (!emulator) {
-    std::cerr << "arkiosk-emulate: " << emulator.error().message << "\n";
+    Say{} << "arkiosk-emulate: " << emulator.error().message << "\n";
     return 1;
   }
   std::unique_ptr<arkiosk::hil::CameraServer> camera;
@@ -175,19 +198,19 @@ int main(int argc, char** argv) {
     const std::string shm_name = arkiosk::camera::default_shared_camera_name();
     auto served = arkiosk::hil::CameraServer::start(*scene, std::move(path), {shm_name, camera_rate});
     if (!served) {
-      std::cerr << "arkiosk-emulate: " << served.error().message << "\n";
+      Say{} << "arkiosk-emulate: " << served.error().message << "\n";
       return 1;
     }
     camera = std::move(*served);
     ::setenv(arkiosk::camera::kEmulatedCameraEnv, shm_name.c_str(), 1);
-    std::cerr << "arkiosk-emulate: camera " << scene->size.width << "x" << scene->size.height << " at "
+    Say{} << "arkiosk-emulate: camera " << scene->size.width << "x" << scene->size.height << " at "
               << camera_rate << " Hz on " << shm_name
               << (scene->rig ? ", riding on the camera receiver" : ", standing still") << "\n";
   }
   if (!target_views_file.empty()) {
     auto views = arkiosk::hil::load_target_views(target_views_file);
     if (!views) {
-      std::cerr << "arkiosk-emulate: --target-camera: " << views.error().message << "\n";
+      Say{} << "arkiosk-emulate: --target-camera: " << views.error().message << "\n";
       return 2;
     }
     arkiosk::hil::TargetCameraOptions target_options = views->camera;
@@ -202,17 +225,17 @@ int main(int argc, char** argv) {
         },
         {shm_name, camera_rate});
     if (!served) {
-      std::cerr << "arkiosk-emulate: " << served.error().message << "\n";
+      Say{} << "arkiosk-emulate: " << served.error().message << "\n";
       return 1;
     }
     camera = std::move(*served);
     ::setenv(arkiosk::camera::kEmulatedCameraEnv, shm_name.c_str(), 1);
-    std::cerr << "arkiosk-emulate: target camera " << target_options.size.width << "x" << target_options.size.height
+    Say{} << "arkiosk-emulate: target camera " << target_options.size.width << "x" << target_options.size.height
               << " at " << camera_rate << " Hz on " << shm_name << ", " << views->views.size() << " scripted views\n";
   }
   if (!events_path.empty()) {
     if (auto opened = arkiosk::open_events(events_path); !opened) {
-      std::cerr << "arkiosk-emulate: " << opened.error().message << "\n";
+      Say{} << "arkiosk-emulate: " << opened.error().message << "\n";
       return 1;
     }
   }
@@ -221,14 +244,14 @@ int main(int argc, char** argv) {
                                   {"trajectory_origin_ns", (*emulator)->clock_origin_ns()}, {"camera", camera != nullptr}});
   if (plug_at >= 0) {
     (*emulator)->unplug();
-    std::cerr << "arkiosk-emulate: tracker " << options.serial << " unplugged; plugging it in " << plug_at
+    Say{} << "arkiosk-emulate: tracker " << options.serial << " unplugged; plugging it in " << plug_at
               << " s after the command starts (testbed " << root << ")\n";
   } else {
-    std::cerr << "arkiosk-emulate: tracker " << options.serial << " at /dev/hidraw0 (testbed " << root << ")\n";
+    Say{} << "arkiosk-emulate: tracker " << options.serial << " at /dev/hidraw0 (testbed " << root << ")\n";
   }
   // The trajectory's t = 0 on the host's clock: the camera's and the tracker's.
   ::setenv(arkiosk::hil::kTrajectoryOriginEnv, std::to_string((*emulator)->clock_origin_ns()).c_str(), 1);
-  std::cerr << "arkiosk-emulate: trajectory origin " << (*emulator)->clock_origin_ns() << " ns (CLOCK_MONOTONIC)\n";
+  Say{} << "arkiosk-emulate: trajectory origin " << (*emulator)->clock_origin_ns() << " ns (CLOCK_MONOTONIC)\n";
   std::signal(SIGTERM, on_stop_signal);
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGUSR1, on_faults_signal);
@@ -271,7 +294,7 @@ int main(int argc, char** argv) {
     if (!plugged && std::chrono::duration<double>(now - started).count() >= plug_at) {
       (*emulator)->replug();
       plugged = true;
-      std::cerr << "arkiosk-emulate: plugged in " << plug_at << " s after the command started\n";
+      Say{} << "arkiosk-emulate: plugged in " << plug_at << " s after the command started\n";
       arkiosk::emit_event("tracker_plugged", {{"why", "--plug-at"}, {"after_start_s", plug_at}});
     }
     if (!first_report) {
@@ -284,13 +307,13 @@ int main(int argc, char** argv) {
     if (unplug_at >= 0 && !unplugged && t >= unplug_at) {
       (*emulator)->unplug();
       unplugged = true;
-      std::cerr << "arkiosk-emulate: unplugged " << t << " s after the first report\n";
+      Say{} << "arkiosk-emulate: unplugged " << t << " s after the first report\n";
       arkiosk::emit_event("tracker_unplugged", {{"why", "--unplug-at"}, {"after_first_report_s", t}});
     }
     if (replug_at >= 0 && unplugged && !replugged && t >= replug_at) {
       (*emulator)->replug();
       replugged = true;
-      std::cerr << "arkiosk-emulate: replugged " << t << " s after the first report\n";
+      Say{} << "arkiosk-emulate: replugged " << t << " s after the first report\n";
       arkiosk::emit_event("tracker_plugged", {{"why", "--replug-at"}, {"after_first_report_s", t}});
     }
     if (cycles_done < plug_cycles) {
@@ -304,7 +327,7 @@ int main(int argc, char** argv) {
         cycling_out = false;
         arkiosk::emit_event("tracker_plugged", {{"why", "--plug-cycles"}, {"cycle", cycles_done + 1}, {"after_first_report_s", t}});
         if (++cycles_done == plug_cycles)
-          std::cerr << "arkiosk-emulate: " << plug_cycles << " unplug/replug cycles done " << t
+          Say{} << "arkiosk-emulate: " << plug_cycles << " unplug/replug cycles done " << t
                     << " s after the first report\n";
       }
     }
@@ -320,15 +343,15 @@ int main(int argc, char** argv) {
     }
     if (camera && stalls_done < stall_at.size() && t >= stall_at[stalls_done]) {
       camera->stall_until(arkiosk::monotonic_ns() + static_cast<arkiosk::TimeNs>(stall_s * 1e9));
-      std::cerr << "arkiosk-emulate: camera stalled for " << stall_s << " s, " << t << " s after the first report\n";
+      Say{} << "arkiosk-emulate: camera stalled for " << stall_s << " s, " << t << " s after the first report\n";
       arkiosk::emit_event("camera_stalled", {{"for_s", stall_s}, {"after_first_report_s", t}, {"stall", stalls_done + 1}});
       ++stalls_done;
     }
   }
   if (corrupt_percent > 0)
-    std::cerr << "arkiosk-emulate: " << (*emulator)->counters().corrupted << " of " << (*emulator)->counters().delivered
+    Say{} << "arkiosk-emulate: " << (*emulator)->counters().corrupted << " of " << (*emulator)->counters().delivered
               << " reports corrupted, " << (*emulator)->counters().overflowed << " overflowed\n";
-  if (camera && !camera->error().empty()) std::cerr << "arkiosk-emulate: camera: " << camera->error() << "\n";
+  if (camera && !camera->error().empty()) Say{} << "arkiosk-emulate: camera: " << camera->error() << "\n";
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   const auto counters = (*emulator)->counters();
   arkiosk::emit_event("stopped", {{"command", "arkiosk-emulate"}, {"child_exit_code", code},
