@@ -33,8 +33,8 @@ set(ARKIOSK_SCENES_DIR "${PROJECT_SOURCE_DIR}/hil/scenes" CACHE PATH
 if(ARKIOSK_TEST_HOOKS)
   target_sources(arkiosk_app PRIVATE src/demo_command.cpp)
 endif()
-target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}"
-                           ARKIOSK_SCENES_DIR="${ARKIOSK_SCENES_DIR}")
+target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
+set_property(SOURCE src/settings.cpp APPEND PROPERTY COMPILE_DEFINITIONS ARKIOSK_SCENES_DIR="${ARKIOSK_SCENES_DIR}")
 
 add_executable(arkiosk src/main.cpp)
 target_link_libraries(arkiosk PRIVATE arkiosk::app arkiosk_project_options)

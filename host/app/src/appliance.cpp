@@ -335,7 +335,7 @@ Status Appliance::set_up() {
   auto emulation = start_test_emulation_if_asked(request_.emulation);
   if (!emulation) return tl::unexpected(emulation.error());
   emulation_ = std::move(*emulation);
-  auto scene = render::load_named_scene(s_.world_scene, ARKIOSK_SCENES_DIR);
+  auto scene = render::load_named_scene(s_.world_scene, scenes_dir());
   if (!scene) return fail(scene.error().code, "world.scene: " + scene.error().message);
   scene_ = std::move(*scene);
   if (scene_.virtual_objects.empty()) return fail(Errc::invalid_argument, "world.scene has no virtual objects");

@@ -145,7 +145,7 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
   const fs::path scratch = scratch_template;
   const bool window = !r.headless && (std::getenv("DISPLAY") != nullptr || std::getenv("WAYLAND_DISPLAY") != nullptr);
   const std::string emulator = find_emulator(self);
-  const fs::path trajectories = fs::path(ARKIOSK_SCENES_DIR) / ".." / "trajectories";
+  const fs::path trajectories = fs::path(scenes_dir()) / ".." / "trajectories";
   log()->info("the paper's story on emulated devices, {}: {} scene(s), figures to {}", window ? "in a window" : "headless",
               chosen.size(), out.string());
   emit_event("started", {{"command", "demo"}, {"scenes", chosen.size()}, {"out", out.string()}, {"window", window}});

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/app/settings.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/transform_json.hpp"
 #include "arkiosk/physics/model_world.hpp"
@@ -123,7 +124,7 @@ Result<DropRequest> drop_request(const render::Scene& scene, const Settings& set
 
 Result<nlohmann::json> drop_all(const std::string& name, const Settings& settings,
                                 const std::optional<Vec3>& gravity_world) {
-  auto scene = render::load_named_scene(name, ARKIOSK_SCENES_DIR);
+  auto scene = render::load_named_scene(name, scenes_dir());
   if (!scene) return tl::unexpected(scene.error());
   auto r = drop_request(*scene, settings);
   if (!r) return tl::unexpected(r.error());
@@ -180,7 +181,7 @@ int command_drop(const DropArgs& a, const Settings& settings) {
     log()->error("{}", e.message);
     return 1;
   };
-  auto scene = render::load_named_scene(a.scene, ARKIOSK_SCENES_DIR);
+  auto scene = render::load_named_scene(a.scene, scenes_dir());
   if (!scene) return failed(scene.error());
   auto configured = drop_request(*scene, settings);
   if (!configured) return failed(configured.error());

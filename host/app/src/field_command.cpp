@@ -107,7 +107,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   // Declared first so that it goes last: the drivers close before their emulated devices.
   auto emulation = start_test_emulation_if_asked(r.emulation);
   if (!emulation) return failed(emulation.error());
-  auto scene = render::load_named_scene(r.scene, ARKIOSK_SCENES_DIR);
+  auto scene = render::load_named_scene(r.scene, scenes_dir());
   if (!scene) return failed(scene.error());
   auto setup = field_setup(s, *scene, r.object, r.board, r.square_m);
   if (!setup) return failed(setup.error());

@@ -78,7 +78,7 @@ Result<Loaded> load(render::Scene scene, std::unique_ptr<render::HeadlessGl> gl)
 
 // The scene file, on a headless context of its own.
 Result<Loaded> load(const std::string& path) {
-  auto scene = render::load_named_scene(path, ARKIOSK_SCENES_DIR);
+  auto scene = render::load_named_scene(path, scenes_dir());
   if (!scene) return tl::unexpected(scene.error());
   auto gl = render::HeadlessGl::create();
   if (!gl) return tl::unexpected(gl.error());
@@ -232,7 +232,7 @@ extern "C" void request_stop(int) { stop_requested = true; }
 
 // Shows the scene for r.frames frames and returns the timing as JSON.
 Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
-  auto scene = render::load_named_scene(r.scene, ARKIOSK_SCENES_DIR);
+  auto scene = render::load_named_scene(r.scene, scenes_dir());
   if (!scene) return tl::unexpected(scene.error());
   const ImageSize size = scene->size;
   DisplayChoice choice{r.display, r.device, r.connector, r.display_mode, r.frames_pattern, r.video};

@@ -154,4 +154,6 @@ Status validate_settings(const Settings& s, std::string_view source) {
   return {};
 }
 
+const char* scenes_dir() { return ARKIOSK_SCENES_DIR; }
+
 }  // namespace arkiosk::app

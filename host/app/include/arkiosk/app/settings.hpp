@@ -90,4 +90,10 @@ void bind_settings(ConfigSchema& schema, Settings& settings);
 // Checks that hold across keys (near < far); names both keys.
 Status validate_settings(const Settings& settings, std::string_view source);
 
+// Where a scene named without a path (`--scene table`) is found: the build's
+// ARKIOSK_SCENES_DIR, the source tree's hil/scenes in a test build and
+// /usr/share/arkiosk/scenes in the box's. One file carries the path, so that builds that
+// differ only in it share every other object (the box build's ccache hits).
+const char* scenes_dir();
+
 }  // namespace arkiosk::app
