@@ -63,6 +63,14 @@ elseif(NOT ARKIOSK_TEST_HOOKS)
   # carries nothing of the tests' (no --test-* option, no emulator, no ARKIOSK_* switch).
   enable_testing()
   add_test(NAME box_build COMMAND python3 "${PROJECT_SOURCE_DIR}/tests/box/box_build_test.py" $<TARGET_FILE:arkiosk>)
+  # Its Debian package, made, checked by lintian, installed, run from the installed files
+  # alone and purged (root only: it installs onto this machine).
+  add_test(NAME box_deb COMMAND bash "${PROJECT_SOURCE_DIR}/tests/box/deb_test.sh" "${CMAKE_BINARY_DIR}")
+  set_tests_properties(box_deb PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+endif()
+# The box build is the one packaged (cmake/ArkioskPackage.cmake, scripts/package).
+if(NOT ARKIOSK_TEST_HOOKS)
+  include(ArkioskPackage)
 endif()
 if(ARKIOSK_BUILD_BENCH)
   add_subdirectory(bench)

@@ -8,6 +8,49 @@ if(NOT ARKIOSK_TEST_HOOKS)
                       "hooks on.")
 endif()
 
+# The tests' own files may be compiled with other flags than the code under test
+# (ARKIOSK_TEST_CODE_FLAGS). The asan-ubsan preset compiles them without UBSan's checks
+# (-fno-sanitize=undefined): they are 40 % of that build's compile time, and without
+# UBSan a GTest file compiles in three quarters of the time (18.3 s to 14.0 s for
+# core/event_log_test.cpp at -O1). ASan still checks their memory accesses, and the
+# libraries under test keep every check of both (docs/testing.md, "Time"). -O0 would
+# halve their compile time but, measured, made the suite's run 15 minutes instead of 7:
+# the tests' own truth (ray casts, reference renders) is heavy code too.
+set(ARKIOSK_TEST_CODE_FLAGS "" CACHE STRING "extra compile flags for tests/ files only (asan-ubsan: -fno-sanitize=undefined)")
+separate_arguments(_arkiosk_test_code_flags UNIX_COMMAND "${ARKIOSK_TEST_CODE_FLAGS}")
+add_compile_options(${_arkiosk_test_code_flags})
+
+set(ARKIOSK_TSAN OFF)
+if(ARKIOSK_SANITIZE STREQUAL "thread")
+  set(ARKIOSK_TSAN ON)
+endif()
+
+# Hardware in the loop: GTest binaries that run under umockdev's preload (the emulated
+# devices). Each case is its own ctest entry, <name>.<Suite>.<Case>, run as
+# `umockdev-wrapper <binary> --gtest_filter=...` (the discovery too): a skipped case shows
+# as skipped in ctest's summary, and each case's time is its own. The sanitizer runtimes
+# must come first among preloads, and umockdev's joins them, so the runtime is told not to
+# mind, by `env` in front (ctest lists the cases in its own environment, not a test's).
+set(ARKIOSK_UMOCKDEV_RUNNER umockdev-wrapper)
+if(ARKIOSK_TSAN)
+  set(ARKIOSK_UMOCKDEV_RUNNER env
+    "TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp"
+    umockdev-wrapper)
+elseif(ARKIOSK_SANITIZE)
+  set(ARKIOSK_UMOCKDEV_RUNNER env "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1" umockdev-wrapper)
+endif()
+# A cross build (scripts/cross) builds them but registers none: umockdev's preload must be
+# in the test's own process, and under qemu-user it would be in qemu's.
+function(arkiosk_hil_gtest name target timeout)
+  if(CMAKE_CROSSCOMPILING)
+    return()
+  endif()
+  set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR "${ARKIOSK_UMOCKDEV_RUNNER}")
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT ${timeout})
+endfunction()
+
 # The ci build (ARKIOSK_FULL_SPEED_TESTS_ONLY) builds and runs only the tests that need
 # the program at full speed and no sanitizer runtime beside it (full_speed_tests.cmake);
 # asan-ubsan runs every other test, and tsan those whose code starts threads.
@@ -30,10 +73,6 @@ endif()
 # arkiosk_unit_test(<name> [SERIAL] [SINGLE_THREADED] SOURCES <files> LIBS <targets>
 #                   [TIMEOUT <seconds per test>] [ENVIRONMENT <VAR=value>]
 #                   [DEFINES <NAME=value>...])
-set(ARKIOSK_TSAN OFF)
-if(ARKIOSK_SANITIZE STREQUAL "thread")
-  set(ARKIOSK_TSAN ON)
-endif()
 function(arkiosk_unit_test name)
   cmake_parse_arguments(T "SERIAL;SINGLE_THREADED" "TIMEOUT;ENVIRONMENT" "SOURCES;LIBS;DEFINES" ${ARGN})
   if(T_SINGLE_THREADED AND ARKIOSK_TSAN)
@@ -42,7 +81,12 @@ function(arkiosk_unit_test name)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
-  set(_properties TIMEOUT ${T_TIMEOUT})
+  # One label, unit-<module under test> (core_camera_test: unit-core; drivers_gpio_*:
+  # unit-gpio), so a build can run every unit test (ctest -L '^unit-') or a module's
+  # alone (scripts/cross --modules). One: gtest_discover_tests flattens a list value.
+  string(REGEX REPLACE "^(drivers_)?([a-z]+)_.*" "\\2" _module "${name}")
+  set(_properties TIMEOUT ${T_TIMEOUT} LABELS "unit-${_module}")
+  set_property(GLOBAL APPEND PROPERTY ARKIOSK_UNIT_TESTS "${name} ${_module}")
   if(T_SERIAL)
     list(APPEND _properties RUN_SERIAL TRUE)
   endif()
@@ -243,27 +287,6 @@ arkiosk_unit_test(drivers_tracker_timing_test SINGLE_THREADED SOURCES drivers/tr
 include(drivers/display_tests.cmake)
 include(drivers/camera_tests.cmake)
 
-# Hardware in the loop: GTest binaries that run under umockdev's preload (the emulated
-# devices). Each case is its own ctest entry, <name>.<Suite>.<Case>, run as
-# `umockdev-wrapper <binary> --gtest_filter=...` (the discovery too): a skipped case shows
-# as skipped in ctest's summary, and each case's time is its own. The sanitizer runtimes
-# must come first among preloads, and umockdev's joins them, so the runtime is told not to
-# mind, by `env` in front (ctest lists the cases in its own environment, not a test's).
-set(ARKIOSK_UMOCKDEV_RUNNER umockdev-wrapper)
-if(ARKIOSK_TSAN)
-  set(ARKIOSK_UMOCKDEV_RUNNER env
-    "TSAN_OPTIONS=verify_interceptor_link_order=0:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp"
-    umockdev-wrapper)
-elseif(ARKIOSK_SANITIZE)
-  set(ARKIOSK_UMOCKDEV_RUNNER env "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0:abort_on_error=1"
-    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1" umockdev-wrapper)
-endif()
-function(arkiosk_hil_gtest name target timeout)
-  set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR "${ARKIOSK_UMOCKDEV_RUNNER}")
-  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT ${timeout})
-endfunction()
-
 # The real hidapi + libudev against the emulated tracker.
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_executable(hil_tracker_test hil/tracker_hil_test.cpp)
@@ -299,17 +322,12 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   target_compile_definitions(hil_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
   arkiosk_hil_gtest(hil_manipulation hil_manipulation_test 180)
 endif()
-# The field-calibration flows end to end: emulated buttons (libgpiod), tracker (hidapi)
-# and target camera in one process, the stored results against the emulation's truth.
+# The field-calibration flows end to end (hil/field_rig.cmake; the ci build runs them too).
 # Not in the TSan build: there the emulated tracker's reads (umockdev's socket round trip,
 # instrumented) fall up to 0.4-0.9 s behind the device, past the flows' timing
-# (docs/testing.md); the ci and asan-ubsan builds run it.
+# (docs/testing.md).
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT ARKIOSK_SANITIZE STREQUAL "thread")
-  add_executable(hil_field_calibration_test hil/field_calibration_hil_test.cpp)
-  target_link_libraries(hil_field_calibration_test PRIVATE arkiosk::hil arkiosk::hil_gpio arkiosk::hil_camera
-                        arkiosk::app arkiosk::tracker arkiosk::gpio GTest::gtest_main arkiosk_project_options)
-  target_compile_definitions(hil_field_calibration_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
-  arkiosk_hil_gtest(hil_field_calibration hil_field_calibration_test 600)
+  include(hil/field_rig.cmake)
 endif()
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_test(NAME hil_tracker_cli
@@ -470,3 +488,9 @@ if(NOT ARKIOSK_SANITIZE)
   include(full_speed_tests.cmake)
 endif()
 include(test_costs.cmake)
+
+# Each unit test's target and module, one per line, for scripts/cross (which builds only
+# the targets of the modules it runs).
+get_property(_unit_tests GLOBAL PROPERTY ARKIOSK_UNIT_TESTS)
+list(JOIN _unit_tests "\n" _unit_tests)
+file(WRITE "${CMAKE_BINARY_DIR}/unit-tests.txt" "${_unit_tests}\n")

@@ -29,6 +29,13 @@ if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
   endforeach()
 endif()
 
+# The field-calibration flows in one process (FieldRig), here on the system's libgpiod 1.6
+# as asan-ubsan runs them on libgpiod 2 (hil/field_rig.cmake).
+# (A build that runs every test has defined it already.)
+if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND NOT TARGET hil_field_calibration_test)
+  include(hil/field_rig.cmake)
+endif()
+
 # No network socket, every descriptor in docs/security.md, bad permissions refused. A
 # sanitizer's runtime holds descriptors of its own, which are not the program's.
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)

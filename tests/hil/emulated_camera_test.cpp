@@ -121,24 +121,25 @@ TEST_F(EmulatedCameraTest, GroundTruthDepthAndMasksMatchARayCastAt720p) {
 }
 
 TEST_F(EmulatedCameraTest, FollowsTheRigsReceiversAtEachFramesCaptureTime) {
-  // The camera walks toward the wall at 0.2 m/s from now, as its receiver carries it,
-  // and the box rides on the object receiver, sliding right at 0.5 m/s: each frame,
-  // 200 ms apart (or more under the sanitizers), must be rendered with both at the
-  // poses of its own timestamp.
+  // The camera walks toward the wall at 5 cm/s from now, as its receiver carries it,
+  // and the box rides on the object receiver, sliding right at 10 cm/s: each frame,
+  // 1 s apart (or more where rendering is slower, as under the sanitizers or qemu-user),
+  // must be rendered with both at the poses of its own timestamp. Slow enough that the
+  // box stays in view for 8 s: the arm64 build's frames under qemu take over a second.
   World world;
   render::Scene scene = world.scene();
   scene.rig = render::TrackerRig{make_transform(rotation_from_rotvec(Vec3(0.0, 0.0, 0.1)), Vec3(0.1, 0.0, 0.0)),
                                  make_transform(Quat::Identity(), Vec3(0.0, 0.02, 0.0)), {}};
   const Transform mount = make_transform(rotation_from_rotvec(Vec3(0.0, 0.3, 0.0)), Vec3(0.0, 0.1, 0.0));
   scene.real[2].T_rcv_object = mount;
-  auto camera = EmulatedCamera::create(scene, 5.0);
+  auto camera = EmulatedCamera::create(scene, 1.0);
   ASSERT_TRUE(camera) << camera.error().message;
   const TimeNs start_ns = monotonic_ns();
   const Transform T_tracker_world = scene.rig->T_world_tracker.inverse();
   const auto path = [&, start_ns](TimeNs t_ns) -> std::optional<RigPoses> {
     const double s = ns_to_s(t_ns - start_ns);
-    const Transform camera_world = make_transform(rotation_from_rotvec(Vec3(0.0, 0.05, 0.0)), Vec3(0.0, 0.0, 0.2 * s));
-    const Transform box_world = make_transform(rotation_from_rotvec(Vec3(0.0, 0.5, 0.0)), Vec3(-0.3 + 0.5 * s, 0.95, 2.5));
+    const Transform camera_world = make_transform(rotation_from_rotvec(Vec3(0.0, 0.05, 0.0)), Vec3(0.0, 0.0, 0.05 * s));
+    const Transform box_world = make_transform(rotation_from_rotvec(Vec3(0.0, 0.5, 0.0)), Vec3(-0.3 + 0.1 * s, 0.95, 2.5));
     return RigPoses{T_tracker_world * camera_world * scene.rig->T_rcv_camera.inverse(),
                     T_tracker_world * box_world * mount.inverse()};
   };
@@ -146,7 +147,7 @@ TEST_F(EmulatedCameraTest, FollowsTheRigsReceiversAtEachFramesCaptureTime) {
   const Intrinsics k = intrinsics();
   std::vector<double> wall_z, box_u;
   for (int f = 0; f < 3; ++f) {
-    auto frame = (*camera)->next(1'000'000'000);
+    auto frame = (*camera)->next(5'000'000'000);
     ASSERT_TRUE(frame) << frame.error().message;
     const GroundTruth& t = (*camera)->truth();
     const RigPoses at = *path(frame->t_ns);
@@ -183,10 +184,10 @@ TEST_F(EmulatedCameraTest, FollowsTheRigsReceiversAtEachFramesCaptureTime) {
     EXPECT_GE(agree, on_box - 2) << "frame " << f;
     box_u.push_back(sum_u / on_box);
   }
-  // Frames are at least 200 ms apart: the wall at least 8 cm nearer by the third, the
-  // box further right.
-  EXPECT_LT(wall_z[2], wall_z[0] - 0.03);
-  EXPECT_GT(box_u[2], box_u[0] + 5.0);
+  // Frames are at least 1 s apart: the wall at least 10 cm nearer by the third, the box
+  // 20 cm (some 80 px) further right.
+  EXPECT_LT(wall_z[2], wall_z[0] - 0.08);
+  EXPECT_GT(box_u[2], box_u[0] + 40.0);
 }
 
 TEST_F(EmulatedCameraTest, ASceneWithNothingRealIsRefused) {
