@@ -18,14 +18,16 @@ endif()
 # The paper's figures end to end (hil/scenarios): the real appliance on the emulated
 # devices, its outcome checked against the scene's geometry. Timed like the demo.
 if(ARKIOSK_TEST_EMULATION AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD)
-  # One per figure, one per field flow through `arkiosk run`, and the moving camera.
+  # One per figure, one per field flow through `arkiosk run`, and the moving camera. The
+  # ones that walk the menu by the buttons check that the libgpiod the appliance loaded
+  # is the one this build found (the ci-gpiod2 build runs them on libgpiod 2).
   foreach(_scenario fig_4_1 fig_5_1 fig_5_2 fig_6_1 fig_6_2 field_camera field_pointer field_registration
                     moving_camera carried_object)
     add_test(NAME hil_scenario_${_scenario}
       COMMAND bash "${PROJECT_SOURCE_DIR}/hil/scenarios/${_scenario}.sh" $<TARGET_FILE:arkiosk>
               "${CMAKE_BINARY_DIR}/artifacts/scenarios/${_scenario}")
     set_tests_properties(hil_scenario_${_scenario} PROPERTIES TIMEOUT 300
-      ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>")
+      ENVIRONMENT "ARKIOSK_EMULATE=$<TARGET_FILE:arkiosk-emulate>;ARKIOSK_BUTTONS_LIBRARY=libgpiod ${GPIOD_VERSION}")
   endforeach()
 endif()
 

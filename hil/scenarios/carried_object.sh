@@ -35,6 +35,7 @@ run 0 "the appliance follows the carried crate on the emulated devices" -- \
   --snapshot view-4=8 --snapshot rest=rest+1 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
 cp "$out" "$dir/run.json"
+buttons_ran_on "$out"
 cp "$err" "$dir/run.log"
 event_true "$dir/events.jsonl" "len(of('menu_command', command='drop objects')) == 1 and len(of('drop_at_rest')) == 1" \
   "the buttons reached Drop objects through the real libgpiod, once, and the drop came to rest"

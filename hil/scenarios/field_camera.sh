@@ -28,6 +28,7 @@ run 0 "the appliance calibrates the camera from its menu against the emulated ta
   run --max-s 90 --snapshot-dir "$dir" --snapshot verdict=verdict+1 --snapshot after=verdict+4.5 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json"
 cp "$out" "$dir/run.json"
+buttons_ran_on "$out"
 cp "$err" "$dir/run.log"
 event_true "$dir/events.jsonl" "of('error') == []" "no error (a press due before the buttons opened would be one)"
 event_true "$dir/events.jsonl" "[x['views'] for x in of('camera_view_captured')] == list(range(1, 11))" \

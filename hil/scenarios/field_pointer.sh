@@ -23,6 +23,7 @@ run 0 "the appliance calibrates the pointer from its menu on the emulated device
   run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=14.5 --snapshot after=18 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
 cp "$out" "$dir/run.json"
+buttons_ran_on "$out"
 cp "$err" "$dir/run.log"
 event_true "$dir/events.jsonl" "[(x['verdict'], x['figures'] is not None) for x in of('calibration_result', flow='pointer')] == [('good', True)]" \
   "the pointer was solved once, and judged good"

@@ -33,6 +33,7 @@ run 0 "the appliance registers the table from its menu on the emulated devices" 
   run --max-s 60 --snapshot-dir "$dir" --snapshot verdict=verdict+1 --snapshot after=verdict+3.5 --exit-after-snapshots \
   --test-emulate-buttons "$dir/presses.json" --test-emulate-tracker "$trajectory"
 cp "$out" "$dir/run.json"
+buttons_ran_on "$out"
 cp "$err" "$dir/run.log"
 event_true "$dir/events.jsonl" "of('error') == []" "no error (a press due before the buttons opened would be one)"
 event_true "$dir/events.jsonl" "sorted(x['index'] for x in of('landmark_touched')) == [0, 1, 2, 3]" \

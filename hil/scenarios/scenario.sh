@@ -37,6 +37,18 @@ begin_scenario() {
   mkdir -p "$dir"
 }
 
+# The summary SUMMARY (the JSON `arkiosk run` printed) says the buttons ran on the
+# libgpiod that ctest names in ARKIOSK_BUTTONS_LIBRARY ("libgpiod 2.1.3": the version
+# CMake's pkg-config found for this build), as the loaded library reports itself.
+# usage: buttons_ran_on SUMMARY
+buttons_ran_on() {
+  if [ -z "${ARKIOSK_BUTTONS_LIBRARY:-}" ]; then
+    echo "note: ARKIOSK_BUTTONS_LIBRARY is not set (ctest sets it), so the buttons' libgpiod is not checked"
+    return
+  fi
+  json_true "$1" "j['buttons_library'] == '$ARKIOSK_BUTTONS_LIBRARY'" "the buttons ran on $ARKIOSK_BUTTONS_LIBRARY"
+}
+
 # The configuration of a scenario's `arkiosk run`: its state in DIR/state, the emulated
 # camera at WIDTH x HEIGHT, the headless display with its video in DIR/run.mp4, and the
 # world SCENE. Standard input follows the [world] table's scene line: more [world] keys,

@@ -137,6 +137,8 @@ void GpioButtons::stop() {
   impl_->thread.join();
 }
 
+std::string library_version() { return detail::library_version(); }
+
 ButtonsStats GpioButtons::stats() const {
   const std::lock_guard lock(impl_->stats_mutex);
   return impl_->stats;

@@ -13,5 +13,6 @@ GpioButtons::GpioButtons(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 GpioButtons::~GpioButtons() = default;
 void GpioButtons::stop() {}
 ButtonsStats GpioButtons::stats() const { return {}; }
+std::string library_version() { return {}; }
 
 }  // namespace arkiosk::gpio

@@ -84,4 +84,6 @@ Result<std::unique_ptr<LineEvents>> open_line_events(const LineConfig& cfg, cons
   return std::unique_ptr<LineEvents>(new GpiodV1Line(chip, line, std::move(name)));
 }
 
+std::string library_version() { return std::string("libgpiod ") + gpiod_version_string(); }
+
 }  // namespace arkiosk::gpio::detail

@@ -154,4 +154,6 @@ Result<std::unique_ptr<LineEvents>> open_line_events(const LineConfig& cfg, cons
   return std::unique_ptr<LineEvents>(new GpiodV2Line(std::move(request), std::move(buffer), offset, std::move(name)));
 }
 
+std::string library_version() { return std::string("libgpiod ") + gpiod_api_version(); }
+
 }  // namespace arkiosk::gpio::detail

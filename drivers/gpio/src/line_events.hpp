@@ -36,6 +36,9 @@ class LineEvents {
 // requests both-edge events as `consumer`. Fails naming the chip and line.
 Result<std::unique_ptr<LineEvents>> open_line_events(const LineConfig& line, const std::string& consumer);
 
+// The libgpiod this process loaded, as it reports itself ("libgpiod 1.6.3").
+std::string library_version();
+
 // Whether a configured line or chip is a number (an offset), not a name.
 inline bool is_number(const std::string& s) {
   if (s.empty() || s.size() > 6) return false;

@@ -995,6 +995,7 @@ int Appliance::run() {
                             {"camera_frames", camera_frames_},
                             {"camera_stalls", camera_stalls_},
                             {"button_events", buttons_ ? buttons_->stats().events : 0},
+                            {"buttons_library", buttons_ ? nlohmann::json(gpio::library_version()) : nullptr},
                             {"snapshots", snapshots_taken_},
                             {"snapshot_frames", snapshot_frames_},
                             {"drops", drops_},

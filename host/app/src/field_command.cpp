@@ -252,6 +252,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
                             {"state_dir", s.state_dir},
                             {"tracker_reports", st.reports},
                             {"button_events", (*buttons)->stats().events},
+                            {"buttons_library", gpio::library_version()},
                             {"ended", exit_menu ? "menu closed" : stop_requested ? "signal" : "time or window"}};
   emit_event("stopped", {{"command", "calibrate field"}, {"summary", summary}});
   std::cout << summary.dump(2) << "\n";

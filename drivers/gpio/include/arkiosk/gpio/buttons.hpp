@@ -124,4 +124,8 @@ class GpioButtons {
   std::unique_ptr<Impl> impl_;
 };
 
+// The libgpiod the buttons run on, as the loaded library reports itself
+// ("libgpiod 2.1.3"), for summaries and support; empty in a build without libgpiod.
+std::string library_version();
+
 }  // namespace arkiosk::gpio
