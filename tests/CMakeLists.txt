@@ -270,6 +270,8 @@ endif()
 # The tracker firmware: the core on the host, and the Cortex-M0+ image.
 arkiosk_unit_test(firmware_tracker_core_test SINGLE_THREADED SOURCES firmware/tracker_core_test.cpp
   LIBS arkiosk::firmware)
+arkiosk_unit_test(firmware_usb_descriptors_test SINGLE_THREADED SOURCES firmware/usb_descriptors_test.cpp
+  LIBS arkiosk::firmware)
 if(ARKIOSK_WITH_MCU_FIRMWARE AND NOT ARKIOSK_TSAN)
   add_test(NAME firmware_m0plus_image
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/firmware/m0plus_image_test.sh"

@@ -23,6 +23,7 @@ set(elf "${CMAKE_CURRENT_BINARY_DIR}/arkiosk-tracker-m0plus.elf")
 set(sizes "${CMAKE_CURRENT_BINARY_DIR}/arkiosk-tracker-m0plus.size")
 set(sources
   "${PROJECT_SOURCE_DIR}/firmware/core/src/tracker.c"
+  "${PROJECT_SOURCE_DIR}/firmware/core/src/usb_descriptors.c"
   "${CMAKE_CURRENT_SOURCE_DIR}/startup.c"
   "${CMAKE_CURRENT_SOURCE_DIR}/main.c"
   "${CMAKE_CURRENT_SOURCE_DIR}/libc_min.c")
