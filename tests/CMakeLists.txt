@@ -286,6 +286,10 @@ arkiosk_unit_test(drivers_tracker_report_test SINGLE_THREADED SOURCES drivers/tr
   LIBS arkiosk::tracker arkiosk::firmware)
 arkiosk_unit_test(drivers_tracker_timing_test SINGLE_THREADED SOURCES drivers/tracker_timing_test.cpp
   LIBS arkiosk::tracker)
+if(ARKIOSK_WITH_HIDAPI)  # TrackerStream is built with the device code
+  arkiosk_unit_test(drivers_tracker_stream_test SOURCES drivers/tracker_stream_test.cpp
+    LIBS arkiosk::tracker arkiosk::firmware)
+endif()
 include(drivers/display_tests.cmake)
 include(drivers/camera_tests.cmake)
 

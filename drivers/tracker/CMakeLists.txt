@@ -4,7 +4,7 @@ set(device_sources "")
 set(device_libs "")
 if(ARKIOSK_WITH_HIDAPI)
   set(device_sources src/hid_tracker.cpp src/stream.cpp)
-  set(device_libs PkgConfig::HIDAPI)
+  set(device_libs PkgConfig::HIDAPI PkgConfig::LIBUSB)  # libusb: the USB device below the HID node
 endif()
 arkiosk_module(tracker KIND driver
   SOURCES

@@ -4,6 +4,7 @@
 #include <mutex>
 
 #include <hidapi.h>
+#include <libusb.h>
 
 #include "arkiosk/protocol/tracker.h"
 
@@ -40,6 +41,39 @@ Result<std::vector<TrackerDescriptor>> list_trackers() {
   }
   hid_free_enumeration(list);
   return out;
+}
+
+std::vector<std::string> usb_trackers() {
+  std::vector<std::string> out;
+  libusb_context* context = nullptr;
+  if (libusb_init(&context) != 0) return out;
+  libusb_device** devices = nullptr;
+  const ssize_t n = libusb_get_device_list(context, &devices);
+  for (ssize_t i = 0; i < n; ++i) {
+    libusb_device_descriptor d{};
+    if (libusb_get_device_descriptor(devices[i], &d) != 0) continue;
+    if (d.idVendor != AKT_USB_VID || d.idProduct != AKT_USB_PID) continue;
+    std::uint8_t ports[8];
+    const int depth = libusb_get_port_numbers(devices[i], ports, sizeof ports);
+    std::string where = "bus " + std::to_string(libusb_get_bus_number(devices[i])) + " port ";
+    for (int p = 0; p < depth; ++p) where += (p > 0 ? "." : "") + std::to_string(ports[p]);
+    out.push_back(where);
+  }
+  if (n >= 0) libusb_free_device_list(devices, 1);
+  libusb_exit(context);
+  return out;
+}
+
+std::string unbound_trackers_message() {
+  auto hid = list_trackers();
+  if (!hid || !hid->empty()) return {};
+  const auto usb = usb_trackers();
+  if (usb.empty()) return {};
+  std::string where;
+  for (const auto& u : usb) where += (where.empty() ? "" : ", ") + u;
+  return "a tracker (USB 1209:000a) is on USB (" + where +
+         ") but has no HID node: the kernel's HID driver did not take it (a broken report descriptor, "
+         "or usbhid not loaded); see the kernel's log (dmesg)";
 }
 
 Result<std::unique_ptr<HidTracker>> HidTracker::open(std::string_view serial) {

@@ -1,6 +1,9 @@
 #include "arkiosk/tracker/stream.hpp"
 
 #include <algorithm>
+#include <chrono>
+
+#include <spdlog/fmt/fmt.h>
 
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/tracker/hid_tracker.hpp"
@@ -47,6 +50,19 @@ void TrackerStream::run() {
   bool have_sequence = false;  // (not std::optional: GCC 12 warns falsely about it)
   std::uint16_t last_sequence = 0;
   std::string last_open_error;
+  TimeNs last_data_ns = 0;  // the last read that returned bytes, good or malformed
+  bool silent = false;
+  // Lost, with the histories cleared: nothing from before may pass as fresh.
+  auto lose = [&](const std::string& why) {
+    for (auto& h : histories_) h.clear();
+    pointer_button_ = false;
+    {
+      const std::lock_guard lock(stats_mutex_);
+      stats_.disconnects++;
+      stats_.disconnect_reason = why;
+    }
+    set_status(false, why);
+  };
 
   while (!stopping_) {
     if (!device) {
@@ -81,28 +97,56 @@ void TrackerStream::run() {
       log->info("tracker {} connected at {} ({} Hz, protocol {})", device->info().serial,
                 device->path(), device->info().rate_hz, device->info().protocol_version);
       set_status(true, "streaming from " + device->info().serial);
+      last_data_ns = monotonic_ns();
+      silent = false;
     }
 
     auto read = device->read(50);
     if (!read) {
       log->warn("{}; reconnecting", read.error().message);
       device.reset();
-      for (auto& h : histories_) h.clear();  // nothing from before may pass as fresh
-      pointer_button_ = false;
       {
         const std::lock_guard lock(stats_mutex_);
-        stats_.disconnects++;
-        stats_.disconnect_reason = read.error().message;
+        stats_.silent = false;
       }
-      set_status(false, read.error().message);
+      if (!silent) lose(read.error().message);  // a silent one was counted lost already
       continue;
     }
     if (!*read) {  // nothing within the timeout: a slow rate, or a stalled device
-      const std::lock_guard lock(stats_mutex_);
-      stats_.read_timeouts++;
+      {
+        const std::lock_guard lock(stats_mutex_);
+        stats_.read_timeouts++;
+      }
+      const unsigned rate = std::max(1u, device->info().rate_hz);
+      const TimeNs limit = std::max<TimeNs>(std::chrono::nanoseconds(options_.silence).count(),
+                                            10 * TimeNs(1'000'000'000) / rate);
+      const TimeNs quiet = monotonic_ns() - last_data_ns;
+      if (!silent && quiet > limit) {
+        silent = true;
+        const std::string why = fmt::format(
+            "tracker {} at {} is connected but has sent nothing for {:.1f} s (at {} Hz): its endpoint may be "
+            "stalled or its firmware hung; unplug it and plug it in again",
+            device->info().serial, device->path(), double(quiet) * 1e-9, rate);
+        log->warn("{}", why);
+        lose(why);
+        const std::lock_guard lock(stats_mutex_);
+        stats_.silent = true;
+      }
       continue;
     }
     const TimeNs read_ns = monotonic_ns();
+    last_data_ns = read_ns;
+    if (silent) {
+      silent = false;
+      log->info("tracker {} is sending again", device->info().serial);
+      {
+        const std::lock_guard lock(stats_mutex_);
+        stats_.connects++;
+        stats_.silent = false;
+      }
+      set_status(true, "streaming from " + device->info().serial);
+      have_sequence = false;  // the gap while it was silent is not a loss in transit
+    }
     if (raw_listener_) raw_listener_(**read, read_ns);
     const auto report = parse_pose_report(**read);
     if (!report) {

@@ -25,6 +25,14 @@ struct TrackerDescriptor {
 // Every attached tracker (VID 0x1209, PID 0x000A).
 Result<std::vector<TrackerDescriptor>> list_trackers();
 
+// The trackers on USB as libusb sees them, below the HID layer: "bus 1 port 1.2" each.
+// When hidapi lists none of them, the kernel gave them no HID node (their HID driver
+// refused them, as it refuses a broken report descriptor, or usbhid is not loaded), and
+// a command can say so instead of "not attached". Empty when libusb cannot look.
+std::vector<std::string> usb_trackers();
+// The message for a tracker that is on USB but has no HID node, or empty if none is.
+std::string unbound_trackers_message();
+
 class HidTracker final : public ReportSource {
  public:
   // Opens the tracker with this serial, or the only one when serial is empty (several

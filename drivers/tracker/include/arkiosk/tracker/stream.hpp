@@ -27,6 +27,10 @@ struct StreamOptions {
   unsigned rate_hz = 1000;
   std::chrono::milliseconds first_retry{20};      // backoff after a failed open, doubling
   std::chrono::milliseconds longest_retry{200};   // so a replug is found within this
+  // A device that stays open but sends nothing for this long, or for ten report
+  // periods if that is longer, counts as lost (a stalled endpoint, a hung firmware):
+  // its poses are cleared and the status says so, until it sends again.
+  std::chrono::milliseconds silence{500};
 };
 
 struct StreamStats {
@@ -37,8 +41,9 @@ struct StreamStats {
   std::array<std::uint64_t, std::size_t(ReportFault::count_)> faults{};  // rejected, by kind
   std::uint64_t read_timeouts = 0;    // reads that found nothing within 50 ms
   std::uint64_t connects = 0;
-  std::uint64_t disconnects = 0;
+  std::uint64_t disconnects = 0;      // connections lost, a silent device's included
   std::string disconnect_reason;      // why the last connection ended
+  bool silent = false;                // open, but nothing read for StreamOptions::silence
   std::optional<DeviceInfo> device;
 
   std::uint64_t rejected() const {  // malformed reports of every kind
