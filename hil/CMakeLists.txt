@@ -4,6 +4,7 @@ if(ARKIOSK_WITH_UMOCKDEV)
   # The tracker and the GPIO chip share hil_umockdev's testbed (one per process).
   add_subdirectory(umockdev)
   add_subdirectory(tracker)
+  add_subdirectory(usbip)  # the VM stage's devices on the kernel's USB stack
   add_subdirectory(gpio)
 endif()
 

@@ -404,6 +404,9 @@ endif()
 arkiosk_unit_test(drivers_tracker_recording_test SERIAL SOURCES drivers/tracker_recording_test.cpp
   LIBS arkiosk::tracker)
 if(ARKIOSK_WITH_UMOCKDEV)
+  # The USB/IP server of the VM stage, with the test in the kernel's place (hil/vm).
+  arkiosk_unit_test(hil_usbip_test SOURCES hil/usbip_test.cpp
+    LIBS arkiosk::hil_usbip arkiosk::hil arkiosk::tracker arkiosk::firmware)
   arkiosk_unit_test(hil_trajectory_test SINGLE_THREADED SOURCES hil/trajectory_test.cpp LIBS arkiosk::hil
     DEFINES ARKIOSK_TRAJECTORY_DIR="${PROJECT_SOURCE_DIR}/hil/trajectories")
   # The target camera's view script: loads, steps view to view, bad input named.
