@@ -46,3 +46,7 @@ if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
             "${PROJECT_SOURCE_DIR}/docs/security.md")
   set_tests_properties(security_run PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
+
+# Debian 12's own kernel in qemu under the devices (hil/vm): the guest runs this build's
+# program, at full speed, as TCG already makes it several times slower.
+include(hil/vm.cmake)
