@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <fstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -103,6 +104,10 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   tracker->add_option("--seconds", seconds, "stop after this long (0: at quit or a signal)")->check(CLI::NonNegativeNumber);
   tracker->add_option("--vhci", vhci, "vhci_hcd's sysfs folder");
+  std::string refused_log;
+  tracker->add_option("--refused-log", refused_log,
+                      "at the end, write the sequence numbers the firmware refused, one a line (the host had no "
+                      "IN transfer queued for them)");
   CLI11_PARSE(app, argc, argv);
 
   if (fault == "stall") options.fault = usbip::TrackerFault::stall;
@@ -178,7 +183,16 @@ int main(int argc, char** argv) {
     }
   }
   const auto c = device.counters();
+  const auto refused = device.refused_sequences();
   unplug("stop");
+  if (!refused_log.empty()) {
+    std::ofstream out(refused_log);
+    for (const std::uint16_t sequence : refused) out << sequence << "\n";
+    if (!out.flush()) {
+      say("cannot write " + refused_log);
+      status = 1;
+    }
+  }
   emit({{"event", "stopped"},
         {"reports_sent", c.reports_sent},
         {"reports_missed", c.reports_missed},

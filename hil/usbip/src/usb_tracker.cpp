@@ -48,6 +48,7 @@ struct UsbTracker::Impl {
   bool slot_full = false;
   std::uint64_t delivered = 0;
   TimeNs last_in_ns = 0;  // when a report last completed an IN transfer
+  std::vector<std::uint16_t> refused_log;  // the sequence numbers the firmware refused
   std::uint32_t malformed_turn = 0;
 
   std::atomic<bool> running{false};
@@ -60,7 +61,12 @@ struct UsbTracker::Impl {
     impl->motion(akt_host_now_us(&impl->clock) * 1e-6, samples, buttons);
   }
   static bool hal_send(void* self, const std::uint8_t* report, std::size_t length) {
-    return static_cast<Impl*>(self)->queue_report(report, length);
+    auto* impl = static_cast<Impl*>(self);
+    if (impl->queue_report(report, length)) return true;
+    // Refused: the host will see this number missing. Kept, so a test can tell these
+    // gaps from reports lost on the way (bounded: the first hour at 1 kHz).
+    if (impl->refused_log.size() < 3'600'000) impl->refused_log.push_back(akt_get_u16(report + AKT_POSE_OFF_SEQUENCE));
+    return false;
   }
 
   // The faults start once the host has had kFaultAfter good reports, so that a test
@@ -269,6 +275,7 @@ void UsbTracker::power_on(Server& server) {
     impl_->slot_full = false;
     impl_->delivered = 0;
     impl_->malformed_turn = 0;
+    impl_->refused_log.clear();
   }
   impl_->running = true;
   impl_->loop = std::thread([this] { impl_->run(); });
@@ -292,6 +299,11 @@ void UsbTracker::in_token(Server&, std::uint8_t ep) {
 }
 
 std::int32_t UsbTracker::out(std::uint8_t, std::span<const std::uint8_t>) { return -EPIPE; }  // no OUT endpoint
+
+std::vector<std::uint16_t> UsbTracker::refused_sequences() const {
+  const std::lock_guard lock(impl_->mutex);
+  return impl_->refused_log;
+}
 
 std::int64_t UsbTracker::clock_origin_ns() const {
   const std::lock_guard lock(impl_->mutex);

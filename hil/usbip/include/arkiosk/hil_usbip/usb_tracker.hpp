@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "arkiosk/hil/tracker_emulator.hpp"  // Motion
 #include "arkiosk/hil_usbip/usbip.hpp"
@@ -53,6 +54,9 @@ class UsbTracker final : public UsbDevice {
   std::int32_t out(std::uint8_t ep, std::span<const std::uint8_t> data) override;
 
   UsbTrackerCounters counters() const;
+  // The sequence numbers of the reports the firmware refused since power-on (the host
+  // had no IN transfer queued): gaps the host sees that no link lost.
+  std::vector<std::uint16_t> refused_sequences() const;
   // CLOCK_MONOTONIC ns at which the device clock read 0 (since the last power-on): a
   // report's device time plus this is the true time of its sample.
   std::int64_t clock_origin_ns() const;
