@@ -137,6 +137,7 @@ int main(int argc, char** argv) {
   usbip::UsbTracker device(arkiosk::hil::motion_from(poses), options);
   std::unique_ptr<usbip::Server> server;
   auto plug = [&]() -> bool {
+    device.power_cycle();  // before the attach: the kernel's first requests meet the fresh device
     auto attached = usbip::Server::attach(device, {vhci, -1});
     if (!attached) {
       say(attached.error().message);

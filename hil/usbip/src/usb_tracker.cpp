@@ -258,24 +258,30 @@ struct UsbTracker::Impl {
 UsbTracker::UsbTracker(Motion motion, UsbTrackerOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->motion = std::move(motion);
   impl_->options = std::move(options);
+  power_cycle();
 }
 
 UsbTracker::~UsbTracker() { power_off(); }
+
+void UsbTracker::power_cycle() {
+  power_off();
+  const std::lock_guard lock(impl_->mutex);
+  akt_host_clock_init(&impl_->clock, 0);
+  const akt_hal hal{impl_.get(), Impl::hal_now, Impl::hal_sensors, Impl::hal_send};
+  akt_tracker_init(&impl_->firmware, &hal, impl_->options.serial.c_str(), impl_->options.rate_hz);
+  impl_->configured = false;
+  impl_->halted = false;
+  impl_->slot_full = false;
+  impl_->delivered = 0;
+  impl_->malformed_turn = 0;
+  impl_->refused_log.clear();
+}
 
 void UsbTracker::power_on(Server& server) {
   power_off();
   {
     const std::lock_guard lock(impl_->mutex);
-    akt_host_clock_init(&impl_->clock, 0);
-    const akt_hal hal{impl_.get(), Impl::hal_now, Impl::hal_sensors, Impl::hal_send};
-    akt_tracker_init(&impl_->firmware, &hal, impl_->options.serial.c_str(), impl_->options.rate_hz);
     impl_->server = &server;
-    impl_->configured = false;
-    impl_->halted = false;
-    impl_->slot_full = false;
-    impl_->delivered = 0;
-    impl_->malformed_turn = 0;
-    impl_->refused_log.clear();
   }
   impl_->running = true;
   impl_->loop = std::thread([this] { impl_->run(); });

@@ -66,12 +66,20 @@ start_usbip() {
   "$USBIP" "$@" --control "$usbip_control" >"$out" 2>"$out.err" &
   usbip_pid=$!
   usbip_out=$out
+  # However the test ends, the device is unplugged: the next test must not find it.
+  trap 'kill "$usbip_pid" 2>/dev/null; wait "$usbip_pid" 2>/dev/null' EXIT
 }
-usbip_say() { echo "$1" >"$usbip_control"; }
+# A command to arkiosk-usbip; false if it is gone (a FIFO's writer would wait forever
+# for a reader).
+usbip_say() {
+  kill -0 "$usbip_pid" 2>/dev/null || { echo "arkiosk-usbip has ended:"; cat "$usbip_out.err"; return 1; }
+  timeout 5 bash -c 'echo "$1" >"$2"' _ "$1" "$usbip_control"
+}
 stop_usbip() {
-  usbip_say quit
   local status=0
+  usbip_say quit || status=1
   wait "$usbip_pid" || status=$?
+  trap - EXIT
   [ "$status" -eq 0 ] || { echo "arkiosk-usbip ended with status $status:"; cat "$usbip_out.err"; }
   return "$status"
 }

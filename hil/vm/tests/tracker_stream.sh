@@ -34,6 +34,8 @@ missing=$(wc -l </tmp/missing.txt)
 vanished=$(comm -23 /tmp/missing.txt /tmp/refused.sorted | wc -l)
 echo "lost by sequence number: $(jq .lost <<<"$stats") of $((reports + missing)); refused by the firmware (no IN transfer queued): $((missing - vanished)); lost on the way: $vanished"
 check "the driver's count of lost reports is the gaps in the sequence" [ "$(jq .lost <<<"$stats")" = "$missing" ]
+# A number missing that the firmware sent: lost in the kernel (hidraw's queue of 64
+# overflows when its reader falls behind) or in the driver.
 check "none lost in the kernel or the driver: every missing number the firmware refused" [ "$vanished" = 0 ]
 check "no malformed report" [ "$(jq '[.rejected[]] | add' <<<"$stats")" = 0 ]
 check "one connection, no disconnect" [ "$(jq -r '"\(.connects) \(.disconnects)"' <<<"$stats")" = "1 0" ]

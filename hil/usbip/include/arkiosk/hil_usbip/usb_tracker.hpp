@@ -42,8 +42,11 @@ class UsbTracker final : public UsbDevice {
   UsbTracker(const UsbTracker&) = delete;
   UsbTracker& operator=(const UsbTracker&) = delete;
 
-  // Powers the device on (a fresh clock and sequence) and starts its loop, which
-  // offers its reports to server. Call again after a replug, with the new server.
+  // A fresh power-on: a new clock origin, the sequence from 0, unconfigured. Done by
+  // the constructor; call it again before each replug's attach, so the kernel's first
+  // control requests already meet the fresh firmware.
+  void power_cycle();
+  // Starts its loop, which offers its reports to server (attached to it already).
   void power_on(Server& server);
   // Stops the loop (before the server goes away).
   void power_off();
