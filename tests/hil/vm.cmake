@@ -43,8 +43,9 @@ if(ARKIOSK_WITH_HIDAPI AND TARGET arkiosk-usbip)
   arkiosk_vm_test(tracker_faults 180 bash "${_vm_tests}/tracker_faults.sh" $<TARGET_FILE:arkiosk>
                   $<TARGET_FILE:arkiosk-usbip>)
   # 20 unplug/replug cycles under the real `arkiosk run`: its events in the guest, its
-  # screen (each frame's band, OCR of two frames) on the host.
-  arkiosk_vm_test(tracker_replug 240 bash "${_vm_tests}/tracker_replug.sh" $<TARGET_FILE:arkiosk>
+  # screen (each frame's band, OCR of two frames) on the host. 98-125 s here; the limit
+  # leaves room for a machine half as fast.
+  arkiosk_vm_test(tracker_replug 360 bash "${_vm_tests}/tracker_replug.sh" $<TARGET_FILE:arkiosk>
                   $<TARGET_FILE:arkiosk-usbip> 20
                   HOST_CHECK bash "${_vm_tests}/tracker_replug_screens.sh" "${_vm_dir}/results/tracker_replug")
 endif()
