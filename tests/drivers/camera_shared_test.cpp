@@ -506,6 +506,7 @@ TEST(SharedCameraProcesses, ASlowReaderNeverSeesATornFrameWhileTheWriterRunsFlat
   auto reader = open_shared({name});
   ASSERT_TRUE(reader) << reader.error().message;
   std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> written{0};  // the writer's count, for this thread to read
   std::thread writing([&] {
     std::vector<std::uint8_t> pixels(static_cast<std::size_t>(size.width * size.height * 3));
     VideoFrame f;
@@ -514,6 +515,7 @@ TEST(SharedCameraProcesses, ASlowReaderNeverSeesATornFrameWhileTheWriterRunsFlat
     for (std::uint64_t i = 0; !stop.load(); ++i) {
       std::memset(pixels.data(), static_cast<int>(i % 256), pixels.size());  // self-consistent: all bytes = i
       (void)writer->publish(f, monotonic_ns());
+      ++written;
     }
   });
   int torn = 0;
@@ -529,7 +531,13 @@ TEST(SharedCameraProcesses, ASlowReaderNeverSeesATornFrameWhileTheWriterRunsFlat
       EXPECT_GT(f->sequence, last);
     }
     last = f->sequence;
-    std::this_thread::sleep_for(1ms);  // slow: the writer laps it
+    // Slow: the reader waits until the writer has published two more frames, so the
+    // writer laps it every time. (A fixed 1 ms sleep lapped nothing once under TSan,
+    // where the writer's own frame took as long: 201 written, 200 read, 0 skipped.)
+    const std::uint64_t lapped = written.load() + 2;
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (written.load() < lapped && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(100us);
   }
   stop = true;
   writing.join();
