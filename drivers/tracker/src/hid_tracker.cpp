@@ -64,9 +64,8 @@ std::vector<std::string> usb_trackers() {
   return out;
 }
 
-std::string unbound_trackers_message() {
-  auto hid = list_trackers();
-  if (!hid || !hid->empty()) return {};
+std::string unbound_trackers_message(const std::vector<TrackerDescriptor>& listed) {
+  if (!listed.empty()) return {};
   const auto usb = usb_trackers();
   if (usb.empty()) return {};
   std::string where;

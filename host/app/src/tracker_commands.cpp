@@ -47,7 +47,7 @@ int tracker_list() {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& d : *found) out.push_back({{"path", d.path}, {"serial", d.serial}, {"product", d.product}});
   std::cout << out.dump(2) << "\n";
-  if (const std::string unbound = found->empty() ? tracker::unbound_trackers_message() : ""; !unbound.empty()) {
+  if (const std::string unbound = tracker::unbound_trackers_message(*found); !unbound.empty()) {
     logger("tracker")->error("{}", unbound);
   } else if (found->empty()) {
     logger("tracker")->info("no tracker (USB 1209:000a) is attached");
@@ -60,7 +60,8 @@ int tracker_list() {
 int tracker_info(const std::string& serial) {
   auto device = tracker::HidTracker::open(serial);
   if (!device) {
-    const std::string unbound = tracker::unbound_trackers_message();
+    const auto listed = tracker::list_trackers();
+    const std::string unbound = listed ? tracker::unbound_trackers_message(*listed) : "";
     logger("tracker")->error("{}", unbound.empty() ? device.error().message : unbound);
     return 1;
   }

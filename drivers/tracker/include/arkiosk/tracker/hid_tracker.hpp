@@ -30,8 +30,9 @@ Result<std::vector<TrackerDescriptor>> list_trackers();
 // refused them, as it refuses a broken report descriptor, or usbhid is not loaded), and
 // a command can say so instead of "not attached". Empty when libusb cannot look.
 std::vector<std::string> usb_trackers();
-// The message for a tracker that is on USB but has no HID node, or empty if none is.
-std::string unbound_trackers_message();
+// The message for a tracker that is on USB but has no HID node, or empty if none is;
+// `listed` is what list_trackers() found (libusb looks only when it found none).
+std::string unbound_trackers_message(const std::vector<TrackerDescriptor>& listed);
 
 class HidTracker final : public ReportSource {
  public:
