@@ -12,6 +12,7 @@ endif()
 arkiosk_module(camera KIND driver
   SOURCES
     src/camera_format.cpp
+    src/webcam_formats.cpp
     src/file_source.cpp
     src/frame_pool.cpp
     src/shared_frame_reader.cpp

@@ -11,3 +11,6 @@ arkiosk_unit_test(drivers_camera_shared_test SERIAL SOURCES drivers/camera_share
 # A writer for the CLI test (tests/app/camera_cli_test.sh): a known picture in a shared camera.
 add_executable(shared_camera_writer drivers/shared_camera_writer.cpp)
 target_link_libraries(shared_camera_writer PRIVATE arkiosk::camera arkiosk_project_options)
+# The USB webcam's YUYV and MJPEG frames into what the renderer samples.
+arkiosk_unit_test(drivers_camera_webcam_formats_test SINGLE_THREADED SOURCES drivers/camera_webcam_formats_test.cpp
+  LIBS arkiosk::camera opencv_core opencv_imgcodecs)

@@ -1,0 +1,120 @@
+// The USB-webcam formats (camera/webcam_formats.hpp) against truth made here: YUYV
+// bytes laid out by hand from the UVC payload format, and JPEGs encoded from a known
+// picture (with their Huffman tables, and stripped of them as MJPEG webcams send them).
+#include <cstdlib>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "arkiosk/camera/webcam_formats.hpp"
+
+namespace arkiosk::camera {
+namespace {
+
+TEST(WebcamFormats, YuyvBecomesI420WithEachTwoRowsChromaAveraged) {
+  // 4x2: row 0 is Y 10 20 30 40 with U 100 V 200 (first pair) and U 50 V 60; row 1 the
+  // same pairs with U 103 V 201 and U 51 V 62. Stride 12: 4 bytes of padding a row.
+  const std::vector<std::uint8_t> yuyv = {10, 100, 20, 200, 30, 50, 40, 60, 0xEE, 0xEE, 0xEE, 0xEE,
+                                          11, 103, 21, 201, 31, 51, 41, 62, 0xEE, 0xEE, 0xEE, 0xEE};
+  std::vector<std::uint8_t> i420(i420_bytes({4, 2}), 0);
+  ASSERT_EQ(i420.size(), 12u);
+  ASSERT_TRUE(yuyv_to_i420(yuyv, 12, {4, 2}, i420));
+  EXPECT_EQ(i420, (std::vector<std::uint8_t>{10, 20, 30, 40, 11, 21, 31, 41,  // Y
+                                             102, 51,                         // U: (100+103+1)/2, (50+51+1)/2
+                                             201, 61}));                      // V: (200+201+1)/2, (60+62+1)/2
+}
+
+TEST(WebcamFormats, BadYuyvInputIsRefusedNamingWhatIsWrong) {
+  std::vector<std::uint8_t> yuyv(640 * 2 * 480), i420(i420_bytes({640, 480}));
+  auto r = yuyv_to_i420(yuyv, 1280, {641, 480}, i420);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("641x480 must be positive and even"), std::string::npos) << r.error().message;
+  r = yuyv_to_i420(yuyv, 1000, {640, 480}, i420);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("stride 1000 is under 2 x 640"), std::string::npos) << r.error().message;
+  r = yuyv_to_i420(std::span(yuyv).first(1000), 1280, {640, 480}, i420);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("needs 614400 bytes, has 1000"), std::string::npos) << r.error().message;
+  r = yuyv_to_i420(yuyv, 1280, {640, 480}, std::span(i420).first(10));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("I420 buffer"), std::string::npos) << r.error().message;
+}
+
+// A smooth known picture (gradients in R and G, a constant B), as a JPEG.
+cv::Mat known_bgr(int w, int h) {
+  cv::Mat bgr(h, w, CV_8UC3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) bgr.at<cv::Vec3b>(y, x) = {90, std::uint8_t(255 * y / h), std::uint8_t(255 * x / w)};
+  return bgr;
+}
+std::vector<std::uint8_t> jpeg_of(const cv::Mat& bgr) {
+  std::vector<std::uint8_t> out;
+  EXPECT_TRUE(cv::imencode(".jpg", bgr, out, {cv::IMWRITE_JPEG_QUALITY, 95}));
+  return out;
+}
+// The JPEG without its DHT segments, as an MJPEG webcam sends a frame.
+std::vector<std::uint8_t> without_huffman_tables(const std::vector<std::uint8_t>& jpeg) {
+  std::vector<std::uint8_t> out(jpeg.begin(), jpeg.begin() + 2);
+  std::size_t i = 2;
+  while (i + 4 <= jpeg.size() && jpeg[i] == 0xFF && jpeg[i + 1] != 0xDA) {
+    const std::size_t length = 2 + ((std::size_t(jpeg[i + 2]) << 8) | jpeg[i + 3]);
+    if (jpeg[i + 1] != 0xC4) out.insert(out.end(), jpeg.begin() + std::ptrdiff_t(i), jpeg.begin() + std::ptrdiff_t(i + length));
+    i += length;
+  }
+  out.insert(out.end(), jpeg.begin() + std::ptrdiff_t(i), jpeg.end());
+  return out;
+}
+
+TEST(WebcamFormats, AnMjpegFrameDecodesToTheRgbPictureItWasMadeFrom) {
+  const cv::Mat bgr = known_bgr(64, 48);
+  const auto jpeg = jpeg_of(bgr);
+  std::vector<std::uint8_t> rgb(64 * 48 * 3);
+  ASSERT_TRUE(mjpeg_to_rgb24(jpeg, {64, 48}, rgb));
+  int worst = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x)
+      for (int c = 0; c < 3; ++c)  // RGB out, BGR in
+        worst = std::max(worst, std::abs(int(rgb[std::size_t((y * 64 + x) * 3 + c)]) - int(bgr.at<cv::Vec3b>(y, x)[2 - c])));
+  EXPECT_LE(worst, 6) << "quality 95 on smooth gradients";
+}
+
+TEST(WebcamFormats, AFrameWithoutHuffmanTablesDecodesAsWithThem) {
+  const auto jpeg = jpeg_of(known_bgr(64, 48));
+  const auto bare = without_huffman_tables(jpeg);
+  ASSERT_LT(bare.size(), jpeg.size()) << "the encoder's DHT segments were removed";
+  std::vector<std::uint8_t> a(64 * 48 * 3), b(64 * 48 * 3);
+  ASSERT_TRUE(mjpeg_to_rgb24(jpeg, {64, 48}, a));
+  auto ok = mjpeg_to_rgb24(bare, {64, 48}, b);
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(a, b);
+}
+
+TEST(WebcamFormats, BadMjpegFramesAreRefusedNamingWhatIsWrong) {
+  const auto jpeg = jpeg_of(known_bgr(64, 48));
+  std::vector<std::uint8_t> rgb(64 * 48 * 3);
+  const std::vector<std::uint8_t> not_jpeg = {'P', 'N', 'G', 0, 1, 2};
+  auto r = mjpeg_to_rgb24(not_jpeg, {64, 48}, rgb);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("does not start with a JPEG start-of-image marker"), std::string::npos);
+  r = mjpeg_to_rgb24(std::span(jpeg).first(jpeg.size() / 2), {64, 48}, rgb);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("truncated"), std::string::npos) << r.error().message;
+  std::vector<std::uint8_t> big(640 * 480 * 3);
+  r = mjpeg_to_rgb24(jpeg, {640, 480}, big);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("is 64x48, the stream 640x480"), std::string::npos) << r.error().message;
+  // A frame header that says 0 rows (libjpeg: "empty JPEG image"): decoded to nothing.
+  std::vector<std::uint8_t> empty = jpeg;
+  for (std::size_t i = 2; i + 8 < empty.size(); ++i)
+    if (empty[i] == 0xFF && empty[i + 1] == 0xC0) {
+      empty[i + 5] = empty[i + 6] = 0;  // SOF0: length(2) precision(1) height(2)
+      break;
+    }
+  r = mjpeg_to_rgb24(empty, {64, 48}, rgb);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("cannot be decoded"), std::string::npos) << r.error().message;
+}
+
+}  // namespace
+}  // namespace arkiosk::camera
