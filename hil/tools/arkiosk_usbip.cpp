@@ -3,19 +3,26 @@
 // the guest, as root:
 //
 //   arkiosk-usbip tracker [--fault stall|malformed|broken-descriptor] [--control FIFO]
+//   arkiosk-usbip buttons [--control FIFO]   (a CP2112 with the four buttons on GPIO.0-3)
 //
 // It prints one JSON object per line on stdout (attached, detached, stopped with the
-// counters) and takes commands, one per line, from the control FIFO: unplug, replug,
-// quit. SIGTERM or SIGINT detaches and stops it too.
+// counters; for the buttons each press as it was made) and takes commands, one per
+// line, from the control FIFO: unplug, replug, quit, and for the buttons
+// `press BUTTON HOLD_MS [BOUNCE_MS]`, `hold BUTTON`, `release BUTTON`. SIGTERM or SIGINT
+// detaches and stops it too.
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -24,6 +31,7 @@
 #include "arkiosk/core/time.hpp"
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/trajectory.hpp"
+#include "arkiosk/hil_usbip/usb_cp2112.hpp"
 #include "arkiosk/hil_usbip/usb_tracker.hpp"
 
 namespace {
@@ -83,6 +91,185 @@ class ControlFifo {
   std::string buffer_;
 };
 
+// One emulated device on a vhci_hcd port, and the events a test reads about it.
+// The hooks let a device with a life of its own (the tracker's firmware loop) start
+// and stop with the connection.
+class Plug {
+ public:
+  struct Hooks {
+    std::function<void()> before_attach = [] {};
+    std::function<void(arkiosk::hil::usbip::Server&)> after_attach = [](arkiosk::hil::usbip::Server&) {};
+    std::function<void()> before_detach = [] {};
+    std::function<nlohmann::json()> attached_fields = [] { return nlohmann::json::object(); };
+  };
+  Plug(arkiosk::hil::usbip::UsbDevice& device, std::string name, std::string vhci, Hooks hooks)
+      : device_(device), name_(std::move(name)), vhci_(std::move(vhci)), hooks_(std::move(hooks)) {}
+  bool plug() {
+    hooks_.before_attach();
+    auto attached = arkiosk::hil::usbip::Server::attach(device_, {vhci_, -1});
+    if (!attached) {
+      say(attached.error().message);
+      emit({{"event", "error"}, {"message", attached.error().message}});
+      return false;
+    }
+    server_ = std::move(*attached);
+    hooks_.after_attach(*server_);
+    nlohmann::json event = hooks_.attached_fields();
+    event.update({{"event", "attached"}, {"device", name_}, {"port", server_->port()}});
+    emit(std::move(event));
+    return true;
+  }
+  void unplug(const std::string& why) {
+    if (!server_) return;
+    hooks_.before_detach();
+    const int port = server_->port();
+    server_->detach();
+    emit({{"event", "detached"}, {"device", name_}, {"port", port}, {"why", why}});
+    server_.reset();
+  }
+  // The kernel dropped the connection: say so once.
+  void notice_drop() {
+    if (!server_ || server_->connected()) return;
+    emit({{"event", "dropped"}, {"device", name_}, {"why", server_->end_reason()}});
+    hooks_.before_detach();
+    server_.reset();
+  }
+
+ private:
+  arkiosk::hil::usbip::UsbDevice& device_;
+  std::string name_, vhci_;
+  Hooks hooks_;
+  std::unique_ptr<arkiosk::hil::usbip::Server> server_;
+};
+
+// The loop both devices run: the control FIFO's unplug, replug and quit, a signal or
+// --seconds to stop; any other command goes to device_command (false: not one of its).
+// poll_ms says how long to wait for a command (a device with work due sooner says so).
+int serve(ControlFifo& control, Plug& plug, double seconds, const std::function<int()>& poll_ms,
+          const std::function<bool(const std::string&)>& device_command, const std::string& commands) {
+  if (!plug.plug()) return 1;
+  const auto start = std::chrono::steady_clock::now();
+  int status = 0;
+  while (stop_signal == 0) {
+    if (seconds > 0 && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(seconds)) break;
+    const std::string command = control.next(poll_ms());
+    if (command == "quit") break;
+    if (command == "unplug") {
+      plug.unplug("unplug");
+    } else if (command == "replug") {
+      plug.unplug("replug");
+      if (!plug.plug()) {
+        status = 1;
+        break;
+      }
+    } else if (!command.empty() && !device_command(command)) {
+      say("bad command '" + command + "' (" + commands + ")");
+    }
+    plug.notice_drop();
+  }
+  plug.unplug("stop");
+  return status;
+}
+
+// The buttons on the CP2112: Up, Down, OK and Back on GPIO.0-3, each a switch to
+// ground with a pull-up (a press reads 0). Presses are a timeline of level changes,
+// the contact bounce included, played by the main loop to the millisecond.
+class ButtonBoard {
+ public:
+  explicit ButtonBoard(arkiosk::hil::usbip::UsbCp2112& device) : device_(device) {}
+  static int line_of(const std::string& button) {
+    static const std::map<std::string, int> lines = {{"up", 0}, {"down", 1}, {"ok", 2}, {"back", 3}};
+    auto it = lines.find(button);
+    return it == lines.end() ? -1 : it->second;
+  }
+  // A press: closed at now, held hold_ms, bouncing bounce_ms at each end (1 ms
+  // toggles, settling closed and then open).
+  void press(const std::string& button, double hold_ms, double bounce_ms) {
+    const int line = line_of(button);
+    const arkiosk::TimeNs t0 = arkiosk::monotonic_ns(), ms = 1'000'000;
+    const auto edge_train = [&](arkiosk::TimeNs start, bool settle) {
+      const int toggles = int(bounce_ms);
+      for (int i = 0; i < toggles; ++i) plan_.emplace(start + i * ms, Change{line, (i % 2 == 0) == settle, {}});
+      plan_.emplace(start + toggles * ms, Change{line, settle, {}});
+    };
+    edge_train(t0, false);
+    const arkiosk::TimeNs up = t0 + arkiosk::TimeNs(hold_ms * 1e6);
+    edge_train(up, true);
+    plan_.emplace(up + arkiosk::TimeNs(bounce_ms * 1e6) + ms, Change{line, true, button, t0, up});
+  }
+  void set(const std::string& button, bool pressed) {
+    device_.set_input(line_of(button), !pressed);
+    emit({{"event", pressed ? "hold" : "release"}, {"button", button}, {"line", line_of(button)}});
+  }
+  // Plays what is due; the ms until the next change (or `idle` if none is planned).
+  int play(int idle) {
+    const arkiosk::TimeNs now = arkiosk::monotonic_ns();
+    while (!plan_.empty() && plan_.begin()->first <= now) {
+      const Change c = plan_.begin()->second;
+      plan_.erase(plan_.begin());
+      device_.set_input(c.line, c.high);
+      if (!c.button.empty())  // the press is over: say when its contact closed and opened
+        emit({{"event", "press"}, {"button", c.button}, {"line", c.line}, {"down_ns", c.down_ns}, {"up_ns", c.up_ns}});
+    }
+    if (plan_.empty()) return idle;
+    return int(std::clamp<arkiosk::TimeNs>((plan_.begin()->first - now) / 1'000'000, 0, idle));
+  }
+
+ private:
+  struct Change {
+    int line;
+    bool high;
+    std::string button;  // set on the step after a press's last edge: its report
+    arkiosk::TimeNs down_ns = 0, up_ns = 0;
+  };
+  arkiosk::hil::usbip::UsbCp2112& device_;
+  std::multimap<arkiosk::TimeNs, Change> plan_;
+};
+
+// The driver's polling as the device saw it: the median interval between level reads
+// that followed each other within half a second (one poll after another).
+double median_poll_ms(const std::vector<arkiosk::TimeNs>& reads) {
+  std::vector<double> gaps;
+  for (std::size_t i = 1; i < reads.size(); ++i)
+    if (const double ms = double(reads[i] - reads[i - 1]) * 1e-6; ms < 500) gaps.push_back(ms);
+  if (gaps.empty()) return 0;
+  std::nth_element(gaps.begin(), gaps.begin() + std::ptrdiff_t(gaps.size() / 2), gaps.end());
+  return gaps[gaps.size() / 2];
+}
+
+int run_buttons(ControlFifo& control, const std::string& vhci, double seconds) {
+  arkiosk::hil::usbip::UsbCp2112 device;
+  ButtonBoard board(device);
+  Plug plug(device, "buttons", vhci, {});
+  const int status = serve(
+      control, plug, seconds, [&] { return board.play(50); },
+      [&](const std::string& command) {
+        std::istringstream words(command);
+        std::string verb, button;
+        double hold_ms = 0, bounce_ms = 0;
+        words >> verb >> button;
+        if (ButtonBoard::line_of(button) < 0) return false;
+        if (verb == "press" && (words >> hold_ms) && hold_ms > 0 && hold_ms < 600'000) {
+          if (!(words >> bounce_ms)) bounce_ms = 0;
+          board.press(button, hold_ms, std::clamp(bounce_ms, 0.0, 20.0));
+          return true;
+        }
+        if (verb != "hold" && verb != "release") return false;
+        board.set(button, verb == "hold");
+        return true;
+      },
+      "press BUTTON HOLD_MS [BOUNCE_MS], hold BUTTON, release BUTTON, unplug, replug, quit; BUTTON is up, down, "
+      "ok or back");
+  const auto c = device.counters();
+  emit({{"event", "stopped"},
+        {"level_reads", c.level_reads},
+        {"config_writes", c.config_writes},
+        {"latch_writes", c.latch_writes},
+        {"refused", c.refused},
+        {"poll_interval_ms_median", median_poll_ms(device.take_level_reads())}});
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -108,7 +295,28 @@ int main(int argc, char** argv) {
   tracker->add_option("--refused-log", refused_log,
                       "at the end, write the sequence numbers the firmware refused, one a line (the host had no "
                       "IN transfer queued for them)");
+  auto* buttons = app.add_subcommand("buttons", "the field buttons on a CP2112 USB-HID to GPIO bridge (hid-cp2112)");
+  std::string buttons_control;
+  double buttons_seconds = 0;
+  buttons->add_option("--control", buttons_control,
+                      "a FIFO to read commands from: press BUTTON HOLD_MS [BOUNCE_MS], hold, release, unplug, "
+                      "replug, quit")
+      ->check(CLI::ExistingFile);
+  buttons->add_option("--seconds", buttons_seconds, "stop after this long (0: at quit or a signal)")
+      ->check(CLI::NonNegativeNumber);
+  buttons->add_option("--vhci", vhci, "vhci_hcd's sysfs folder");
   CLI11_PARSE(app, argc, argv);
+
+  if (*buttons) {
+    ControlFifo control(buttons_control);
+    if (!buttons_control.empty() && !control.ok()) {
+      say("cannot open the control FIFO " + buttons_control);
+      return 2;
+    }
+    std::signal(SIGTERM, on_stop_signal);
+    std::signal(SIGINT, on_stop_signal);
+    return run_buttons(control, vhci, buttons_seconds);
+  }
 
   if (fault == "stall") options.fault = usbip::TrackerFault::stall;
   if (fault == "malformed") options.fault = usbip::TrackerFault::malformed;
@@ -135,57 +343,18 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_stop_signal);
 
   usbip::UsbTracker device(arkiosk::hil::motion_from(poses), options);
-  std::unique_ptr<usbip::Server> server;
-  auto plug = [&]() -> bool {
-    device.power_cycle();  // before the attach: the kernel's first requests meet the fresh device
-    auto attached = usbip::Server::attach(device, {vhci, -1});
-    if (!attached) {
-      say(attached.error().message);
-      emit({{"event", "error"}, {"message", attached.error().message}});
-      return false;
-    }
-    server = std::move(*attached);
-    device.power_on(*server);
-    emit({{"event", "attached"}, {"device", "tracker"}, {"port", server->port()}, {"serial", options.serial},
-          {"clock_origin_ns", device.clock_origin_ns()}});
-    return true;
+  Plug::Hooks hooks;
+  hooks.before_attach = [&] { device.power_cycle(); };  // the kernel's first requests meet the fresh device
+  hooks.after_attach = [&](usbip::Server& server) { device.power_on(server); };
+  hooks.before_detach = [&] { device.power_off(); };
+  hooks.attached_fields = [&] {
+    return nlohmann::json{{"serial", options.serial}, {"clock_origin_ns", device.clock_origin_ns()}};
   };
-  auto unplug = [&](const std::string& why) {
-    if (!server) return;
-    device.power_off();
-    const int port = server->port();
-    server->detach();
-    emit({{"event", "detached"}, {"device", "tracker"}, {"port", port}, {"why", why}});
-    server.reset();
-  };
-  if (!plug()) return 1;
-
-  const auto start = std::chrono::steady_clock::now();
-  int status = 0;
-  while (stop_signal == 0) {
-    if (seconds > 0 && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(seconds)) break;
-    const std::string command = control.next(50);
-    if (command == "quit") break;
-    if (command == "unplug") {
-      unplug("unplug");
-    } else if (command == "replug") {
-      unplug("replug");
-      if (!plug()) {
-        status = 1;
-        break;
-      }
-    } else if (!command.empty()) {
-      say("unknown command '" + command + "' (unplug, replug, quit)");
-    }
-    if (server && !server->connected()) {  // the kernel dropped it: say so once
-      emit({{"event", "dropped"}, {"device", "tracker"}, {"why", server->end_reason()}});
-      device.power_off();
-      server.reset();
-    }
-  }
+  Plug plug(device, "tracker", vhci, hooks);
+  int status = serve(
+      control, plug, seconds, [] { return 50; }, [](const std::string&) { return false; }, "unplug, replug, quit");
   const auto c = device.counters();
   const auto refused = device.refused_sequences();
-  unplug("stop");
   if (!refused_log.empty()) {
     std::ofstream out(refused_log);
     for (const std::uint16_t sequence : refused) out << sequence << "\n";

@@ -2,7 +2,7 @@
 # the kernel's vhci_hcd. The tracker device runs the firmware core; its motions come
 # from the hil module's scripted motions.
 arkiosk_module(hil_usbip KIND hil
-  SOURCES src/protocol.cpp src/server.cpp src/usb_tracker.cpp
+  SOURCES src/protocol.cpp src/server.cpp src/usb_tracker.cpp src/usb_cp2112.cpp
   MODULES core protocol firmware firmware_host hil)
 
 add_executable(arkiosk-usbip ../tools/arkiosk_usbip.cpp)

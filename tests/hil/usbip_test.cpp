@@ -15,6 +15,7 @@
 
 #include "arkiosk/firmware/usb_descriptors.h"
 #include "arkiosk/hil/motions.hpp"
+#include "arkiosk/hil_usbip/usb_cp2112.hpp"
 #include "arkiosk/hil_usbip/usb_tracker.hpp"
 #include "arkiosk/protocol/tracker.h"
 #include "arkiosk/tracker/report.hpp"
@@ -84,6 +85,10 @@ class FakeVhci : public ::testing::Test {
     tracker_ = std::make_unique<UsbTracker>(motion_from(pivot_demo), options);
     server_ = Server::serve(*tracker_, device_end_);
   }
+  void start_cp2112() {
+    cp2112_ = std::make_unique<UsbCp2112>();
+    server_ = Server::serve(*cp2112_, device_end_);
+  }
   void send(const std::vector<std::uint8_t>& bytes) {
     ASSERT_EQ(::send(kernel_, bytes.data(), bytes.size(), MSG_NOSIGNAL), ssize_t(bytes.size()));
   }
@@ -122,8 +127,21 @@ class FakeVhci : public ::testing::Test {
     EXPECT_EQ(r.seqnum, seqnum);
     return r;
   }
+  // A control OUT transfer: the data follows the CMD_SUBMIT; the reply has none.
+  Reply control_out(std::uint32_t seqnum, std::array<std::uint8_t, 8> setup, std::vector<std::uint8_t> data) {
+    setup[6] = std::uint8_t(data.size());
+    setup[7] = 0;
+    auto bytes = cmd_submit(seqnum, 0, 0, std::uint32_t(data.size()), setup);
+    bytes.insert(bytes.end(), data.begin(), data.end());
+    send(bytes);
+    Reply r = next(false);
+    EXPECT_EQ(r.command, 3u);
+    EXPECT_EQ(r.seqnum, seqnum);
+    return r;
+  }
 
   int kernel_ = -1, device_end_ = -1;
+  std::unique_ptr<UsbCp2112> cp2112_;
   std::unique_ptr<UsbTracker> tracker_;
   std::unique_ptr<Server> server_;
 };
@@ -253,6 +271,54 @@ TEST_F(FakeVhci, FeatureReportsReachTheFirmwareAndInterruptTransfersCarryItsRepo
     last = pose->sequence;
   }
   EXPECT_GE(tracker_->counters().delivered, 50u);
+}
+
+// The requests hid-cp2112 (Linux 6.1) makes, laid out as AN495 gives the CP2112's
+// feature reports (the report ID first, GET_REPORT 0xA1 0x01 / SET_REPORT 0x21 0x09,
+// wValue = 0x03 << 8 | ID): its probe reads the version and the SMBus configuration and
+// writes it back; a line made an input is read by GET 0x03; an output is set by 0x04.
+TEST_F(FakeVhci, TheCp2112AnswersTheKernelDriversGpioRequestsAsAn495LaysThemOut) {
+  start_cp2112();
+  Reply r = control_in(1, {0x80, 0x06, 0x00, 0x01, 0x00, 0x00, 18, 0x00});
+  ASSERT_EQ(r.data.size(), 18u);
+  EXPECT_EQ(r.data[8] | (r.data[9] << 8), 0x10c4);  // idVendor, little-endian
+  EXPECT_EQ(r.data[10] | (r.data[11] << 8), 0xea90);
+  r = control_in(2, {0xA1, 0x01, 0x05, 0x03, 0x00, 0x00, 3, 0x00});
+  EXPECT_EQ(r.data, (std::vector<std::uint8_t>{0x05, 0x0C, 0x03}));  // part number 0x0C
+  r = control_in(3, {0xA1, 0x01, 0x06, 0x03, 0x00, 0x00, 14, 0x00});
+  ASSERT_EQ(r.data.size(), 14u);
+  EXPECT_EQ(r.data[0], 0x06);
+  r.data[12] = 0x00, r.data[13] = 0x01;  // retry_time 1, as the driver writes it
+  EXPECT_EQ(control_out(4, {0x21, 0x09, 0x06, 0x03, 0x00, 0x00, 0, 0}, r.data).status, 0);
+
+  // GPIO.2 an input (direction bit clear), pulled up: a pressed button pulls it low.
+  r = control_in(5, {0xA1, 0x01, 0x02, 0x03, 0x00, 0x00, 5, 0x00});
+  ASSERT_EQ(r.data.size(), 5u);
+  EXPECT_EQ(control_out(6, {0x21, 0x09, 0x02, 0x03, 0x00, 0x00, 0, 0}, {0x02, 0x00, 0x00, 0x00, 0x00}).status, 0);
+  r = control_in(7, {0xA1, 0x01, 0x03, 0x03, 0x00, 0x00, 2, 0x00});
+  EXPECT_EQ(r.data, (std::vector<std::uint8_t>{0x03, 0xFF}));
+  cp2112_->set_input(2, false);
+  r = control_in(8, {0xA1, 0x01, 0x03, 0x03, 0x00, 0x00, 2, 0x00});
+  EXPECT_EQ(r.data, (std::vector<std::uint8_t>{0x03, 0xFB}));
+
+  // GPIO.5 an output driven low: the level read is the latch, not the input.
+  EXPECT_EQ(control_out(9, {0x21, 0x09, 0x02, 0x03, 0x00, 0x00, 0, 0}, {0x02, 0x20, 0x20, 0x00, 0x00}).status, 0);
+  EXPECT_EQ(control_out(10, {0x21, 0x09, 0x04, 0x03, 0x00, 0x00, 0, 0}, {0x04, 0x00, 0x20}).status, 0);
+  EXPECT_FALSE(cp2112_->level(5));
+  EXPECT_TRUE(cp2112_->level(4));
+  r = control_in(11, {0xA1, 0x01, 0x03, 0x03, 0x00, 0x00, 2, 0x00});
+  EXPECT_EQ(r.data, (std::vector<std::uint8_t>{0x03, 0xDB}));
+
+  // A set with the wrong length, and an SMBus report it does not emulate: stalls, counted.
+  EXPECT_EQ(control_out(12, {0x21, 0x09, 0x04, 0x03, 0x00, 0x00, 0, 0}, {0x04, 0x00}).status, -EPIPE);
+  EXPECT_EQ(control_in(13, {0xA1, 0x01, 0x10, 0x03, 0x00, 0x00, 64, 0x00}).status, -EPIPE);
+  const auto c = cp2112_->counters();
+  EXPECT_EQ(c.level_reads, 3u);
+  EXPECT_EQ(c.config_writes, 2u);
+  EXPECT_EQ(c.latch_writes, 1u);
+  EXPECT_EQ(c.refused, 2u);
+  EXPECT_EQ(cp2112_->take_level_reads().size(), 3u);
+  EXPECT_TRUE(cp2112_->take_level_reads().empty());
 }
 
 TEST_F(FakeVhci, AnUnlinkedTransferIsAnsweredOnceWithConnReset) {

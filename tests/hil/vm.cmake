@@ -8,25 +8,32 @@ if(CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   return()
 endif()
 set(_vm_dir "${CMAKE_BINARY_DIR}/vm")
-set(_vm_plan "")
-set(_vm_seconds 60)  # the boot and power-off, with room
+set(_vm_plan_1 "")
+set(_vm_plan_2 "")
+set(_vm_seconds_1 60)  # each boot and power-off, with room
+set(_vm_seconds_2 60)
 
-# arkiosk_vm_test(NAME TIMEOUT_S COMMAND... [HOST_CHECK CHECK...]): COMMAND runs in the
-# guest under bash -c, with ARKIOSK_VM_RESULTS (a writable folder) and
+# arkiosk_vm_test(NAME TIMEOUT_S [BOOT 2] COMMAND... [HOST_CHECK CHECK...]): COMMAND runs
+# in the guest under bash -c, with ARKIOSK_VM_RESULTS (a writable folder) and
 # ARKIOSK_VM_KERNEL_MODULES (modprobe -d); CHECK, if given, on the host after it passed.
+# BOOT 2 puts it in the second boot, which starts once the first has timed the kernel
+# (hil/vm/stage).
 macro(arkiosk_vm_test name timeout)
-  cmake_parse_arguments(_vm "" "" "HOST_CHECK" ${ARGN})
+  cmake_parse_arguments(_vm "" "BOOT" "HOST_CHECK" ${ARGN})
+  if(NOT _vm_BOOT)
+    set(_vm_BOOT 1)
+  endif()
   string(JOIN " " _vm_command ${_vm_UNPARSED_ARGUMENTS})
-  string(APPEND _vm_plan "${name} ${timeout} ${_vm_command}\n")
-  math(EXPR _vm_seconds "${_vm_seconds} + ${timeout}")
+  string(APPEND _vm_plan_${_vm_BOOT} "${name} ${timeout} ${_vm_command}\n")
+  math(EXPR _vm_seconds_${_vm_BOOT} "${_vm_seconds_${_vm_BOOT}} + ${timeout}")
   set(_vm_check "")
   if(_vm_HOST_CHECK)
     set(_vm_check -- ${_vm_HOST_CHECK})
   endif()
   add_test(NAME hil_vm.${name}
-    COMMAND bash "${PROJECT_SOURCE_DIR}/hil/vm/result" "${_vm_dir}/results" ${name} ${_vm_check})
+    COMMAND bash "${PROJECT_SOURCE_DIR}/hil/vm/result" "${_vm_dir}/results-${_vm_BOOT}" ${name} ${_vm_check})
   set_tests_properties(hil_vm.${name} PROPERTIES FIXTURES_REQUIRED hil_vm SKIP_RETURN_CODE 77
-    TIMEOUT 30 LABELS vm)
+    TIMEOUT 120 LABELS vm)  # a host check renders or reads pictures: 10-20 s
 endmacro()
 
 set(_vm_tests "${PROJECT_SOURCE_DIR}/hil/vm/tests")
@@ -47,18 +54,43 @@ if(ARKIOSK_WITH_HIDAPI AND TARGET arkiosk-usbip)
   # leaves room for a machine half as fast.
   arkiosk_vm_test(tracker_replug 360 bash "${_vm_tests}/tracker_replug.sh" $<TARGET_FILE:arkiosk>
                   $<TARGET_FILE:arkiosk-usbip> 20
-                  HOST_CHECK bash "${_vm_tests}/tracker_replug_screens.sh" "${_vm_dir}/results/tracker_replug")
+                  HOST_CHECK bash "${_vm_tests}/tracker_replug_screens.sh" "${_vm_dir}/results-1/tracker_replug")
 endif()
 
-file(GENERATE OUTPUT "${_vm_dir}/plan.txt" CONTENT "${_vm_plan}")
+# The buttons through the kernel's gpiolib: an emulated CP2112 bound by hid-cp2112 (its
+# gpiochip polled every ~44 ms), the real `arkiosk run` reading it through libgpiod and
+# walking the pointer-calibration flow of its menu by it, with the tracker on USB/IP too.
+if(ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND TARGET arkiosk-usbip)
+  arkiosk_vm_test(buttons_cp2112 300 BOOT 2 bash "${_vm_tests}/buttons_cp2112.sh" $<TARGET_FILE:arkiosk>
+                  $<TARGET_FILE:arkiosk-usbip> "${PROJECT_SOURCE_DIR}/hil/trajectories/pivot-calibration.json")
+endif()
+# The KMS display on bochs-drm (qemu's -vga std) and Mesa's kms_swrast: mode selection,
+# atomic commits, SIGTERM giving the console its CRTC back, from the kernel's atomic
+# state; `render show` and `arkiosk run --display kms` on the virtual monitor (qemu's
+# screendump), compared on the host with the headless render of the same frames. 110 s here.
+if(ARKIOSK_WITH_KMS)
+  arkiosk_vm_test(display_kms 300 BOOT 2 bash "${_vm_tests}/display_kms.sh" $<TARGET_FILE:arkiosk>
+                  HOST_CHECK bash "${_vm_tests}/display_kms_screens.sh" "${_vm_dir}/results-2/display_kms"
+                  $<TARGET_FILE:arkiosk>)
+endif()
+
+file(GENERATE OUTPUT "${_vm_dir}/plan.txt" CONTENT "${_vm_plan_1}")
+file(GENERATE OUTPUT "${_vm_dir}/plan-2.txt" CONTENT "${_vm_plan_2}")
+# The stage's limit: the first boot's plan, or the second's after the 2 minutes the
+# first takes to time the kernel, whichever is longer; 10 minutes of CI at most.
+math(EXPR _vm_seconds "${_vm_seconds_2} + 120")
+if(_vm_seconds_1 GREATER _vm_seconds)
+  set(_vm_seconds ${_vm_seconds_1})
+endif()
 if(_vm_seconds GREATER 570)
-  set(_vm_seconds 570)  # the VM stage's budget is 10 minutes of CI
+  set(_vm_seconds 570)
 endif()
 add_test(NAME hil_vm_boot
-  COMMAND bash "${PROJECT_SOURCE_DIR}/hil/vm/run" --plan "${_vm_dir}/plan.txt"
-          --results "${_vm_dir}/results" --timeout ${_vm_seconds} --accel auto)
+  COMMAND bash "${PROJECT_SOURCE_DIR}/hil/vm/stage" --first "${_vm_dir}/plan.txt" --results "${_vm_dir}/results-1"
+          --second "${_vm_dir}/plan-2.txt" --results-2 "${_vm_dir}/results-2" --after tracker_stream
+          --timeout ${_vm_seconds} --accel auto)
 math(EXPR _vm_ctest_timeout "${_vm_seconds} + 30")
 # Alone: the guest's 1 kHz stream needs a host core to itself (beside a busy neighbour
-# the VM fell to 235 reports a second).
+# the VM fell to 235 reports a second); the second boot starts after it.
 set_tests_properties(hil_vm_boot PROPERTIES FIXTURES_SETUP hil_vm TIMEOUT ${_vm_ctest_timeout} LABELS vm
   RUN_SERIAL TRUE)

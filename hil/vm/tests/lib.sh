@@ -56,30 +56,59 @@ tracker_hidraw() {
 have_tracker_hidraw() { tracker_hidraw >/dev/null; }
 no_tracker() { ! tracker_usb_dir >/dev/null && ! have_tracker_hidraw; }
 
-# start_usbip OUT ARGS...: arkiosk-usbip ARGS with a control FIFO ($usbip_control), its
-# JSON lines in OUT and its messages in OUT.err. stop_usbip quits it.
-start_usbip() {
-  local out=$1
-  shift
-  usbip_control=$(mktemp -u /tmp/usbip-control.XXXXXX)
-  mkfifo "$usbip_control"
-  "$USBIP" "$@" --control "$usbip_control" >"$out" 2>"$out.err" &
-  usbip_pid=$!
-  usbip_out=$out
-  # However the test ends, the device is unplugged: the next test must not find it.
-  trap 'kill "$usbip_pid" 2>/dev/null; wait "$usbip_pid" 2>/dev/null' EXIT
+# However the test ends, its devices are unplugged: the next test must not find them.
+unplug_pids=""
+unplug_at_exit() {
+  unplug_pids+=" $1"
+  trap 'kill $unplug_pids 2>/dev/null || true; wait $unplug_pids 2>/dev/null || true' EXIT
 }
-# A command to arkiosk-usbip; false if it is gone (a FIFO's writer would wait forever
-# for a reader).
-usbip_say() {
-  kill -0 "$usbip_pid" 2>/dev/null || { echo "arkiosk-usbip has ended:"; cat "$usbip_out.err"; return 1; }
-  timeout 5 bash -c 'echo "$1" >"$2"' _ "$1" "$usbip_control"
+
+# start_device NAME OUT ARGS...: arkiosk-usbip ARGS with a control FIFO, its JSON lines
+# in OUT and its messages in OUT.err, known as NAME to device_say and stop_device.
+start_device() {
+  local name=$1 out=$2
+  shift 2
+  local control
+  control=$(mktemp -u "/tmp/$name-control.XXXXXX")
+  mkfifo "$control"
+  "$USBIP" "$@" --control "$control" >"$out" 2>"$out.err" &
+  printf -v "${name}_pid" %s "$!"
+  printf -v "${name}_control" %s "$control"
+  printf -v "${name}_out" %s "$out"
+  unplug_at_exit "$!"
 }
-stop_usbip() {
-  local status=0
-  usbip_say quit || status=1
-  wait "$usbip_pid" || status=$?
-  trap - EXIT
-  [ "$status" -eq 0 ] || { echo "arkiosk-usbip ended with status $status:"; cat "$usbip_out.err"; }
+# device_say NAME COMMAND: false if that arkiosk-usbip is gone (a FIFO's writer would
+# wait forever for a reader).
+device_say() {
+  local pid=${1}_pid control=${1}_control out=${1}_out
+  kill -0 "${!pid}" 2>/dev/null || { echo "arkiosk-usbip ($1) has ended:"; cat "${!out}.err"; return 1; }
+  timeout 5 bash -c 'echo "$1" >"$2"' _ "$2" "${!control}"
+}
+stop_device() {
+  local status=0 pid=${1}_pid out=${1}_out
+  device_say "$1" quit || status=1
+  wait "${!pid}" || status=$?
+  [ "$status" -eq 0 ] || { echo "arkiosk-usbip ($1) ended with status $status:"; cat "${!out}.err"; }
   return "$status"
+}
+
+# The tracker: start_usbip OUT ARGS... (ARGS from `tracker`), usbip_say, stop_usbip.
+start_usbip() { start_device usbip "$@"; }
+usbip_say() { device_say usbip "$1"; }
+stop_usbip() { stop_device usbip; }
+# The CP2112 with the four buttons (GPIO.0-3: up, down, ok, back): start_buttons OUT,
+# buttons_say, stop_buttons.
+start_buttons() { start_device buttons "$1" buttons; }
+buttons_say() { device_say buttons "$1"; }
+stop_buttons() { stop_device buttons; }
+
+# The CP2112's gpiochip (hid-cp2112 bound it): its /dev node, or false.
+cp2112_gpiochip() {
+  local chip
+  for chip in /sys/bus/gpio/devices/gpiochip*; do
+    case "$(readlink -f "$chip")" in
+      */0003:10C4:EA90.*) [ -c "/dev/${chip##*/}" ] && { echo "/dev/${chip##*/}"; return 0; } ;;
+    esac
+  done
+  return 1
 }

@@ -52,7 +52,8 @@ keep_frame() {  # EVENT N NAME: the first frame drawn after the Nth EVENT, as NA
     cp "$(printf '/tmp/frames/f-%05d.png' "$((f + 1))")" "$keep/$3.png"
 }
 
-wait_for 90 shown_after device_connected 1 || { fail "the appliance never showed the tracker connected"; tail -5 /tmp/run.err; }
+# The start: 45-60 s under TCG alone, and up to twice that beside the second boot.
+wait_for 240 shown_after device_connected 1 || { fail "the appliance never showed the tracker connected within 240 s"; tail -5 /tmp/run.err; }
 started=$SECONDS
 done_cycles=0
 for ((i = 1; i <= cycles; i++)); do

@@ -954,7 +954,11 @@ int Appliance::run() {
     }
     watch_devices(now);
     next_frame(now);
-    for (const gpio::ButtonEvent& e : presses_.take()) menu_->on_button(e);
+    for (const gpio::ButtonEvent& e : presses_.take()) {
+      emit_event("button", {{"button", gpio::to_string(e.button)}, {"action", gpio::to_string(e.action)},
+                            {"at_ns", e.t_ns}});
+      menu_->on_button(e);
+    }
     menu_->on_tick(monotonic_ns());
     for (const PointerSample& p : samples_.take()) field_->on_pointer(p, *menu_);
     for (auto commands = menu_->take_commands(); !commands.empty(); commands = menu_->take_commands())
