@@ -188,7 +188,7 @@ class ButtonBoard {
     const int line = line_of(button);
     const arkiosk::TimeNs t0 = arkiosk::monotonic_ns(), ms = 1'000'000;
     const auto edge_train = [&](arkiosk::TimeNs start, bool settle) {
-      const int toggles = int(bounce_ms);
+      const int toggles = 2 * int(bounce_ms / 2);  // open-close pairs, 1 ms each change
       for (int i = 0; i < toggles; ++i) plan_.emplace(start + i * ms, Change{line, (i % 2 == 0) == settle, {}});
       plan_.emplace(start + toggles * ms, Change{line, settle, {}});
     };
@@ -251,7 +251,8 @@ int run_buttons(ControlFifo& control, const std::string& vhci, double seconds) {
         if (ButtonBoard::line_of(button) < 0) return false;
         if (verb == "press" && (words >> hold_ms) && hold_ms > 0 && hold_ms < 600'000) {
           if (!(words >> bounce_ms)) bounce_ms = 0;
-          board.press(button, hold_ms, std::clamp(bounce_ms, 0.0, 20.0));
+          if (bounce_ms < 0 || bounce_ms > 20 || 2 * bounce_ms >= hold_ms) return false;  // trains must not overlap
+          board.press(button, hold_ms, bounce_ms);
           return true;
         }
         if (verb != "hold" && verb != "release") return false;
@@ -259,7 +260,7 @@ int run_buttons(ControlFifo& control, const std::string& vhci, double seconds) {
         return true;
       },
       "press BUTTON HOLD_MS [BOUNCE_MS], hold BUTTON, release BUTTON, unplug, replug, quit; BUTTON is up, down, "
-      "ok or back");
+      "ok or back; BOUNCE_MS 0-20 and under half of HOLD_MS");
   const auto c = device.counters();
   emit({{"event", "stopped"},
         {"level_reads", c.level_reads},

@@ -90,6 +90,17 @@ TEST(WebcamFormats, AFrameWithoutHuffmanTablesDecodesAsWithThem) {
   EXPECT_EQ(a, b);
 }
 
+TEST(WebcamFormats, AFramePaddedAfterItsEndMarkerDecodesAsWithout) {
+  const auto jpeg = jpeg_of(known_bgr(64, 48));
+  auto padded = jpeg;
+  padded.resize(jpeg.size() + 1000, 0);  // a camera's fixed-size payload buffer
+  std::vector<std::uint8_t> a(64 * 48 * 3), b(64 * 48 * 3);
+  ASSERT_TRUE(mjpeg_to_rgb24(jpeg, {64, 48}, a));
+  auto ok = mjpeg_to_rgb24(padded, {64, 48}, b);
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(a, b);
+}
+
 TEST(WebcamFormats, BadMjpegFramesAreRefusedNamingWhatIsWrong) {
   const auto jpeg = jpeg_of(known_bgr(64, 48));
   std::vector<std::uint8_t> rgb(64 * 48 * 3);
@@ -100,11 +111,21 @@ TEST(WebcamFormats, BadMjpegFramesAreRefusedNamingWhatIsWrong) {
   r = mjpeg_to_rgb24(std::span(jpeg).first(jpeg.size() / 2), {64, 48}, rgb);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("truncated"), std::string::npos) << r.error().message;
+  // A frame header claiming 32768x32768 is refused before anything is decoded.
+  std::vector<std::uint8_t> huge = jpeg;
+  for (std::size_t i = 2; i + 8 < huge.size(); ++i)
+    if (huge[i] == 0xFF && huge[i + 1] == 0xC0) {
+      huge[i + 5] = huge[i + 7] = 0x80, huge[i + 6] = huge[i + 8] = 0x00;
+      break;
+    }
+  r = mjpeg_to_rgb24(huge, {64, 48}, rgb);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("is 32768x32768, the stream 64x48"), std::string::npos) << r.error().message;
   std::vector<std::uint8_t> big(640 * 480 * 3);
   r = mjpeg_to_rgb24(jpeg, {640, 480}, big);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("is 64x48, the stream 640x480"), std::string::npos) << r.error().message;
-  // A frame header that says 0 rows (libjpeg: "empty JPEG image"): decoded to nothing.
+  // A frame header that says 0 rows: refused by its header.
   std::vector<std::uint8_t> empty = jpeg;
   for (std::size_t i = 2; i + 8 < empty.size(); ++i)
     if (empty[i] == 0xFF && empty[i + 1] == 0xC0) {
@@ -113,7 +134,7 @@ TEST(WebcamFormats, BadMjpegFramesAreRefusedNamingWhatIsWrong) {
     }
   r = mjpeg_to_rgb24(empty, {64, 48}, rgb);
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("cannot be decoded"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("is 64x0, the stream 64x48"), std::string::npos) << r.error().message;
 }
 
 }  // namespace

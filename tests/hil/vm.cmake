@@ -59,9 +59,10 @@ endif()
 
 # The buttons through the kernel's gpiolib: an emulated CP2112 bound by hid-cp2112 (its
 # gpiochip polled every ~44 ms), the real `arkiosk run` reading it through libgpiod and
-# walking the pointer-calibration flow of its menu by it, with the tracker on USB/IP too.
+# walking the pointer-calibration flow of its menu by it, with the tracker on USB/IP too;
+# then killed with OK held and started again (a button held through a restart).
 if(ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND TARGET arkiosk-usbip)
-  arkiosk_vm_test(buttons_cp2112 300 BOOT 2 bash "${_vm_tests}/buttons_cp2112.sh" $<TARGET_FILE:arkiosk>
+  arkiosk_vm_test(buttons_cp2112 420 BOOT 2 bash "${_vm_tests}/buttons_cp2112.sh" $<TARGET_FILE:arkiosk>
                   $<TARGET_FILE:arkiosk-usbip> "${PROJECT_SOURCE_DIR}/hil/trajectories/pivot-calibration.json")
 endif()
 # The KMS display on bochs-drm (qemu's -vga std) and Mesa's kms_swrast: mode selection,

@@ -25,8 +25,9 @@ constexpr std::size_t kGpioConfigLength = 5, kGpioGetLength = 2, kGpioSetLength 
                       kSmbusConfigLength = 14, kLockByteLength = 2;
 constexpr std::uint8_t kPartNumber = 0x0C, kDeviceVersion = 0x03;  // what a CP2112 reports
 
-// A vendor-defined collection with the feature reports above and the SMBus transfer
-// status (input 0x13): the driver parses it and then talks by report ID alone.
+// A vendor-defined collection with the feature reports above and the two SMBus input
+// reports (0x13 data read response, 0x16 transfer status response): the driver parses
+// it and then talks by report ID alone.
 std::vector<std::uint8_t> report_descriptor() {
   std::vector<std::uint8_t> d = {0x06, 0x00, 0xFF,  // Usage Page (vendor 0xFF00)
                                  0x09, 0x01,        // Usage (1)
@@ -41,7 +42,8 @@ std::vector<std::uint8_t> report_descriptor() {
                             {kGpioSet, kGpioSetLength}, {kVersion, kVersionLength},
                             {kSmbusConfig, kSmbusConfigLength}, {kLockByte, kLockByteLength}})
     report(id, length, 0xB1);  // Feature (Data, Variable, Absolute)
-  report(0x13, 7, 0x81);       // Input: SMBus transfer status response
+  report(0x13, 64, 0x81);      // Input: SMBus data read response
+  report(0x16, 7, 0x81);       // Input: SMBus transfer status response
   d.push_back(0xC0);           // End Collection
   return d;
 }

@@ -10,7 +10,7 @@
 #   - `render show` at the preferred mode (auto: 1280x800, the 1280x720 frame 1:1 with
 #     bars) and `arkiosk run --display kms` at an explicit 1024x768 (scaled by 0.8): the
 #     mode the CRTC runs is the one asked for, the plane scans out arkiosk's buffers,
-#     every frame was an atomic commit that flipped; SIGTERM ends each with status 0 and
+#     its frames flipped (each atomic commit's out-fence signalled); SIGTERM ends each with status 0 and
 #     puts the console's framebuffer and mode back on the CRTC.
 # The grabs are compared on the host with the headless render of the same frames
 # (display_kms_screens.sh: pixel levels, after the letterbox and scaling each mode implies).
@@ -80,15 +80,15 @@ show() {
   else
     fail "$name: arkiosk's framebuffer never reached the plane: $(tail -n 3 "$keep/$name.err")"
   fi
-  kill -TERM "$pid" 2>/dev/null
+  kill -TERM "$pid" 2>/dev/null || true  # (gone already: its status says why)
   status=0
   wait "$pid" || status=$?
   [ "$status" -eq 0 ] && ok "$name: SIGTERM ended it with status 0" ||
     fail "$name: status $status after SIGTERM: $(tail -n 3 "$keep/$name.err")"
   local frames late
-  frames=$(jq -r '.. | objects | .frames? // empty' "$keep/$name.json" 2>/dev/null | head -n 1)
-  late=$(jq -r '.. | objects | .late? // empty' "$keep/$name.json" 2>/dev/null | head -n 1)
-  [ -n "$frames" ] && [ "$frames" -ge 2 ] && ok "$name: $frames frames, each an atomic commit that flipped ($late late)" ||
+  frames=$(jq -r '.. | objects | .frames? // empty' "$keep/$name.json" 2>/dev/null | head -n 1 || true)
+  late=$(jq -r '.. | objects | .late? // empty' "$keep/$name.json" 2>/dev/null | head -n 1 || true)
+  [ -n "$frames" ] && [ "$frames" -ge 2 ] && ok "$name: $frames frames flipped, each commit's out-fence signalled ($late late)" ||
     fail "$name: the result reports no flipped frames: $(head -c 300 "$keep/$name.json")"
   back_to_console "$name, after SIGTERM"
 }
@@ -124,7 +124,7 @@ if wait_for 120 owned_by_arkiosk && wait_for 60 grep -q '"type":"frame_presented
 else
   fail "run: the appliance's frames never reached the screen: $(tail -n 3 "$keep/run.err")"
 fi
-kill -TERM "$run_pid" 2>/dev/null
+kill -TERM "$run_pid" 2>/dev/null || true
 status=0
 wait "$run_pid" || status=$?
 [ "$status" -eq 0 ] && ok "run: SIGTERM ended it with status 0" || fail "run: status $status after SIGTERM"

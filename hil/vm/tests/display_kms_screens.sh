@@ -9,7 +9,7 @@ set -u
 keep=$1 arkiosk=$2
 here=$(cd "$(dirname "$0")" && pwd)
 failures=0
-as_guest() { timeout 300 qemu-x86_64 -cpu qemu64 "$@"; }
+as_guest() { timeout 50 qemu-x86_64 -cpu qemu64 "$@"; }  # 5-10 s each here; ctest allows 120 s in all
 compare() {  # GRAB REFERENCE: screen_matches.py's verdict
   if /usr/bin/python3 "$here/screen_matches.py" "$1" "$2"; then echo "ok: $(basename "$1")"; else
     echo "FAIL: $(basename "$1") does not show the headless render $(basename "$2")"

@@ -19,9 +19,9 @@ from PIL import Image
 def fit_rect(sw, sh, dw, dh):
     """The letterbox: width-limited if the frame is wider than the mode, else height."""
     if dw * sh <= dh * sw:
-        w, h = dw, round(dw * sh / sw)
+        w, h = dw, (2 * dw * sh + sw) // (2 * sw)  # rounded half up, in integers
     else:
-        w, h = round(dh * sw / sh), dh
+        w, h = (2 * dh * sw + sh) // (2 * sh), dh
     return (dw - w) // 2, (dh - h) // 2, w, h
 
 

@@ -3,7 +3,8 @@
 // renderer samples NV12, I420 and RGB24 (core/video_frame.hpp), so a frame in either is
 // turned into one of those first, on the CPU: YUYV into I420 (the chroma of each two
 // rows averaged, as 4:2:2 becomes 4:2:0), an MJPEG frame decoded into RGB24. Pure
-// functions; the libcamera source calls them for a camera that offers only these.
+// functions, for the libcamera source with a camera that offers only these (not yet
+// wired in: docs/camera.md).
 #include <cstdint>
 #include <span>
 
@@ -22,8 +23,9 @@ Status yuyv_to_i420(std::span<const std::uint8_t> yuyv, int stride, ImageSize si
 
 // One Motion-JPEG frame into RGB24 (R, G, B; width x 3 bytes a row, no padding),
 // through OpenCV's imdecode (libjpeg-turbo). Frames without Huffman tables, as many
-// webcams send them, decode with JPEG's standard tables. Fails naming what is wrong:
-// not a JPEG, truncated or corrupt, a size other than `size`, too small an output.
+// webcams send them, decode with JPEG's standard tables; padding after the end marker
+// is ignored. The frame header's size is checked before decoding. Fails naming what is
+// wrong: not a JPEG, truncated or corrupt, a size other than `size`, too small an output.
 Status mjpeg_to_rgb24(std::span<const std::uint8_t> jpeg, ImageSize size, std::span<std::uint8_t> rgb);
 
 }  // namespace arkiosk::camera
