@@ -4,8 +4,8 @@ if(ARKIOSK_WITH_UMOCKDEV)
   # The tracker and the GPIO chip share hil_umockdev's testbed (one per process).
   add_subdirectory(umockdev)
   add_subdirectory(tracker)
-  add_subdirectory(usbip)  # the VM stage's devices on the kernel's USB stack
   add_subdirectory(gpio)
+  add_subdirectory(usbip)  # the VM stage's devices on the kernel's USB stack (its buttons play hil_gpio's presses)
 endif()
 
 # Test only: the emulated GPIO chip and tracker loaded into the arkiosk process itself

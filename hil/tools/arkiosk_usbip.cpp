@@ -31,6 +31,7 @@
 #include "arkiosk/core/time.hpp"
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/trajectory.hpp"
+#include "arkiosk/hil_gpio/gpio_chip_emulator.hpp"  // press_edges
 #include "arkiosk/hil_usbip/usb_cp2112.hpp"
 #include "arkiosk/hil_usbip/usb_tracker.hpp"
 
@@ -182,20 +183,15 @@ class ButtonBoard {
     auto it = lines.find(button);
     return it == lines.end() ? -1 : it->second;
   }
-  // A press: closed at now, held hold_ms, bouncing bounce_ms at each end (1 ms
-  // toggles, settling closed and then open).
+  // A press: closed at now, held hold_ms, chattering bounce_ms at each end (an edge a
+  // millisecond), as the emulated chip plays its scripts; reported once it is over.
   void press(const std::string& button, double hold_ms, double bounce_ms) {
-    const int line = line_of(button);
-    const arkiosk::TimeNs t0 = arkiosk::monotonic_ns(), ms = 1'000'000;
-    const auto edge_train = [&](arkiosk::TimeNs start, bool settle) {
-      const int toggles = 2 * int(bounce_ms / 2);  // open-close pairs, 1 ms each change
-      for (int i = 0; i < toggles; ++i) plan_.emplace(start + i * ms, Change{line, (i % 2 == 0) == settle, {}});
-      plan_.emplace(start + toggles * ms, Change{line, settle, {}});
-    };
-    edge_train(t0, false);
+    const unsigned line = unsigned(line_of(button));
+    const arkiosk::TimeNs t0 = arkiosk::monotonic_ns();
+    const auto edges = arkiosk::hil::press_edges({{line, 0.0, hold_ms, bounce_ms, 1.0}}, t0, true);
+    for (const auto& e : edges) plan_.emplace(e.t, Change{int(e.line), e.high, {}});
     const arkiosk::TimeNs up = t0 + arkiosk::TimeNs(hold_ms * 1e6);
-    edge_train(up, true);
-    plan_.emplace(up + arkiosk::TimeNs(bounce_ms * 1e6) + ms, Change{line, true, button, t0, up});
+    plan_.emplace(edges.back().t + 1'000'000, Change{int(line), true, button, t0, up});
   }
   void set(const std::string& button, bool pressed) {
     device_.set_input(line_of(button), !pressed);

@@ -6,5 +6,5 @@ arkiosk_module(hil_usbip KIND hil
   MODULES core protocol firmware firmware_host hil)
 
 add_executable(arkiosk-usbip ../tools/arkiosk_usbip.cpp)
-target_link_libraries(arkiosk-usbip PRIVATE arkiosk::hil_usbip arkiosk::hil CLI11::CLI11
+target_link_libraries(arkiosk-usbip PRIVATE arkiosk::hil_usbip arkiosk::hil arkiosk::hil_gpio CLI11::CLI11
   nlohmann_json::nlohmann_json arkiosk_project_options)

@@ -560,31 +560,8 @@ struct GpioChipEmulator::Impl {
   bool sysfs_added = false;
 
   void play(std::vector<ScriptedPress> presses) {
-    struct Edge {
-      TimeNs t;
-      unsigned line;
-      bool high;
-    };
-    std::vector<Edge> edges;
-    const TimeNs start = monotonic_ns();
-    const bool pressed_level = !options.idle_high;
-    const auto ms = [](double v) { return static_cast<TimeNs>(v * 1e6); };
-    for (const auto& p : presses) {
-      const auto chatter = [&](TimeNs t0, bool final) {
-        const TimeNs step = std::max<TimeNs>(ms(p.bounce_step_ms), 10'000);
-        bool level = final;
-        TimeNs t = t0;
-        for (; t < t0 + ms(p.bounce_ms); t += step) {
-          edges.push_back({t, p.line, level});
-          level = !level;
-        }
-        edges.push_back({std::max(t, t0), p.line, final});
-      };
-      chatter(start + ms(p.at_ms), pressed_level);
-      chatter(start + ms(p.at_ms + p.hold_ms), !pressed_level);
-    }
-    std::stable_sort(edges.begin(), edges.end(), [](const Edge& a, const Edge& b) { return a.t < b.t; });
-    for (const Edge& e : edges) {
+    const std::vector<ScriptedEdge> edges = press_edges(presses, monotonic_ns(), options.idle_high);
+    for (const ScriptedEdge& e : edges) {
       const TimeNs wait = e.t - monotonic_ns();
       if (wait > 0) {
         std::unique_lock lock(script_mutex);
@@ -594,6 +571,28 @@ struct GpioChipEmulator::Impl {
     }
   }
 };
+
+std::vector<ScriptedEdge> press_edges(const std::vector<ScriptedPress>& presses, TimeNs start, bool idle_high) {
+  std::vector<ScriptedEdge> edges;
+  const bool pressed_level = !idle_high;
+  const auto ms = [](double v) { return static_cast<TimeNs>(v * 1e6); };
+  for (const auto& p : presses) {
+    const auto chatter = [&](TimeNs t0, bool final) {
+      const TimeNs step = std::max<TimeNs>(ms(p.bounce_step_ms), 10'000);
+      bool level = final;
+      TimeNs t = t0;
+      for (; t < t0 + ms(p.bounce_ms); t += step) {
+        edges.push_back({t, p.line, level});
+        level = !level;
+      }
+      edges.push_back({std::max(t, t0), p.line, final});
+    };
+    chatter(start + ms(p.at_ms), pressed_level);
+    chatter(start + ms(p.at_ms + p.hold_ms), !pressed_level);
+  }
+  std::stable_sort(edges.begin(), edges.end(), [](const ScriptedEdge& a, const ScriptedEdge& b) { return a.t < b.t; });
+  return edges;
+}
 
 Result<std::unique_ptr<GpioChipEmulator>> GpioChipEmulator::start(GpioChipOptions options) {
   if (options.line_names.empty() || options.line_names.size() > 64)

@@ -40,6 +40,17 @@ struct ScriptedPress {
   double bounce_step_ms = 0.25;  // one chatter edge every this much
 };
 
+// One level change of scripted presses, at its time (CLOCK_MONOTONIC ns).
+struct ScriptedEdge {
+  TimeNs t = 0;
+  unsigned line = 0;
+  bool high = false;
+};
+// The level changes that play these presses from `start`, in time order: each closes
+// at at_ms and opens hold_ms later, chattering bounce_ms at each end. The emulated chip
+// plays them; so does the CP2112 of the VM stage (arkiosk-usbip buttons).
+std::vector<ScriptedEdge> press_edges(const std::vector<ScriptedPress>& presses, TimeNs start, bool idle_high);
+
 struct GpioChipCounters {
   std::uint64_t edges = 0;         // level changes made (bounce included)
   std::uint64_t events_queued = 0; // edge events handed to a requesting client
