@@ -4,9 +4,11 @@
 //
 //   arkiosk-usbip tracker [--fault stall|malformed|broken-descriptor] [--control FIFO]
 //   arkiosk-usbip buttons [--control FIFO]   (a CP2112 with the four buttons on GPIO.0-3)
+//   arkiosk-usbip camera --image PNG [--save DIR] [--control FIFO]   (a UVC 1.1 webcam)
 //
 // It prints one JSON object per line on stdout (attached, detached, stopped with the
-// counters; for the buttons each press as it was made) and takes commands, one per
+// counters; for the buttons each press as it was made, for the camera each stream it
+// started) and takes commands, one per
 // line, from the control FIFO: unplug, replug, quit, and for the buttons
 // `press BUTTON HOLD_MS [BOUNCE_MS]`, `hold BUTTON`, `release BUTTON`. SIGTERM or SIGINT
 // detaches and stops it too.
@@ -22,6 +24,8 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <mutex>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -34,6 +38,8 @@
 #include "arkiosk/hil_gpio/gpio_chip_emulator.hpp"  // press_edges
 #include "arkiosk/hil_usbip/usb_cp2112.hpp"
 #include "arkiosk/hil_usbip/usb_tracker.hpp"
+#include "arkiosk/hil_usbip/usb_uvc_camera.hpp"
+#include "arkiosk/hil_usbip/webcam_pictures.hpp"
 
 namespace {
 
@@ -91,6 +97,18 @@ class ControlFifo {
   int fd_ = -1;
   std::string buffer_;
 };
+
+// The control FIFO opened (if one is given; false, said, if it cannot be), and SIGTERM
+// and SIGINT set to stop the device's loop.
+bool ready_to_serve(const ControlFifo& control, const std::string& path) {
+  if (!path.empty() && !control.ok()) {
+    say("cannot open the control FIFO " + path);
+    return false;
+  }
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+  return true;
+}
 
 // One emulated device on a vhci_hcd port, and the events a test reads about it.
 // The hooks let a device with a life of its own (the tracker's firmware loop) start
@@ -267,6 +285,54 @@ int run_buttons(ControlFifo& control, const std::string& vhci, double seconds) {
   return status;
 }
 
+// The webcam: the image at each of its sizes. With a save folder, each format and size
+// it streams is kept there once, as sent (FORMAT-WxH.yuyv or .jpg) beside the picture
+// it was made from (rgb-WxH.ppm), for a test to compare what arrived with.
+int run_camera(ControlFifo& control, const std::string& vhci, double seconds, arkiosk::hil::usbip::WebcamPictures pictures,
+               const std::string& save) {
+  namespace usbip = arkiosk::hil::usbip;
+  std::mutex saved_mutex;
+  std::set<std::string> saved;
+  const auto keep = [&](usbip::UvcFormat format, usbip::UvcFrameSize size, const std::vector<std::uint8_t>& bytes) {
+    const std::string dims = std::to_string(size.width) + "x" + std::to_string(size.height);
+    const std::string name = (format == usbip::UvcFormat::yuyv ? "yuyv-" : "mjpeg-") + dims;
+    {
+      const std::lock_guard lock(saved_mutex);
+      if (save.empty() || !saved.insert(name).second) return;
+    }
+    std::ofstream(save + "/" + name + (format == usbip::UvcFormat::yuyv ? ".yuyv" : ".jpg"), std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    const auto rgb = pictures.rgb(size);
+    std::ofstream ppm(save + "/rgb-" + dims + ".ppm", std::ios::binary);
+    ppm << "P6\n" << size.width << " " << size.height << "\n255\n";
+    ppm.write(reinterpret_cast<const char*>(rgb.data()), std::streamsize(rgb.size()));
+    emit({{"event", "stream"}, {"format", format == usbip::UvcFormat::yuyv ? "yuyv" : "mjpeg"}, {"size", dims},
+          {"frame_bytes", bytes.size()}});
+  };
+  usbip::UsbUvcCameraOptions options;
+  options.frames = [&](usbip::UvcFormat format, usbip::UvcFrameSize size, std::uint64_t frame) {
+    const std::vector<std::uint8_t>& bytes = pictures.frame(format, size);
+    if (frame == 0) keep(format, size, bytes);
+    return bytes;
+  };
+  usbip::UsbUvcCamera device(options);
+  Plug::Hooks hooks;
+  hooks.after_attach = [&](usbip::Server& server) { device.power_on(server); };
+  hooks.before_detach = [&] { device.power_off(); };
+  Plug plug(device, "camera", vhci, hooks);
+  const int status = serve(
+      control, plug, seconds, [] { return 50; }, [](const std::string&) { return false; }, "unplug, replug, quit");
+  const auto c = device.counters();
+  emit({{"event", "stopped"},
+        {"probes", c.probes},
+        {"commits", c.commits},
+        {"streams", c.streams},
+        {"frames_sent", c.frames_sent},
+        {"payloads", c.payloads},
+        {"refused", c.refused}});
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -302,16 +368,34 @@ int main(int argc, char** argv) {
   buttons->add_option("--seconds", buttons_seconds, "stop after this long (0: at quit or a signal)")
       ->check(CLI::NonNegativeNumber);
   buttons->add_option("--vhci", vhci, "vhci_hcd's sysfs folder");
+  auto* camera = app.add_subcommand("camera", "a UVC 1.1 webcam (YUYV and MJPEG, 640x480 and 1280x720, bulk) for uvcvideo");
+  std::string camera_control, image, save;
+  double camera_seconds = 0;
+  camera->add_option("--image", image, "the picture it streams (a render of the emulated world), at any size")
+      ->required()->check(CLI::ExistingFile);
+  camera->add_option("--save", save, "a folder to keep each format and size it streams in, as sent, and its picture")
+      ->check(CLI::ExistingDirectory);
+  camera->add_option("--control", camera_control, "a FIFO to read commands from: unplug, replug, quit")
+      ->check(CLI::ExistingFile);
+  camera->add_option("--seconds", camera_seconds, "stop after this long (0: at quit or a signal)")
+      ->check(CLI::NonNegativeNumber);
+  camera->add_option("--vhci", vhci, "vhci_hcd's sysfs folder");
   CLI11_PARSE(app, argc, argv);
+
+  if (*camera) {
+    auto pictures = arkiosk::hil::usbip::WebcamPictures::load(image);
+    if (!pictures) {
+      say(pictures.error().message);
+      return 2;
+    }
+    ControlFifo control(camera_control);
+    if (!ready_to_serve(control, camera_control)) return 2;
+    return run_camera(control, vhci, camera_seconds, std::move(*pictures), save);
+  }
 
   if (*buttons) {
     ControlFifo control(buttons_control);
-    if (!buttons_control.empty() && !control.ok()) {
-      say("cannot open the control FIFO " + buttons_control);
-      return 2;
-    }
-    std::signal(SIGTERM, on_stop_signal);
-    std::signal(SIGINT, on_stop_signal);
+    if (!ready_to_serve(control, buttons_control)) return 2;
     return run_buttons(control, vhci, buttons_seconds);
   }
 
@@ -332,12 +416,7 @@ int main(int argc, char** argv) {
     poses = [t = *trajectory](double s) { return t.at(s); };
   }
   ControlFifo control(control_path);
-  if (!control_path.empty() && !control.ok()) {
-    say("cannot open the control FIFO " + control_path);
-    return 2;
-  }
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGINT, on_stop_signal);
+  if (!ready_to_serve(control, control_path)) return 2;
 
   usbip::UsbTracker device(arkiosk::hil::motion_from(poses), options);
   Plug::Hooks hooks;

@@ -17,14 +17,26 @@ std::string open_error(const LibcameraOptions& options) {
   return source ? std::string() : source.error().message;
 }
 
+PixelFormat delivered(const std::string& name) { return parse_camera_format(name).value().delivered; }
+CameraWire wire(const std::string& name) { return parse_camera_format(name).value().wire; }
+
 TEST(CameraLibcameraFormat, NamesAreLibcamerasInAnyCase) {
-  EXPECT_EQ(parse_camera_format("NV12").value(), PixelFormat::nv12);
-  EXPECT_EQ(parse_camera_format("nv12").value(), PixelFormat::nv12);
-  EXPECT_EQ(parse_camera_format("YUV420").value(), PixelFormat::i420);
-  EXPECT_EQ(parse_camera_format("yuv420").value(), PixelFormat::i420);
-  EXPECT_EQ(parse_camera_format("I420").value(), PixelFormat::i420);
-  EXPECT_EQ(parse_camera_format("BGR888").value(), PixelFormat::rgb24);
-  EXPECT_EQ(parse_camera_format("bgr888").value(), PixelFormat::rgb24);
+  EXPECT_EQ(delivered("NV12"), PixelFormat::nv12);
+  EXPECT_EQ(delivered("nv12"), PixelFormat::nv12);
+  EXPECT_EQ(delivered("YUV420"), PixelFormat::i420);
+  EXPECT_EQ(delivered("yuv420"), PixelFormat::i420);
+  EXPECT_EQ(delivered("I420"), PixelFormat::i420);
+  EXPECT_EQ(delivered("BGR888"), PixelFormat::rgb24);
+  EXPECT_EQ(delivered("bgr888"), PixelFormat::rgb24);
+  for (const char* name : {"NV12", "YUV420", "BGR888"}) EXPECT_EQ(wire(name), CameraWire::direct) << name;
+}
+
+// A webcam's formats are converted on the CPU into ones the renderer samples.
+TEST(CameraLibcameraFormat, AWebcamsYuyvBecomesI420AndItsMjpegRgb24) {
+  EXPECT_EQ(wire("YUYV"), CameraWire::yuyv);
+  EXPECT_EQ(delivered("yuyv"), PixelFormat::i420);
+  EXPECT_EQ(wire("mjpeg"), CameraWire::mjpeg);
+  EXPECT_EQ(delivered("MJPEG"), PixelFormat::rgb24);
 }
 
 // libcamera's RGB888 is B,G,R in memory: taking it for our R,G,B would swap red and blue.
@@ -37,11 +49,12 @@ TEST(CameraLibcameraFormat, Rgb888IsRefusedPointingToBgr888) {
 }
 
 TEST(CameraLibcameraFormat, AnUnknownNameIsNamedWithTheChoices) {
-  auto f = parse_camera_format("MJPEG");
+  auto f = parse_camera_format("H264");
   ASSERT_FALSE(f);
   EXPECT_EQ(f.error().code, Errc::invalid_argument);
-  EXPECT_EQ(f.error().message, "camera format 'MJPEG' is not supported; use one of NV12, YUV420, BGR888 "
-                               "(YUV420 is I420; BGR888 is R,G,B in memory)");
+  EXPECT_EQ(f.error().message, "camera format 'H264' is not supported; use one of NV12, YUV420, BGR888, YUYV, "
+                               "MJPEG (YUV420 is I420; BGR888 is R,G,B in memory; YUYV and MJPEG, a USB webcam's, "
+                               "are converted on the CPU)");
   EXPECT_FALSE(parse_camera_format(""));
 }
 
@@ -71,8 +84,8 @@ TEST(CameraChoice, ByIdThenByIndexAndAnUnknownOneNamesThoseAttached) {
 // here too, naming the value.
 TEST(CameraLibcamera, BadOptionsAreNamedBeforeAnyCameraIsLookedFor) {
   LibcameraOptions o;
-  o.format = "MJPEG";
-  EXPECT_NE(open_error(o).find("camera format 'MJPEG' is not supported"), std::string::npos);
+  o.format = "H264";
+  EXPECT_NE(open_error(o).find("camera format 'H264' is not supported"), std::string::npos);
   EXPECT_EQ(open_libcamera(o).error().code, Errc::invalid_argument);
 
   o = {};

@@ -8,6 +8,9 @@
 
 #include <array>
 #include <cerrno>
+#include <chrono>
+#include <mutex>
+#include <thread>
 #include <cstring>
 #include <vector>
 
@@ -17,6 +20,8 @@
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil_usbip/usb_cp2112.hpp"
 #include "arkiosk/hil_usbip/usb_tracker.hpp"
+#include "arkiosk/hil_usbip/usb_uvc_camera.hpp"
+#include "arkiosk/hil_usbip/webcam_pictures.hpp"
 #include "arkiosk/protocol/tracker.h"
 #include "arkiosk/tracker/report.hpp"
 
@@ -78,6 +83,7 @@ class FakeVhci : public ::testing::Test {
   }
   void TearDown() override {
     if (tracker_) tracker_->power_off();  // its loop offers reports to the server
+    if (camera_) camera_->power_off();
     server_.reset();
     ::close(kernel_);
   }
@@ -88,6 +94,11 @@ class FakeVhci : public ::testing::Test {
   void start_cp2112() {
     cp2112_ = std::make_unique<UsbCp2112>();
     server_ = Server::serve(*cp2112_, device_end_);
+  }
+  void start_camera(FrameSupplier frames) {
+    camera_ = std::make_unique<UsbUvcCamera>(UsbUvcCameraOptions{std::move(frames), 30.0, "AKC-TEST-1"});
+    server_ = Server::serve(*camera_, device_end_);
+    camera_->power_on(*server_);
   }
   void send(const std::vector<std::uint8_t>& bytes) {
     ASSERT_EQ(::send(kernel_, bytes.data(), bytes.size(), MSG_NOSIGNAL), ssize_t(bytes.size()));
@@ -143,6 +154,7 @@ class FakeVhci : public ::testing::Test {
   int kernel_ = -1, device_end_ = -1;
   std::unique_ptr<UsbCp2112> cp2112_;
   std::unique_ptr<UsbTracker> tracker_;
+  std::unique_ptr<UsbUvcCamera> camera_;
   std::unique_ptr<Server> server_;
 };
 
@@ -353,6 +365,153 @@ TEST_F(FakeVhci, AHeaderThatIsNotUsbipEndsTheConnectionWithTheReason) {
   EXPECT_FALSE(server_->connected());
   EXPECT_NE(server_->end_reason().find("is neither CMD_SUBMIT (1) nor CMD_UNLINK (2)"), std::string::npos)
       << server_->end_reason();
+}
+
+// The UVC camera's configuration, walked descriptor by descriptor as uvcvideo parses it
+// (UVC 1.1 tables 3-3 to 3-19, USB 2.0 9.6): every length adds up, and the class-specific
+// totals cover what they say.
+TEST(UvcCameraDescriptors, EveryLengthAddsUpAndTheTotalsCoverTheirDescriptors) {
+  const std::vector<std::uint8_t> d = uvc_configuration_descriptor();
+  ASSERT_GE(d.size(), 9u);
+  EXPECT_EQ(std::size_t(d[2] | (d[3] << 8)), d.size());
+  std::vector<std::pair<int, int>> kinds;  // (bDescriptorType, subtype for class-specific ones)
+  std::size_t vc_header = 0, vs_header = 0, after_vc = 0, after_vs = 0;
+  for (std::size_t at = 0; at < d.size();) {
+    ASSERT_GE(d[at], 2) << "a descriptor of length " << int(d[at]) << " at " << at;
+    ASSERT_LE(at + d[at], d.size());
+    const int type = d[at + 1], subtype = type == 0x24 ? d[at + 2] : 0;
+    kinds.emplace_back(type, subtype);
+    if (type == 4 && d[at + 6] == 1) vc_header = at + 9;  // after the control interface: its header
+    if (type == 4 && d[at + 6] == 2) {
+      vs_header = at + 9;
+      after_vc = at;  // the control interface's class descriptors end at the streaming interface
+    }
+    if (type == 5) after_vs = at;  // the streaming endpoint follows its class descriptors
+    at += d[at];
+  }
+  ASSERT_NE(vc_header, 0u);
+  ASSERT_NE(vs_header, 0u);
+  EXPECT_EQ(std::size_t(d[vc_header + 5] | (d[vc_header + 6] << 8)), after_vc - vc_header);
+  EXPECT_EQ(std::size_t(d[vs_header + 4] | (d[vs_header + 5] << 8)), after_vs - vs_header);
+  EXPECT_EQ(d[vc_header + 3] | (d[vc_header + 4] << 8), 0x0110) << "UVC 1.1";
+  const std::vector<std::pair<int, int>> expected = {
+      {2, 0}, {11, 0}, {4, 0}, {0x24, 1}, {0x24, 2}, {0x24, 3},           // IAD, control: header, camera, output
+      {4, 0}, {0x24, 1},                                                   // streaming: input header
+      {0x24, 4}, {0x24, 5}, {0x24, 5}, {0x24, 0x0D},                      // YUY2, two frames, colour
+      {0x24, 6}, {0x24, 7}, {0x24, 7}, {0x24, 0x0D}, {5, 0}};             // MJPEG, two frames, colour; bulk IN
+  EXPECT_EQ(kinds, expected);
+}
+
+// Probe and commit as uvcvideo does them, then the stream: a frame reassembled from
+// its bulk payloads is byte for byte what the camera was given, each payload's header
+// carries the frame's FID and the last one EOF, and the next frame flips the FID.
+TEST_F(FakeVhci, TheUvcCameraNegotiatesByProbeAndCommitAndStreamsWholeFramesInPayloads) {
+  std::vector<std::uint8_t> picture(40'000);
+  for (std::size_t i = 0; i < picture.size(); ++i) picture[i] = std::uint8_t(i * 7 + i / 300);
+  std::vector<std::pair<int, int>> asked;
+  std::mutex asked_mutex;
+  start_camera([&](UvcFormat format, UvcFrameSize size, std::uint64_t) {
+    const std::lock_guard lock(asked_mutex);
+    asked.emplace_back(int(format), size.width);
+    return picture;
+  });
+  Reply r = control_in(1, {0x80, 0x06, 0x00, 0x01, 0x00, 0x00, 18, 0x00});
+  ASSERT_EQ(r.data.size(), 18u);
+  EXPECT_EQ((std::vector<int>{r.data[4], r.data[5], r.data[6]}), (std::vector<int>{0xEF, 0x02, 0x01}))
+      << "the interface association class triple";
+  EXPECT_EQ(control_out(2, {0x00, 0x09, 0x01, 0x00, 0x00, 0x00, 0, 0}, {}).status, 0);  // SET_CONFIGURATION 1
+
+  r = control_in(3, {0xA1, 0x87, 0x00, 0x01, 0x01, 0x00, 34, 0x00});  // GET_DEF probe, interface 1
+  ASSERT_EQ(r.data.size(), 34u);
+  EXPECT_EQ(r.data[2], 1) << "YUYV by default";
+  EXPECT_EQ(r.data[3], 1) << "640x480 by default";
+  // Probe MJPEG 1280x720 asking for 60 fps: the camera keeps its 30.
+  std::vector<std::uint8_t> probe = r.data;
+  probe[2] = 2, probe[3] = 2;
+  probe[4] = 0x0A, probe[5] = 0x8B, probe[6] = 0x02, probe[7] = 0x00;  // 166666 (60 fps)
+  EXPECT_EQ(control_out(4, {0x21, 0x01, 0x00, 0x01, 0x01, 0x00, 0, 0}, probe).status, 0);
+  r = control_in(5, {0xA1, 0x81, 0x00, 0x01, 0x01, 0x00, 34, 0x00});  // GET_CUR probe
+  ASSERT_EQ(r.data.size(), 34u);
+  const auto u32 = [&](std::size_t at) {
+    return std::uint32_t(r.data[at] | (r.data[at + 1] << 8) | (r.data[at + 2] << 16) | (r.data[at + 3] << 24));
+  };
+  EXPECT_EQ(r.data[2], 2);
+  EXPECT_EQ(r.data[3], 2);
+  EXPECT_EQ(u32(4), 333'333u) << "30 fps in 100 ns units";
+  EXPECT_EQ(u32(18), 1280u * 720u * 2u) << "dwMaxVideoFrameSize";
+  EXPECT_EQ(u32(22), 16'384u) << "dwMaxPayloadTransferSize: one bulk transfer";
+  // An unknown control selector and a request it has no answer to: stalls.
+  EXPECT_EQ(control_in(6, {0xA1, 0x81, 0x00, 0x05, 0x01, 0x00, 34, 0x00}).status, -EPIPE);
+  EXPECT_EQ(camera_->counters().frames_sent, 0u) << "nothing streams before the commit";
+
+  probe = r.data;
+  EXPECT_EQ(control_out(7, {0x21, 0x01, 0x00, 0x02, 0x01, 0x00, 0, 0}, probe).status, 0);  // SET_CUR commit
+  std::uint32_t seq = 100;
+  const auto next_frame = [&](std::uint8_t& fid) {
+    std::vector<std::uint8_t> frame;
+    for (int payload = 0; payload < 10; ++payload) {
+      send(cmd_submit(seq, 1, 1, 16'384));
+      Reply p = next();
+      EXPECT_EQ(p.seqnum, seq++);
+      EXPECT_EQ(p.status, 0);
+      if (p.data.size() < 2) {
+        ADD_FAILURE() << "a payload without its header";
+        break;
+      }
+      EXPECT_EQ(p.data[0], 2) << "a 2-byte header";
+      EXPECT_TRUE(p.data[1] & 0x80) << "EOH";
+      if (payload == 0) fid = p.data[1] & 1;
+      EXPECT_EQ(p.data[1] & 1, fid) << "one FID for the whole frame";
+      frame.insert(frame.end(), p.data.begin() + 2, p.data.end());
+      if (p.data[1] & 0x02) return frame;  // EOF
+    }
+    ADD_FAILURE() << "no EOF within 10 payloads";
+    return frame;
+  };
+  std::uint8_t fid1 = 0, fid2 = 0;
+  EXPECT_EQ(next_frame(fid1), picture);
+  EXPECT_EQ(next_frame(fid2), picture);
+  EXPECT_NE(fid1, fid2) << "the FID flips from one frame to the next";
+  UsbUvcCameraCounters c = camera_->counters();
+  EXPECT_EQ(c.frames_sent, 2u);
+  EXPECT_EQ(c.payloads, 6u) << "40000 bytes in payloads of 16382";
+  EXPECT_TRUE(c.streaming);
+  EXPECT_EQ(c.format, UvcFormat::mjpeg);
+  EXPECT_EQ(c.size.width, 1280);
+  {
+    const std::lock_guard lock(asked_mutex);
+    EXPECT_EQ(asked.front(), (std::pair<int, int>{2, 1280}));
+  }
+
+  // CLEAR_FEATURE(ENDPOINT_HALT) on 0x81, as uvcvideo stops a bulk stream: a transfer
+  // queued after it stays queued (its unlink finds it pending).
+  EXPECT_EQ(control_out(8, {0x02, 0x01, 0x00, 0x00, 0x81, 0x00, 0, 0}, {}).status, 0);
+  EXPECT_FALSE(camera_->counters().streaming);
+  send(cmd_submit(seq, 1, 1, 16'384));
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // four frame times
+  send(cmd_unlink(seq + 1, seq));
+  r = next(false);
+  EXPECT_EQ(r.command, 4u) << "RET_UNLINK first: no payload was sent after the stop";
+  EXPECT_EQ(r.status, -ECONNRESET);
+}
+
+// The emulated webcam's YUYV against BT.601's equations worked by hand.
+TEST(WebcamPictures, YuyvIsBt601LimitedRangeWithEachBlocksChroma) {
+  // Two by two pixels: white, black, pure red, pure blue.
+  const std::uint8_t rgb[] = {255, 255, 255, 0, 0, 0, 255, 0, 0, 0, 0, 255};
+  const std::vector<std::uint8_t> yuyv = rgb_to_yuyv(rgb, 2, 2);
+  ASSERT_EQ(yuyv.size(), 8u);
+  EXPECT_EQ(yuyv[0], 235) << "white's Y";
+  EXPECT_EQ(yuyv[2], 16) << "black's Y";
+  EXPECT_EQ(yuyv[4], 81) << "red's Y: 16 + 65.481";
+  EXPECT_EQ(yuyv[6], 41) << "blue's Y: 16 + 24.966";
+  // The block's mean colour (127.5, 63.75, 127.5):
+  // Cb 128 + (-37.797 x 127.5 - 74.203 x 63.75 + 112 x 127.5) / 255 = 146.55
+  EXPECT_EQ(yuyv[1], 147);
+  // Cr 128 + (112 x 127.5 - 93.786 x 63.75 - 18.214 x 127.5) / 255 = 151.45
+  EXPECT_EQ(yuyv[3], 151);
+  EXPECT_EQ(yuyv[5], yuyv[1]) << "both rows share the block's chroma";
+  EXPECT_EQ(yuyv[7], yuyv[3]);
 }
 
 }  // namespace

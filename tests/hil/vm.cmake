@@ -75,6 +75,30 @@ if(ARKIOSK_WITH_KMS)
                   $<TARGET_FILE:arkiosk>)
 endif()
 
+# A USB webcam on the kernel's UVC stack: an emulated UVC 1.1 camera bound by uvcvideo
+# and found by libcamera's UVC pipeline handler, streaming the emulated world's table
+# frame (made on the host by hil_vm_inputs): grabs in YUYV and MJPEG at both sizes,
+# compared on the host with what was sent; the real `arkiosk run` on it (the tracker and
+# the buttons on USB/IP too), its keyed Fig. 5.1 checked against the scene's truth; the
+# camera unplugged mid-stream and back.
+if(ARKIOSK_WITH_LIBCAMERA AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND TARGET arkiosk-usbip
+   AND TARGET arkiosk-emulate)
+  arkiosk_vm_test(camera_uvc 300 bash "${_vm_tests}/camera_uvc.sh" $<TARGET_FILE:arkiosk>
+                  $<TARGET_FILE:arkiosk-usbip> "${_vm_dir}/inputs/table-world.png"
+                  "${PROJECT_SOURCE_DIR}/hil/trajectories/pivot-calibration.json"
+                  "${PROJECT_SOURCE_DIR}/build/side/udev-252/root"
+                  HOST_CHECK bash "${_vm_tests}/camera_uvc_frames.sh" "${_vm_dir}/results-1/camera_uvc")
+  set(_vm_world_frame $<TARGET_FILE:arkiosk-emulate> --camera table -- $<TARGET_FILE:arkiosk> camera grab
+      --source emulated --skip 2 --out "${_vm_dir}/inputs/table-world.png")
+else()
+  set(_vm_world_frame true)
+endif()
+# What the guest needs that the host makes: the emulated camera's frame of the table
+# scene (the picture the webcam streams), from the same renderer the HIL tests use.
+file(MAKE_DIRECTORY "${_vm_dir}/inputs")
+add_test(NAME hil_vm_inputs COMMAND ${_vm_world_frame})
+set_tests_properties(hil_vm_inputs PROPERTIES FIXTURES_SETUP hil_vm_inputs TIMEOUT 60 LABELS vm)
+
 file(GENERATE OUTPUT "${_vm_dir}/plan.txt" CONTENT "${_vm_plan_1}")
 file(GENERATE OUTPUT "${_vm_dir}/plan-2.txt" CONTENT "${_vm_plan_2}")
 # The stage's limit: the first boot's plan, or the second's after the 2 minutes the
@@ -93,5 +117,5 @@ add_test(NAME hil_vm_boot
 math(EXPR _vm_ctest_timeout "${_vm_seconds} + 30")
 # Alone: the guest's 1 kHz stream needs a host core to itself (beside a busy neighbour
 # the VM fell to 235 reports a second); the second boot starts after it.
-set_tests_properties(hil_vm_boot PROPERTIES FIXTURES_SETUP hil_vm TIMEOUT ${_vm_ctest_timeout} LABELS vm
-  RUN_SERIAL TRUE)
+set_tests_properties(hil_vm_boot PROPERTIES FIXTURES_SETUP hil_vm FIXTURES_REQUIRED hil_vm_inputs
+  TIMEOUT ${_vm_ctest_timeout} LABELS vm RUN_SERIAL TRUE)

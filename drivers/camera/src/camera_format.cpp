@@ -1,5 +1,5 @@
-// The camera pixel formats the renderer samples, by their libcamera names, and the
-// libcamera entry points of a build without libcamera.
+// The camera pixel formats, by their libcamera names, and the libcamera entry points of
+// a build without libcamera.
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -14,12 +14,14 @@ namespace {
 // is our rgb24 (and what the renderer imports as DRM_FORMAT_BGR888).
 struct NamedFormat {
   const char* name;
-  PixelFormat format;
+  CameraFormat format;
 };
 constexpr NamedFormat kFormats[] = {
-    {"NV12", PixelFormat::nv12},
-    {"YUV420", PixelFormat::i420},
-    {"BGR888", PixelFormat::rgb24},
+    {"NV12", {PixelFormat::nv12}},
+    {"YUV420", {PixelFormat::i420}},
+    {"BGR888", {PixelFormat::rgb24}},
+    {"YUYV", {PixelFormat::i420, CameraWire::yuyv}},
+    {"MJPEG", {PixelFormat::rgb24, CameraWire::mjpeg}},
 };
 
 std::string upper(std::string s) {
@@ -30,12 +32,12 @@ std::string upper(std::string s) {
 
 }  // namespace
 
-Result<PixelFormat> parse_camera_format(const std::string& name) {
+Result<CameraFormat> parse_camera_format(const std::string& name) {
   const std::string key = upper(name);
   for (const auto& f : kFormats)
     if (key == f.name) return f.format;
   // The two names people reach for first: say what they would get.
-  if (key == "I420") return PixelFormat::i420;
+  if (key == "I420") return CameraFormat{PixelFormat::i420};
   if (key == "RGB888") {
     return fail(Errc::invalid_argument,
                 "camera format 'RGB888' is B,G,R in memory (libcamera and DRM name packed RGB by "
@@ -43,8 +45,9 @@ Result<PixelFormat> parse_camera_format(const std::string& name) {
   }
   std::string list;
   for (const auto& f : kFormats) list += (list.empty() ? "" : ", ") + std::string(f.name);
-  return fail(Errc::invalid_argument, "camera format '" + name + "' is not supported; use one of " +
-                                          list + " (YUV420 is I420; BGR888 is R,G,B in memory)");
+  return fail(Errc::invalid_argument, "camera format '" + name + "' is not supported; use one of " + list +
+                                          " (YUV420 is I420; BGR888 is R,G,B in memory; YUYV and MJPEG, a USB "
+                                          "webcam's, are converted on the CPU)");
 }
 
 #ifndef ARKIOSK_CAMERA_WITH_LIBCAMERA

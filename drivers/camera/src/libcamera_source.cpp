@@ -29,6 +29,8 @@
 #include <libcamera/libcamera.h>
 
 #include "arkiosk/camera/libcamera_source.hpp"
+#include "arkiosk/camera/webcam_formats.hpp"
+#include "frame_pool.hpp"
 
 namespace arkiosk::camera {
 namespace {
@@ -83,8 +85,10 @@ std::string location_name(const lc::ControlList& properties) {
   }
 }
 
-lc::PixelFormat to_libcamera(PixelFormat f) {
-  switch (f) {
+lc::PixelFormat to_libcamera(CameraFormat f) {
+  if (f.wire == CameraWire::yuyv) return lc::formats::YUYV;
+  if (f.wire == CameraWire::mjpeg) return lc::formats::MJPEG;
+  switch (f.delivered) {
     case PixelFormat::nv12: return lc::formats::NV12;
     case PixelFormat::i420: return lc::formats::YUV420;
     case PixelFormat::rgb24: return lc::formats::BGR888;  // R,G,B in memory
@@ -196,7 +200,10 @@ struct Slot {
   enum class At { idle, queued, completed, held };
   lc::Request* request = nullptr;  // owned by LibcameraSource
   At at = At::idle;
-  VideoFrame view;  // the buffer's planes, mapped and as dmabufs
+  VideoFrame view;  // the buffer's planes, mapped and as dmabufs (a direct format)
+  const std::uint8_t* wire = nullptr;  // a converted format's bytes, mapped
+  std::size_t wire_length = 0;
+  int wire_fd = -1;
 };
 
 // What libcamera's thread, the consumer and the frames' deleters share.
@@ -233,6 +240,14 @@ struct Shared {
     }
     slots[i].at = Slot::At::completed;
     completed.push_back(i);
+    // Only the newest waits: an older frame nobody took goes back to the camera, so a
+    // consumer slower than the camera (or one that paused) never starves it, and the
+    // frame it takes next is at most a frame time old.
+    while (completed.size() > 1) {
+      queue(completed.front());
+      completed.pop_front();
+      ++status.skipped;
+    }
     last_completion_ns = monotonic_ns();
     completed_cv.notify_one();
   }
@@ -269,7 +284,7 @@ class LibcameraSource final : public FrameSource {
       : manager_(std::move(manager)), camera_(std::move(camera)), id_(camera_->id()) {}
 
   // Each step fails with a message naming the camera; the destructor undoes what was done.
-  Status open(const LibcameraOptions& o, PixelFormat format);
+  Status open(const LibcameraOptions& o, CameraFormat format);
 
   ~LibcameraSource() override {
     {
@@ -295,8 +310,11 @@ class LibcameraSource final : public FrameSource {
   }
 
  private:
-  Status configure(const LibcameraOptions& o, PixelFormat format);
+  Status configure(const LibcameraOptions& o, CameraFormat format);
   Status map_buffers(PixelFormat format);
+  Status map_wire_buffers();
+  Status add_request(std::size_t b, Slot slot);
+  Status convert(const Slot& slot, const lc::FrameBuffer& buffer, CapturedFrame& frame);
   Status frame_rate(double fps);
   Status start();
   Status restart();
@@ -314,11 +332,13 @@ class LibcameraSource final : public FrameSource {
   std::vector<std::unique_ptr<lc::Request>> requests_;
   lc::ControlList start_controls_;
   std::shared_ptr<Mappings> mappings_ = std::make_shared<Mappings>();
+  CameraFormat format_;
+  std::unique_ptr<detail::FramePool> converted_;  // frames made from a webcam's YUYV or MJPEG
   std::shared_ptr<Shared> shared_ = std::make_shared<Shared>();
   std::uint64_t sequence_base_ = 0, last_sequence_ = 0;  // sequence keeps rising across restarts
 };
 
-Status LibcameraSource::open(const LibcameraOptions& o, PixelFormat format) {
+Status LibcameraSource::open(const LibcameraOptions& o, CameraFormat format) {
   stall_timeout_ns_ = o.stall_timeout_ns;
   if (const int rc = camera_->acquire(); rc != 0) {
     return fail(Errc::device, name() + " cannot be acquired: " + errno_text(-rc) +
@@ -326,14 +346,15 @@ Status LibcameraSource::open(const LibcameraOptions& o, PixelFormat format) {
   }
   acquired_ = true;
   if (auto ok = configure(o, format); !ok) return ok;
-  if (auto ok = map_buffers(format); !ok) return ok;
+  format_ = format;
+  if (auto ok = format.wire == CameraWire::direct ? map_buffers(format.delivered) : map_wire_buffers(); !ok) return ok;
   if (auto ok = frame_rate(o.fps); !ok) return ok;
   camera_->requestCompleted.connect(shared_.get(), &Shared::on_request_completed);
   camera_->disconnected.connect(shared_.get(), &Shared::on_disconnected);
   return start();
 }
 
-Status LibcameraSource::configure(const LibcameraOptions& o, PixelFormat format) {
+Status LibcameraSource::configure(const LibcameraOptions& o, CameraFormat format) {
   config_ = camera_->generateConfiguration({lc::StreamRole::Viewfinder});
   if (config_ == nullptr || config_->size() != 1)
     return fail(Errc::device, name() + " offers no viewfinder stream");
@@ -414,17 +435,91 @@ Status LibcameraSource::map_buffers(PixelFormat format) {
     }
     if (auto ok = check_video_frame(view); !ok) return fail(Errc::device, what + ": " + ok.error().message);
 
-    std::unique_ptr<lc::Request> request = camera_->createRequest(b);
-    if (request == nullptr) return fail(Errc::device, name() + " could not create a request");
-    if (const int rc = request->addBuffer(stream_, buffers[b].get()); rc != 0)
-      return fail(Errc::device, what + " cannot join a request: " + errno_text(-rc));
-    std::lock_guard lock(shared_->mutex);
-    shared_->slots.push_back({request.get(), Slot::At::idle, view});
-    requests_.push_back(std::move(request));
+    Slot slot;
+    slot.view = view;
+    if (auto ok = add_request(b, slot); !ok) return ok;
   }
   describe_ = "libcamera " + id_ + " " + cfg.size.toString() + " " + cfg.pixelFormat.toString() + " (" +
               lc::ColorSpace::toString(cfg.colorSpace) + ", stride " + std::to_string(cfg.stride) + "), " +
               std::to_string(buffers.size()) + " buffers";
+  return {};
+}
+
+Status LibcameraSource::add_request(std::size_t b, Slot slot) {
+  std::unique_ptr<lc::Request> request = camera_->createRequest(b);
+  if (request == nullptr) return fail(Errc::device, name() + " could not create a request");
+  if (const int rc = request->addBuffer(stream_, allocator_->buffers(stream_)[b].get()); rc != 0)
+    return fail(Errc::device, name() + " buffer " + std::to_string(b) + " cannot join a request: " + errno_text(-rc));
+  slot.request = request.get();
+  std::lock_guard lock(shared_->mutex);
+  shared_->slots.push_back(slot);
+  requests_.push_back(std::move(request));
+  return {};
+}
+
+// A webcam's buffers hold one plane of YUYV or one JPEG: mapped for the CPU, which
+// converts each frame into a buffer of the source's own (the renderer cannot sample
+// either), so the camera's buffer goes straight back to it.
+Status LibcameraSource::map_wire_buffers() {
+  const lc::StreamConfiguration& cfg = config_->at(0);
+  allocator_ = std::make_unique<lc::FrameBufferAllocator>(camera_);
+  if (const int rc = allocator_->allocate(stream_); rc <= 0)
+    return fail(Errc::device, name() + " could not allocate buffers: " + errno_text(rc < 0 ? -rc : ENOMEM));
+  const auto& buffers = allocator_->buffers(stream_);
+  for (std::size_t b = 0; b < buffers.size(); ++b) {
+    const std::string what = name() + " buffer " + std::to_string(b);
+    if (buffers[b]->planes().empty()) return fail(Errc::device, what + " has no plane");
+    const lc::FrameBuffer::Plane& plane = buffers[b]->planes()[0];
+    const std::size_t offset = plane.offset == lc::FrameBuffer::Plane::kInvalidOffset ? 0 : plane.offset;
+    auto map = mappings_->map(plane.fd.get(), offset + plane.length, what);
+    if (!map) return tl::unexpected(map.error());
+    Slot slot;
+    slot.wire = map->base + offset;
+    slot.wire_length = plane.length;
+    slot.wire_fd = map->fd;
+    if (auto ok = add_request(b, slot); !ok) return ok;
+  }
+  const bool yuyv = format_.wire == CameraWire::yuyv;
+  const std::size_t bytes = yuyv ? i420_bytes(size_) : std::size_t(size_.width) * std::size_t(size_.height) * 3;
+  converted_ = std::make_unique<detail::FramePool>(buffers.size(), bytes);
+  describe_ = "libcamera " + id_ + " " + cfg.size.toString() + " " + cfg.pixelFormat.toString() +
+              (yuyv ? " (stride " + std::to_string(cfg.stride) + "), into I420" : ", decoded into RGB24") + ", " +
+              std::to_string(buffers.size()) + " buffers";
+  return {};
+}
+
+// One webcam frame into one of the source's own buffers. A frame that is not what the
+// format says (a truncated or corrupt JPEG) fails naming what is wrong.
+Status LibcameraSource::convert(const Slot& slot, const lc::FrameBuffer& buffer, CapturedFrame& frame) {
+  std::shared_ptr<std::vector<std::uint8_t>> pixels = converted_->acquire();
+  if (pixels == nullptr) return fail(Errc::timeout, "the consumer holds every converted frame");
+  const auto& planes = buffer.metadata().planes();
+  const std::size_t used = std::min<std::size_t>(planes.empty() ? 0 : planes[0].bytesused, slot.wire_length);
+  const std::span<const std::uint8_t> wire(slot.wire, used);
+  dma_buf_sync sync{DMA_BUF_SYNC_START | DMA_BUF_SYNC_READ};
+  ::ioctl(slot.wire_fd, DMA_BUF_IOCTL_SYNC, &sync);
+  Status ok = format_.wire == CameraWire::yuyv
+                  ? yuyv_to_i420(wire, static_cast<int>(config_->at(0).stride), size_, *pixels)
+                  : mjpeg_to_rgb24(wire, size_, *pixels);
+  sync.flags = DMA_BUF_SYNC_END | DMA_BUF_SYNC_READ;
+  ::ioctl(slot.wire_fd, DMA_BUF_IOCTL_SYNC, &sync);
+  if (!ok) return ok;
+  VideoFrame& view = frame.image;
+  view = VideoFrame{};
+  view.format = format_.delivered;
+  view.size = size_;
+  std::uint8_t* base = pixels->data();
+  if (view.format == PixelFormat::i420) {  // webcams' YUYV: BT.601, limited range
+    const std::size_t luma = std::size_t(size_.width) * std::size_t(size_.height);
+    view.planes[0] = {base, size_.width};
+    view.planes[1] = {base + luma, size_.width / 2};
+    view.planes[2] = {base + luma + luma / 4, size_.width / 2};
+    view.matrix = YuvMatrix::bt601;
+    view.range = YuvRange::limited;
+  } else {
+    view.planes[0] = {base, 3 * size_.width};
+  }
+  frame.buffer = std::shared_ptr<const void>(pixels, base);
   return {};
 }
 
@@ -513,16 +608,34 @@ Result<CapturedFrame> LibcameraSource::next(TimeNs timeout_ns) {
         continue;
       }
       slot.at = Slot::At::held;
-      ++s.status.frames;
-      s.status.state = "running";
       lock.unlock();
 
       CapturedFrame frame;
-      frame.image = slot.view;
       const auto stamp = slot.request->metadata().get(lc::controls::SensorTimestamp);
       frame.t_ns = stamp ? sensor_time_to_monotonic(*stamp) : monotonic_ns();
-      last_sequence_ = sequence_base_ + buffer->metadata().sequence;
-      frame.sequence = last_sequence_;
+      const std::uint64_t sequence = sequence_base_ + buffer->metadata().sequence;
+      if (format_.wire != CameraWire::direct) {
+        Status converted = convert(slot, *buffer, frame);
+        lock.lock();
+        s.queue(i);  // the pixels are ours now: the camera's buffer goes back at once
+        if (!converted && converted.error().code == Errc::timeout)
+          return fail(Errc::timeout, name() + ": " + converted.error().message);
+        if (!converted) {
+          ++s.status.damaged;
+          s.status.state = "running, a damaged frame dropped: " + converted.error().message;
+          continue;
+        }
+        ++s.status.frames;
+        s.status.state = "running";
+        last_sequence_ = frame.sequence = sequence;
+        return frame;
+      }
+      lock.lock();
+      ++s.status.frames;
+      s.status.state = "running";
+      lock.unlock();
+      frame.image = slot.view;
+      last_sequence_ = frame.sequence = sequence;
       dmabuf_sync(slot.view, DMA_BUF_SYNC_START);
       frame.buffer =
           std::shared_ptr<const void>(slot.view.planes[0].data, ReturnBuffer{shared_, mappings_, i, slot.view});
@@ -549,7 +662,8 @@ Result<CapturedFrame> LibcameraSource::next(TimeNs timeout_ns) {
 }
 
 // Options are checked before libcamera is asked anything, so their errors need no camera.
-Status check_options(const LibcameraOptions& o, PixelFormat format) {
+Status check_options(const LibcameraOptions& o, CameraFormat camera_format) {
+  const PixelFormat format = camera_format.delivered;
   const std::string size = std::to_string(o.size.width) + "x" + std::to_string(o.size.height);
   if (o.size.width <= 0 || o.size.height <= 0)
     return fail(Errc::invalid_argument, "camera size " + size + " is empty; give a width and height above 0");

@@ -46,7 +46,8 @@ done
 [ "$lines" = 8 ] && ok "its gpiochip '$label' has 8 lines" || fail "the CP2112's gpiochip has '${lines}' lines, not 8"
 
 start_usbip "$keep/tracker.jsonl" tracker --serial AKT-VM-BUTTONS-1 --trajectory "$trajectory"
-cat >"$keep/arkiosk.toml" <<TOML
+{
+  cat <<TOML
 [state]
 dir = "/tmp/state"
 [camera]
@@ -58,18 +59,12 @@ height = 360
 backend = "headless"
 [world]
 scene = "table"
-[buttons]
-chip = "$chip"
-up = "0"
-down = "1"
-ok = "2"
-back = "3"
-active_low = true
-debounce_ms = 20
-long_press_ms = 1000
 [menu]
 countdown_s = 1.0
 TOML
+  cp2112_buttons_table "$chip"
+  printf 'debounce_ms = 20\nlong_press_ms = 1000\n'
+} >"$keep/arkiosk.toml"
 events=$keep/events.jsonl
 start_run() {  # EVENTS: arkiosk run on the devices, its events in EVENTS
   events=$1

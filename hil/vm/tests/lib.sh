@@ -56,12 +56,16 @@ tracker_hidraw() {
 have_tracker_hidraw() { tracker_hidraw >/dev/null; }
 no_tracker() { ! tracker_usb_dir >/dev/null && ! have_tracker_hidraw; }
 
-# However the test ends, its devices are unplugged: the next test must not find them.
+# However the test ends, its devices are unplugged and a udevd it started ends: the next
+# test must not find them.
 unplug_pids=""
-unplug_at_exit() {
-  unplug_pids+=" $1"
-  trap 'kill $unplug_pids 2>/dev/null || true; wait $unplug_pids 2>/dev/null || true' EXIT
+udevadm=""
+at_exit() {
+  [ -z "$unplug_pids" ] || { kill $unplug_pids 2>/dev/null || true; wait $unplug_pids 2>/dev/null || true; }
+  [ -z "$udevadm" ] || "$udevadm" control --exit 2>/dev/null || true
 }
+trap at_exit EXIT
+unplug_at_exit() { unplug_pids+=" $1"; }
 
 # start_device NAME OUT ARGS...: arkiosk-usbip ARGS with a control FIFO, its JSON lines
 # in OUT and its messages in OUT.err, known as NAME to device_say and stop_device.
@@ -102,6 +106,11 @@ start_buttons() { start_device buttons "$1" buttons; }
 buttons_say() { device_say buttons "$1"; }
 stop_buttons() { stop_device buttons; }
 
+# The configuration's [buttons] table for the CP2112's four buttons on CHIP (Up, Down, OK,
+# Back on GPIO.0-3, to ground).
+cp2112_buttons_table() {
+  printf '[buttons]\nchip = "%s"\nup = "0"\ndown = "1"\nok = "2"\nback = "3"\nactive_low = true\n' "$1"
+}
 # The CP2112's gpiochip (hid-cp2112 bound it): its /dev node, or false.
 cp2112_gpiochip() {
   local chip
@@ -111,4 +120,58 @@ cp2112_gpiochip() {
     esac
   done
   return 1
+}
+
+# The webcam (a UVC 1.1 camera): start_camera OUT ARGS... (ARGS from `camera`),
+# camera_say, stop_camera.
+start_camera() {
+  local out=$1
+  shift
+  start_device camera "$out" camera "$@"
+}
+camera_say() { device_say camera "$1"; }
+stop_camera() { stop_device camera; }
+# uvcvideo has bound the webcam: its video node and its media device are there.
+uvc_camera_ready() {
+  [ -c /dev/video0 ] && [ -c /dev/media0 ] &&
+    [ "$(basename "$(readlink -f /sys/class/video4linux/video0/device/driver)")" = uvcvideo ]
+}
+
+# What libcamera (0.0.3 here, and up to 0.7) needs to list a UVC camera and see it go,
+# and this guest lacks, being without udevd and without firmware that describes its USB
+# controller:
+# 1. udevd: libcamera enumerates only the devices udev has initialised (its database in
+#    /run/udev/data) and hears of an unplug from udev's monitor. Without it, libcamera
+#    0.0.3 finds no camera, and a camera unplugged while open is stopped with its
+#    requests still queued, which aborts the process (pipeline_handler.cpp: "assertion
+#    data->queuedRequests_.empty() failed in stop()"); told by udev, it refuses the stop
+#    of a disconnected camera. start_udevd runs Debian 12's own (the udev package
+#    unpacked by scripts/side-packages, ROOT its folder) with no rules, which is enough
+#    for that; stop_udevd ends it.
+start_udevd() {
+  ln -sf "$1/bin/udevadm" /run/systemd-udevd  # udevadm is udevd by the name it runs as
+  /run/systemd-udevd --daemon --resolve-names=never 2>/tmp/udevd.err
+  udevadm=$1/bin/udevadm
+  wait_for 10 test -S /run/udev/control || { echo "udevd did not start:"; cat /tmp/udevd.err; return 1; }
+}
+udev_settle() { "$udevadm" settle --timeout=20; }
+stop_udevd() { [ -z "$udevadm" ] || "$udevadm" control --exit 2>/dev/null || true; udevadm=""; }
+# 2. a firmware node above the camera: the UVC pipeline handler names a camera after its
+#    nearest ancestor with an ACPI path or a device-tree node (a PC's xHCI or a Pi's
+#    dwc2 has one). vhci_hcd, a platform device the module makes itself, has none, so
+#    /sys/devices/platform is given one: a tmpfs with firmware_node/path, each real
+#    entry bind-mounted back over it (sysfs itself takes no new files). Once a boot.
+firmware_node_above_vhci() {
+  local entry
+  [ -e /sys/devices/platform/firmware_node/path ] && return 0
+  mkdir -p /run/platform-with-node /run/platform-real
+  mount -t tmpfs platform-with-node /run/platform-with-node
+  for entry in /sys/devices/platform/*; do
+    if [ -d "$entry" ]; then mkdir "/run/platform-with-node/${entry##*/}"; else touch "/run/platform-with-node/${entry##*/}"; fi
+  done
+  mkdir /run/platform-with-node/firmware_node
+  echo '\_SB_.USBIP' >/run/platform-with-node/firmware_node/path
+  mount --bind /sys/devices/platform /run/platform-real
+  mount --bind /run/platform-with-node /sys/devices/platform
+  for entry in /run/platform-real/*; do mount --bind "$entry" "/sys/devices/platform/${entry##*/}"; done
 }

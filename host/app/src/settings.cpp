@@ -24,8 +24,9 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
                     "where frames come from: the libcamera camera, a file replayed as a camera, a shared-memory "
                     "camera (camera.shm), or the emulated world (the shared camera arkiosk-emulate names)");
   schema.add_string("camera.id", &s.camera_id, {}, "libcamera: the camera's id, or its index in 'arkiosk camera list'");
-  schema.add_string("camera.format", &s.camera_format, {"NV12", "YUV420", "BGR888"},
-                    "libcamera: the viewfinder's pixel format (BGR888 is R,G,B in memory; the renderer samples YUV itself)");
+  schema.add_string("camera.format", &s.camera_format, {"NV12", "YUV420", "BGR888", "YUYV", "MJPEG"},
+                    "libcamera: the viewfinder's pixel format (BGR888 is R,G,B in memory; the renderer samples YUV itself; "
+                    "a USB webcam's YUYV and MJPEG are converted on the CPU)");
   schema.add_real("camera.fps", &s.camera_fps, 1.0, 240.0, "frames per second asked of the camera, or a file's pace");
   schema.add_string("camera.file", &s.camera_file, {},
                     "file: a video, an image, a printf pattern with %d, or a folder of images");

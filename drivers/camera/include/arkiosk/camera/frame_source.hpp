@@ -28,8 +28,9 @@ struct CapturedFrame {
 struct SourceStatus {
   std::uint64_t frames = 0;    // delivered
   std::uint64_t restarts = 0;  // after a stall (no frame within the timeout)
-  std::uint64_t skipped = 0;   // frames the source had but never delivered (shm: not the newest)
+  std::uint64_t skipped = 0;   // frames the source had but never delivered (not the newest)
   std::uint64_t retried = 0;   // copies thrown away because the frame changed under them (shm)
+  std::uint64_t damaged = 0;   // frames that came broken and were dropped (a webcam's corrupt JPEG)
   std::string state;           // "running", "stalled, restarted", "ended", ...
 };
 

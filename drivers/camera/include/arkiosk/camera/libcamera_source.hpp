@@ -25,15 +25,25 @@ Result<std::vector<CameraInfo>> list_cameras();
 struct LibcameraOptions {
   std::string camera = "0";    // a camera id, or its index in list_cameras()
   ImageSize size{1280, 720};
-  std::string format = "NV12";  // NV12, YUV420 (I420) or BGR888 (R,G,B in memory; see parse_camera_format)
+  std::string format = "NV12";  // NV12, YUV420 (I420), BGR888 (R,G,B in memory), YUYV or MJPEG: parse_camera_format
   double fps = 30.0;
   int buffers = 4;
   TimeNs stall_timeout_ns = 1'000'000'000;  // no frame for this long: restart the camera
 };
 
-// The pixel formats the renderer samples, by their libcamera (DRM fourcc) names. Fails
-// naming the format and listing the supported ones.
-Result<PixelFormat> parse_camera_format(const std::string& name);
+// What a camera sends, and so how its frames reach the renderer: as they are (NV12,
+// I420, RGB24: the formats the renderer samples, straight from the camera's buffers),
+// or converted on the CPU first, as a USB webcam's YUYV (into I420) and MJPEG (decoded
+// into RGB24) are (webcam_formats.hpp).
+enum class CameraWire { direct, yuyv, mjpeg };
+struct CameraFormat {
+  PixelFormat delivered = PixelFormat::nv12;  // what the frames handed out are
+  CameraWire wire = CameraWire::direct;
+};
+
+// A camera format by its libcamera (DRM fourcc) name: NV12, YUV420, BGR888, YUYV or
+// MJPEG. Fails naming the format and listing the supported ones.
+Result<CameraFormat> parse_camera_format(const std::string& name);
 
 // Which of the cameras present (their ids, in libcamera's order) `wanted` names: its id,
 // or else its index. Pure, so the choice is tested without a camera; fails saying none

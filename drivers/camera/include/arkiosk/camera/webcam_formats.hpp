@@ -3,8 +3,8 @@
 // renderer samples NV12, I420 and RGB24 (core/video_frame.hpp), so a frame in either is
 // turned into one of those first, on the CPU: YUYV into I420 (the chroma of each two
 // rows averaged, as 4:2:2 becomes 4:2:0), an MJPEG frame decoded into RGB24. Pure
-// functions, for the libcamera source with a camera that offers only these (not yet
-// wired in: docs/camera.md).
+// functions, for the libcamera source with a camera that offers only these
+// (camera.format = "YUYV" or "MJPEG": docs/camera.md).
 #include <cstdint>
 #include <span>
 

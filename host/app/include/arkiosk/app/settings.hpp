@@ -18,7 +18,7 @@ struct Settings {
   double camera_hfov_deg = 60.0;
   std::string camera_source = "libcamera";  // libcamera, file (camera.file), shm (camera.shm), or emulated (hil)
   std::string camera_id = "0";              // libcamera: the camera's id, or its index
-  std::string camera_format = "NV12";       // libcamera: NV12, YUV420 or BGR888
+  std::string camera_format = "NV12";       // libcamera: NV12, YUV420, BGR888, YUYV or MJPEG
   double camera_fps = 30.0;
   std::string camera_file;                  // file: a video, an image, a %d pattern or a folder
   bool camera_loop = true;                  // file: play it again at the end

@@ -1,0 +1,124 @@
+#!/bin/bash
+# In the VM: a USB webcam through the kernel's UVC stack. arkiosk-usbip presents a UVC
+# 1.1 camera (YUYV and MJPEG, 640x480 and 1280x720, bulk) streaming the emulated world's
+# table frame; uvcvideo binds it, libcamera's UVC pipeline handler finds it, and
+# arkiosk's libcamera source converts its frames (YUYV into I420, MJPEG into RGB24).
+#   1. `camera list` names it; `camera grab` in each format and size: the grabs and what
+#      the camera sent go to the results share, where the host compares them
+#      (camera_uvc_frames.sh).
+#   2. The real `arkiosk run` on it (MJPEG 1280x720, the keyed output), with the tracker
+#      and the buttons on USB/IP too: its Fig. 5.1 snapshot, checked on the host against
+#      the truth of the table scene as the figure scenario checks it.
+#   3. The camera unplugged mid-stream and plugged back: lost and back in the event
+#      stream, the loss on screen (the band), frames again after it.
+# usage: camera_uvc.sh ARKIOSK ARKIOSK_USBIP WORLD_PNG TRAJECTORY UDEV_ROOT
+arkiosk=$1 USBIP=$2 world=$3 trajectory=$4 udev_root=$5
+source "$(dirname "$0")/lib.sh"
+load_modules vhci_hcd uvcvideo usbhid hid_generic hid_cp2112
+keep=$ARKIOSK_VM_RESULTS/camera_uvc
+rm -rf "$keep" /tmp/state
+mkdir -p "$keep" /tmp/state
+export LIBCAMERA_LOG_LEVELS='*:WARN'
+
+firmware_node_above_vhci
+start_udevd "$udev_root" || { fail "no udevd"; finish; }
+start_camera "$keep/camera.jsonl" --image "$world" --save "$keep"
+wait_for 20 uvc_camera_ready || { fail "uvcvideo made no video node and media device within 20 s"; finish; }
+udev_settle
+echo "uvcvideo: $(cat /sys/class/video4linux/video0/name) at $(readlink -f /sys/class/video4linux/video0/device)"
+
+"$arkiosk" camera list >"$keep/list.json" 2>"$keep/list.err" || true
+cat "$keep/list.json"
+check "libcamera lists the webcam: one camera, external, its model the USB product, its id ending in 1209:000c" \
+  jq -e 'length == 1 and .[0].location == "external" and (.[0].model | startswith("arkiosk emulated webcam"))
+         and (.[0].id | endswith("-1209:000c"))' "$keep/list.json"
+
+# Each format and size, a grab after three frames dropped.
+for spec in "YUYV 640 480 I420" "YUYV 1280 720 I420" "MJPEG 640 480 RGB24" "MJPEG 1280 720 RGB24"; do
+  read -r format width height delivered <<<"$spec"
+  printf '[camera]\nsource = "libcamera"\nformat = "%s"\nwidth = %s\nheight = %s\n' "$format" "$width" "$height" \
+    >/tmp/grab.toml
+  grab="$keep/grab-$format-${width}x$height"
+  status=0
+  timeout 60 "$arkiosk" --config /tmp/grab.toml camera grab --skip 3 --out "$grab.png" >"$grab.json" 2>"$grab.err" ||
+    status=$?
+  check "grab $format ${width}x$height: status $status, a $delivered frame of that size, the fourth or later" \
+    jq -e --arg f "$delivered" --argjson w "$width" --argjson h "$height" \
+    '.format == $f and .width == $w and .height == $h and .sequence >= 3' "$grab.json"
+done
+
+# The appliance on the webcam, the tracker and the buttons, all through the kernel.
+# One after the other: each takes the first free port it reads in vhci_hcd's status.
+start_buttons /tmp/buttons.jsonl
+wait_for 20 cp2112_gpiochip >/dev/null || fail "no gpiochip from hid-cp2112 within 20 s"
+chip=$(cp2112_gpiochip || true)
+start_usbip /tmp/usbip.jsonl tracker --trajectory "$trajectory" --serial AKT-VM-CAMERA-01
+{
+  printf '[camera]\nsource = "libcamera"\nformat = "MJPEG"\nwidth = 1280\nheight = 720\n'
+  printf '[render]\nocclusion = "model"\noutput = "alpha"\n'
+  printf '[state]\ndir = "/tmp/state"\n[display]\nbackend = "headless"\n[appliance]\nstatus_interval_s = 2.0\n'
+  printf '[world]\nscene = "table"\n'
+  cp2112_buttons_table "$chip"
+} >/tmp/arkiosk.toml
+events=/tmp/events.jsonl
+"$arkiosk" --config /tmp/arkiosk.toml --events "$events" run --snapshot fig-5.1=2 --snapshot-dir "$keep" \
+  >/tmp/run.json 2>/tmp/run.err &
+run_pid=$!
+
+# The camera's events of TYPE, with line numbers; the Nth one's line; the first frame
+# drawn after line L whose banner says (or, with -v, does not say) the camera is missing.
+camera_events() { grep -n "\"type\":\"$1\"," "$events" 2>/dev/null | grep '"device":"camera"' || true; }
+count() { camera_events "$1" | grep -c . || true; }
+line_of() { camera_events "$1" | sed -n "$2p" | cut -d: -f1; }
+frame_after() { tail -n +"$(($1 + 1))" "$events" | grep '"type":"frame_presented"' | grep "$2" | head -n 1; }
+snapshot_taken() { grep -q '"type":"snapshot"' "$events" 2>/dev/null; }
+shown_missing() { local l; l=$(line_of device_lost 1); [ -n "$l" ] && [ -n "$(frame_after "$l" 'Camera missing')" ]; }
+back_with_frames() {  # connected again, and a frame drawn from a camera frame captured since
+  local l t
+  l=$(line_of device_connected 2)
+  [ -n "$l" ] || return 1
+  t=$(sed -n "${l}p" "$events" | jq '.t_ns')
+  tail -n +"$((l + 1))" "$events" | jq -e --argjson t "$t" \
+    'select(.type == "frame_presented" and .capture_ns != null and .capture_ns > $t)' >/dev/null 2>&1
+}
+
+# The start: 45-60 s under TCG alone, and up to twice that beside the second boot.
+wait_for 240 snapshot_taken || { fail "no Fig. 5.1 snapshot within 240 s"; tail -5 /tmp/run.err; }
+check "the camera came up once, as MJPEG 1280x720 decoded into RGB24" \
+  jq -s -e '[.[] | select(.type == "device_connected" and .device == "camera")] | length == 1 and
+            (.[0].source | test("1280x720 MJPEG, decoded into RGB24"))' "$events"
+check "no device is missing when the figure is taken (an empty band)" \
+  jq -s -e '[.[] | select(.type == "snapshot")][0].frame as $f |
+            [.[] | select(.type == "frame_presented" and .frame == $f)][0].banner == []' "$events"
+
+camera_say unplug
+unplugged=$SECONDS
+wait_for 30 shown_missing || fail "the unplug was not noticed and drawn within 30 s"
+echo "unplug noticed and drawn in $((SECONDS - unplugged)) s: $(camera_events device_lost | head -n 1 | cut -d: -f2-)"
+camera_say replug
+replugged=$SECONDS
+wait_for 20 uvc_camera_ready && udev_settle
+wait_for 40 back_with_frames || fail "the camera was not back, with new frames drawn, within 40 s of the replug"
+echo "back with frames in $((SECONDS - replugged)) s: $(camera_events device_connected | sed -n 2p | cut -d: -f2-)"
+
+kill -TERM "$run_pid" 2>/dev/null || true  # gone already: its status says how
+status=0
+wait "$run_pid" || status=$?
+cp "$events" /tmp/run.json /tmp/run.err "$keep/" || true
+stop_camera || fail "arkiosk-usbip (camera) did not stop cleanly"
+stop_buttons || true
+stop_usbip || true
+stop_udevd
+
+check "the appliance stopped cleanly on SIGTERM (status $status)" [ "$status" = 0 ]
+check "the loss counted once, the return once: device_lost 1, device_connected 1 and 2" \
+  jq -s -e '[.[] | select(.device == "camera" and (.type == "device_lost" or .type == "device_connected")) |
+             [.type, .connects, .disconnects]] == [["device_connected", 1, 0], ["device_lost", 1, 1],
+                                                   ["device_connected", 2, 1]]' "$events"
+check "the band named the camera while it was gone" \
+  jq -s -e 'any(.[]; .type == "frame_presented" and any(.banner[]; startswith("Camera missing: ")))' "$events"
+check "the webcam counted a stream for each grab and one for the run before and after the replug" \
+  jq -s -e '.[-1].event == "stopped" and .[-1].streams >= 6 and .[-1].refused == 0' "$keep/camera.jsonl"
+echo "camera: $(tail -n 1 "$keep/camera.jsonl")"
+echo "run: $(jq -c '{frames, camera_frames}' /tmp/run.json 2>/dev/null || true)"
+finish
