@@ -80,13 +80,15 @@ endif()
 # frame (made on the host by hil_vm_inputs): grabs in YUYV and MJPEG at both sizes,
 # compared on the host with what was sent; the real `arkiosk run` on it (the tracker and
 # the buttons on USB/IP too), its keyed Fig. 5.1 checked against the scene's truth; the
-# camera unplugged mid-stream and back.
+# camera unplugged mid-stream and back. The run is the ci-gpiod2 build's program
+# (scripts/test builds it before the ci build's tests): its buttons on libgpiod 2.
 if(ARKIOSK_WITH_LIBCAMERA AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND TARGET arkiosk-usbip
    AND TARGET arkiosk-emulate)
   arkiosk_vm_test(camera_uvc 300 bash "${_vm_tests}/camera_uvc.sh" $<TARGET_FILE:arkiosk>
                   $<TARGET_FILE:arkiosk-usbip> "${_vm_dir}/inputs/table-world.png"
                   "${PROJECT_SOURCE_DIR}/hil/trajectories/pivot-calibration.json"
                   "${PROJECT_SOURCE_DIR}/build/side/udev-252/root"
+                  "${PROJECT_SOURCE_DIR}/build/ci-gpiod2/host/app/arkiosk"
                   HOST_CHECK bash "${_vm_tests}/camera_uvc_frames.sh" "${_vm_dir}/results-1/camera_uvc")
   set(_vm_world_frame $<TARGET_FILE:arkiosk-emulate> --camera table -- $<TARGET_FILE:arkiosk> camera grab
       --source emulated --skip 2 --out "${_vm_dir}/inputs/table-world.png")

@@ -11,8 +11,12 @@
 #      the truth of the table scene as the figure scenario checks it.
 #   3. The camera unplugged mid-stream and plugged back: lost and back in the event
 #      stream, the loss on screen (the band), frames again after it.
-# usage: camera_uvc.sh ARKIOSK ARKIOSK_USBIP WORLD_PNG TRAJECTORY UDEV_ROOT
-arkiosk=$1 USBIP=$2 world=$3 trajectory=$4 udev_root=$5
+# The run is ARKIOSK_GPIOD2's, the program of the ci-gpiod2 build, when there is one:
+# its buttons then read the CP2112's gpiochip through libgpiod 2 (the box's), and OK and
+# Back pressed on the emulated chip open and close the menu (buttons_cp2112 runs the
+# ci build's, on libgpiod 1.6).
+# usage: camera_uvc.sh ARKIOSK ARKIOSK_USBIP WORLD_PNG TRAJECTORY UDEV_ROOT [ARKIOSK_GPIOD2]
+arkiosk=$1 USBIP=$2 world=$3 trajectory=$4 udev_root=$5 arkiosk_gpiod2=${6:-}
 source "$(dirname "$0")/lib.sh"
 load_modules vhci_hcd uvcvideo usbhid hid_generic hid_cp2112
 keep=$ARKIOSK_VM_RESULTS/camera_uvc
@@ -61,7 +65,10 @@ start_usbip /tmp/usbip.jsonl tracker --trajectory "$trajectory" --serial AKT-VM-
   cp2112_buttons_table "$chip"
 } >/tmp/arkiosk.toml
 events=/tmp/events.jsonl
-"$arkiosk" --config /tmp/arkiosk.toml --events "$events" run --snapshot fig-5.1=2 --snapshot-dir "$keep" \
+runner=$arkiosk
+if [ -x "$arkiosk_gpiod2" ]; then runner=$arkiosk_gpiod2; else
+  echo "note: no ci-gpiod2 build ($arkiosk_gpiod2), so the run's buttons are on the ci build's libgpiod"; fi
+"$runner" --config /tmp/arkiosk.toml --events "$events" run --snapshot fig-5.1=2 --snapshot-dir "$keep" \
   >/tmp/run.json 2>/tmp/run.err &
 run_pid=$!
 
@@ -91,6 +98,16 @@ check "no device is missing when the figure is taken (an empty band)" \
   jq -s -e '[.[] | select(.type == "snapshot")][0].frame as $f |
             [.[] | select(.type == "frame_presented" and .frame == $f)][0].banner == []' "$events"
 
+# OK opens the menu and Back closes it, through hid-cp2112's polling (about 44 ms).
+menu_is() { grep '"type":"frame_presented"' "$events" | tail -n 1 | grep -q "\"menu\":\"$1\""; }
+buttons_say "press ok 150 5"
+wait_for 30 menu_is top || fail "OK pressed on the CP2112 did not open the menu within 30 s"
+buttons_say "press back 150 5"
+wait_for 30 menu_is closed || fail "Back pressed on the CP2112 did not close the menu within 30 s"
+check "each press came through as one press and one release" \
+  jq -s -e '[.[] | select(.type == "button") | [.button, .action]] ==
+            [["ok", "press"], ["ok", "release"], ["back", "press"], ["back", "release"]]' "$events"
+
 camera_say unplug
 unplugged=$SECONDS
 wait_for 30 shown_missing || fail "the unplug was not noticed and drawn within 30 s"
@@ -119,6 +136,10 @@ check "the band named the camera while it was gone" \
   jq -s -e 'any(.[]; .type == "frame_presented" and any(.banner[]; startswith("Camera missing: ")))' "$events"
 check "the webcam counted a stream for each grab and one for the run before and after the replug" \
   jq -s -e '.[-1].event == "stopped" and .[-1].streams >= 6 and .[-1].refused == 0' "$keep/camera.jsonl"
+if [ -x "$arkiosk_gpiod2" ]; then
+  check "the run's buttons were on libgpiod 2 ($(jq -r .buttons_library /tmp/run.json 2>/dev/null || true))" \
+    jq -e '.buttons_library | startswith("libgpiod 2.")' /tmp/run.json
+fi
 echo "camera: $(tail -n 1 "$keep/camera.jsonl")"
 echo "run: $(jq -c '{frames, camera_frames}' /tmp/run.json 2>/dev/null || true)"
 finish
