@@ -7,8 +7,8 @@
 //   arkiosk-usbip camera --image PNG [--save DIR] [--control FIFO]   (a UVC 1.1 webcam)
 //
 // It prints one JSON object per line on stdout (attached, detached, stopped with the
-// counters; for the buttons each press as it was made, for the camera each stream it
-// started) and takes commands, one per
+// counters; for the buttons each press as it was made, for the camera with --save the
+// first frame of each format and size it streamed) and takes commands, one per
 // line, from the control FIFO: unplug, replug, quit, and for the buttons
 // `press BUTTON HOLD_MS [BOUNCE_MS]`, `hold BUTTON`, `release BUTTON`. SIGTERM or SIGINT
 // detaches and stops it too.
@@ -317,6 +317,7 @@ int run_camera(ControlFifo& control, const std::string& vhci, double seconds, ar
   };
   usbip::UsbUvcCamera device(options);
   Plug::Hooks hooks;
+  hooks.before_attach = [&] { device.power_cycle(); };  // the kernel's first requests meet the fresh camera
   hooks.after_attach = [&](usbip::Server& server) { device.power_on(server); };
   hooks.before_detach = [&] { device.power_off(); };
   Plug plug(device, "camera", vhci, hooks);

@@ -495,6 +495,49 @@ TEST_F(FakeVhci, TheUvcCameraNegotiatesByProbeAndCommitAndStreamsWholeFramesInPa
   EXPECT_EQ(r.status, -ECONNRESET);
 }
 
+// Transfers shorter than a payload, as uvcvideo makes when it has to halve them: each
+// payload spans several, its header only in the first, and one that ends exactly at a
+// transfer's end while shorter than dwMaxPayloadTransferSize is ended by a zero-length
+// transfer (uvcvideo ends a payload at a short transfer or at that size). Reassembled
+// as uvcvideo does, the frame is the picture.
+TEST_F(FakeVhci, AUvcPayloadSpansShortTransfersAndOneEndingOnABoundaryIsEndedByAZeroLengthOne) {
+  std::vector<std::uint8_t> picture(2 * 16'382 + 8'190);  // the last payload: 8192 bytes, two transfers
+  for (std::size_t i = 0; i < picture.size(); ++i) picture[i] = std::uint8_t(i * 13 + i / 500);
+  start_camera([&](UvcFormat, UvcFrameSize, std::uint64_t) { return picture; });
+  EXPECT_EQ(control_out(1, {0x00, 0x09, 0x01, 0x00, 0x00, 0x00, 0, 0}, {}).status, 0);
+  std::vector<std::uint8_t> probe = control_in(2, {0xA1, 0x87, 0x00, 0x01, 0x01, 0x00, 34, 0x00}).data;
+  ASSERT_EQ(probe.size(), 34u);
+  probe[2] = 2;  // MJPEG 640x480
+  EXPECT_EQ(control_out(3, {0x21, 0x01, 0x00, 0x02, 0x01, 0x00, 0, 0}, probe).status, 0);  // commit
+  std::vector<std::uint8_t> frame;
+  std::vector<std::size_t> payload_sizes;
+  std::size_t payload_size = 0, zero_length = 0;
+  bool eof = false, payload_eof = false;
+  for (std::uint32_t seq = 10; seq < 40 && !eof; ++seq) {
+    send(cmd_submit(seq, 1, 1, 4'096));
+    const Reply r = next();
+    ASSERT_EQ(r.status, 0);
+    std::size_t at = 0;
+    if (payload_size == 0 && !r.data.empty()) {  // a payload starts: its header
+      ASSERT_EQ(r.data[0], 2);
+      payload_eof = r.data[1] & 0x02;
+      at = 2;
+    }
+    if (r.data.empty()) ++zero_length;
+    frame.insert(frame.end(), r.data.begin() + std::ptrdiff_t(at), r.data.end());
+    payload_size += r.data.size();
+    if (r.data.size() < 4'096 || payload_size >= 16'384) {  // uvcvideo's end of a payload
+      payload_sizes.push_back(payload_size);
+      payload_size = 0;
+      eof = payload_eof;  // the frame ends with the payload that says so
+    }
+  }
+  EXPECT_EQ(frame, picture);
+  EXPECT_EQ(payload_sizes, (std::vector<std::size_t>{16'384, 16'384, 8'192}));
+  EXPECT_EQ(zero_length, 1u) << "the third payload fills its second transfer exactly";
+  EXPECT_EQ(camera_->counters().frames_sent, 1u);
+}
+
 // The emulated webcam's YUYV against BT.601's equations worked by hand.
 TEST(WebcamPictures, YuyvIsBt601LimitedRangeWithEachBlocksChroma) {
   // Two by two pixels: white, black, pure red, pure blue.

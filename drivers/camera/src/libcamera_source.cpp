@@ -238,6 +238,13 @@ struct Shared {
       slots[i].at = Slot::At::idle;
       return;
     }
+    const bool damaged = std::any_of(request->buffers().begin(), request->buffers().end(), [](const auto& b) {
+      return b.second->metadata().status != lc::FrameMetadata::FrameSuccess;
+    });
+    if (damaged && !completed.empty()) {  // a good older frame waits: keep it, not this one
+      queue(i);
+      return;
+    }
     slots[i].at = Slot::At::completed;
     completed.push_back(i);
     // Only the newest waits: an older frame nobody took goes back to the camera, so a
@@ -618,8 +625,10 @@ Result<CapturedFrame> LibcameraSource::next(TimeNs timeout_ns) {
         Status converted = convert(slot, *buffer, frame);
         lock.lock();
         s.queue(i);  // the pixels are ours now: the camera's buffer goes back at once
-        if (!converted && converted.error().code == Errc::timeout)
+        if (!converted && converted.error().code == Errc::timeout) {
+          ++s.status.skipped;  // the frame is dropped: no buffer of ours to put it in
           return fail(Errc::timeout, name() + ": " + converted.error().message);
+        }
         if (!converted) {
           ++s.status.damaged;
           s.status.state = "running, a damaged frame dropped: " + converted.error().message;

@@ -96,4 +96,13 @@ std::array<std::uint8_t, kHeaderSize> ret_unlink_header(std::uint32_t seqnum, st
   return h;
 }
 
+std::vector<std::uint8_t> string_descriptor(std::uint8_t index, std::span<const std::string> strings) {
+  if (index == 0) return {4, 3, 0x09, 0x04};  // English (United States)
+  if (index > strings.size()) return {};
+  std::vector<std::uint8_t> out = {0, 3};
+  for (const char c : strings[index - 1]) out.insert(out.end(), {std::uint8_t(c), 0});
+  out[0] = std::uint8_t(out.size());
+  return out;
+}
+
 }  // namespace arkiosk::hil::usbip

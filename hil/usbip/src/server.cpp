@@ -263,6 +263,12 @@ bool Server::send_in(std::uint8_t ep, std::span<const std::uint8_t> data, std::i
   return true;
 }
 
+std::int32_t Server::next_in_length(std::uint8_t ep) const {
+  if (ep == 0 || ep > 15) return 0;
+  const std::lock_guard lock(impl_->mutex);
+  return impl_->up && !impl_->pending[ep].empty() ? impl_->pending[ep].front().length : 0;
+}
+
 void Server::detach() {
   if (!impl_->thread.joinable()) return;
   if (!impl_->vhci.empty() && connected()) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <mutex>
+#include <string>
 #include <utility>
 
 namespace arkiosk::hil::usbip {
@@ -66,16 +67,7 @@ std::vector<std::uint8_t> config_descriptor(std::size_t report_length) {
           7, 5, 0x01, 0x03, 64, 0, 1};
 }
 
-std::vector<std::uint8_t> string_descriptor(std::uint8_t index) {
-  if (index == 0) return {4, kDtString, 0x09, 0x04};  // English (United States)
-  const char* text = index == 1 ? "Silicon Laboratories" : index == 2 ? "CP2112 HID USB-to-SMBus Bridge"
-                   : index == 3 ? "AKB-USBIP-0001" : nullptr;
-  if (text == nullptr) return {};
-  std::vector<std::uint8_t> out = {0, kDtString};
-  for (const char* c = text; *c != '\0'; ++c) out.insert(out.end(), {std::uint8_t(*c), 0});
-  out[0] = std::uint8_t(out.size());
-  return out;
-}
+const std::string kStrings[] = {"Silicon Laboratories", "CP2112 HID USB-to-SMBus Bridge", "AKB-USBIP-0001"};
 
 }  // namespace
 
@@ -150,7 +142,7 @@ struct UsbCp2112::Impl {
             if (high == kDtDevice) return {0, device_descriptor()};
             if (high == kDtConfig) return {0, config_descriptor(report.size())};
             if (high == kDtString) {
-              auto text = string_descriptor(low);
+              auto text = string_descriptor(low, kStrings);
               return text.empty() ? refuse() : ControlReply{0, std::move(text)};
             }
             return ControlReply::stall();  // the device qualifier: full speed only

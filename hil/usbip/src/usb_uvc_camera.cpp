@@ -67,7 +67,8 @@ void frame_descriptor(std::vector<std::uint8_t>& d, std::uint8_t subtype, std::u
   put32(d, interval);
 }
 
-// sRGB primaries and transfer, BT.601 (SMPTE 170M) matrix: what the YUYV is made with.
+// BT.709 (sRGB) primaries, BT.709 transfer, BT.601 (SMPTE 170M) matrix: what the YUYV
+// is made with.
 void color_matching(std::vector<std::uint8_t>& d) { d.insert(d.end(), {6, kCsInterface, kVsColorFormat, 1, 1, 4}); }
 
 std::vector<std::uint8_t> streaming_descriptors(std::uint32_t interval) {
@@ -111,16 +112,6 @@ std::vector<std::uint8_t> configuration(std::uint32_t interval) {
   d[2] = std::uint8_t(d.size());
   d[3] = std::uint8_t(d.size() >> 8);
   return d;
-}
-
-std::vector<std::uint8_t> string_descriptor(std::uint8_t index, const std::string& serial) {
-  if (index == 0) return {4, kDtString, 0x09, 0x04};  // English (United States)
-  const std::string text = index == 1 ? "arkiosk" : index == 2 ? "arkiosk emulated webcam" : index == 3 ? serial : "";
-  if (text.empty()) return {};
-  std::vector<std::uint8_t> out = {0, kDtString};
-  for (const char c : text) out.insert(out.end(), {std::uint8_t(c), 0});
-  out[0] = std::uint8_t(out.size());
-  return out;
 }
 
 // The probe and commit controls' fields that this camera reads or sets (UVC 1.1 table 4-47).
@@ -236,7 +227,8 @@ struct UsbUvcCamera::Impl {
         if (high == kDtConfig) return {0, config};
         if (high == kDtQualifier) return {0, device_qualifier()};
         if (high == kDtString) {
-          auto text = string_descriptor(low, options.serial);
+          const std::string strings[] = {"arkiosk", "arkiosk emulated webcam", options.serial};
+          auto text = string_descriptor(low, strings);
           return text.empty() ? refuse() : ControlReply{0, std::move(text)};
         }
         return refuse();
@@ -271,7 +263,8 @@ struct UsbUvcCamera::Impl {
     std::unique_lock lock(mutex);
     std::uint64_t seen = generation, frame_number = 0;
     std::vector<std::uint8_t> frame, payload;
-    std::size_t offset = 0;
+    std::size_t offset = 0, chunk = 0, sent_of_payload = 0;  // in the frame; the payload's data; sent of it
+    bool last = false, zero_length_due = false;
     std::uint8_t fid = 0;
     auto due = Clock::now();
     while (!stopping) {
@@ -282,11 +275,13 @@ struct UsbUvcCamera::Impl {
       if (seen != generation) {  // a new stream: from its first frame
         seen = generation;
         frame.clear();
-        offset = 0;
+        payload.clear();
+        offset = sent_of_payload = 0;
+        zero_length_due = false;
         frame_number = 0;
         due = Clock::now();
       }
-      if (offset >= frame.size()) {
+      if (offset >= frame.size() && !zero_length_due) {
         if (Clock::now() < due) {
           wake.wait_until(lock, due);
           continue;
@@ -299,23 +294,41 @@ struct UsbUvcCamera::Impl {
         if (seen != generation || next.empty()) continue;
         frame = std::move(next);
         offset = 0;
+        payload.clear();
+        sent_of_payload = 0;
         fid ^= kHeaderFid;
         ++frame_number;
         due = std::max(due + period, Clock::now() - period);  // behind: no burst to catch up
       }
-      const std::size_t chunk = std::min<std::size_t>(kMaxPayload - 2, frame.size() - offset);
-      const bool last = offset + chunk == frame.size();
-      payload.assign({2, std::uint8_t(kHeaderEoh | fid | (last ? kHeaderEof : 0))});
-      payload.insert(payload.end(), frame.begin() + std::ptrdiff_t(offset), frame.begin() + std::ptrdiff_t(offset + chunk));
-      Server* to = server;
-      lock.unlock();
-      const bool sent = to != nullptr && to->send_in(1, payload);
-      lock.lock();
-      if (!sent) {  // no transfer queued: wait for the host's next
+      if (sent_of_payload >= payload.size() && !zero_length_due) {  // the next payload of the frame
+        chunk = std::min<std::size_t>(kMaxPayload - 2, frame.size() - offset);
+        last = offset + chunk == frame.size();
+        payload.assign({2, std::uint8_t(kHeaderEoh | fid | (last ? kHeaderEof : 0))});
+        payload.insert(payload.end(), frame.begin() + std::ptrdiff_t(offset),
+                       frame.begin() + std::ptrdiff_t(offset + chunk));
+        sent_of_payload = 0;
+      }
+      // A payload goes in as many of the host's transfers as their lengths need. uvcvideo
+      // ends a payload at a short transfer or at dwMaxPayloadTransferSize, so a shorter
+      // payload that fills its last transfer exactly is ended by a zero-length one, as a
+      // real device ends it with a zero-length packet. Sent with the lock held: a stop
+      // or a new commit cannot slip between the choice and the send (the server takes
+      // no lock of the device's while it writes).
+      const std::int32_t room = server == nullptr ? 0 : server->next_in_length(1);
+      if (room <= 0) {  // no transfer queued: wait for the host's next
         wake.wait_for(lock, std::chrono::milliseconds(20));
         continue;
       }
-      if (seen != generation) continue;
+      const std::size_t piece = zero_length_due ? 0 : std::min(std::size_t(room), payload.size() - sent_of_payload);
+      if (!server->send_in(1, std::span(payload).subspan(sent_of_payload, piece))) continue;
+      const bool ended_by_zero_length = zero_length_due;
+      zero_length_due = false;
+      sent_of_payload += piece;
+      if (sent_of_payload < payload.size()) continue;
+      if (!ended_by_zero_length) {
+        zero_length_due = piece == std::size_t(room) && payload.size() < kMaxPayload;
+        if (zero_length_due) continue;
+      }
       offset += chunk;
       ++counters.payloads;
       if (last) ++counters.frames_sent;
@@ -327,13 +340,18 @@ UsbUvcCamera::UsbUvcCamera(UsbUvcCameraOptions options) : impl_(std::make_unique
 
 UsbUvcCamera::~UsbUvcCamera() { power_off(); }
 
+void UsbUvcCamera::power_cycle() {
+  power_off();
+  const std::lock_guard lock(impl_->mutex);
+  impl_->configured = impl_->streaming = false;
+  impl_->probe = impl_->commit = StreamParameters{1, 1, impl_->interval};
+}
+
 void UsbUvcCamera::power_on(Server& server) {
   power_off();
   const std::lock_guard lock(impl_->mutex);
   impl_->server = &server;
   impl_->stopping = false;
-  impl_->configured = impl_->streaming = false;
-  impl_->probe = impl_->commit = StreamParameters{1, 1, impl_->interval};
   impl_->thread = std::thread([this] { impl_->run(); });
 }
 

@@ -65,9 +65,11 @@ const std::vector<std::uint8_t>& WebcamPictures::frame(UvcFormat format, UvcFram
   if (format == UvcFormat::yuyv) {
     bytes = rgb_to_yuyv(rgb(size).data(), size.width, size.height);
   } else {
-    cv::Mat resized;
-    cv::resize(image_->bgr, resized, cv::Size(size.width, size.height), 0, 0, cv::INTER_AREA);
-    cv::imencode(".jpg", resized, bytes, {cv::IMWRITE_JPEG_QUALITY, quality_});
+    std::vector<std::uint8_t> pixels = rgb(size);
+    const cv::Mat picture(size.height, size.width, CV_8UC3, pixels.data());
+    cv::Mat bgr;
+    cv::cvtColor(picture, bgr, cv::COLOR_RGB2BGR);
+    cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, quality_});
   }
   return made_.emplace(key, std::move(bytes)).first->second;
 }

@@ -24,12 +24,12 @@ rm -rf "$keep" /tmp/state
 mkdir -p "$keep" /tmp/state
 export LIBCAMERA_LOG_LEVELS='*:WARN'
 
-firmware_node_above_vhci
+firmware_node_above_vhci || { fail "could not give /sys/devices/platform a firmware node"; finish; }
 start_udevd "$udev_root" || { fail "no udevd"; finish; }
 start_camera "$keep/camera.jsonl" --image "$world" --save "$keep"
-wait_for 20 uvc_camera_ready || { fail "uvcvideo made no video node and media device within 20 s"; finish; }
-udev_settle
-echo "uvcvideo: $(cat /sys/class/video4linux/video0/name) at $(readlink -f /sys/class/video4linux/video0/device)"
+wait_for 20 uvc_camera_ready >/dev/null || { fail "uvcvideo made no video node and media device within 20 s"; finish; }
+udev_settle || fail "udevd did not settle within 20 s"
+echo "uvcvideo: $(uvc_camera_ready) at $(readlink -f "$(uvc_camera_ready)/device")"
 
 "$arkiosk" camera list >"$keep/list.json" 2>"$keep/list.err" || true
 cat "$keep/list.json"
@@ -46,9 +46,11 @@ for spec in "YUYV 640 480 I420" "YUYV 1280 720 I420" "MJPEG 640 480 RGB24" "MJPE
   status=0
   timeout 60 "$arkiosk" --config /tmp/grab.toml camera grab --skip 3 --out "$grab.png" >"$grab.json" 2>"$grab.err" ||
     status=$?
-  check "grab $format ${width}x$height: status $status, a $delivered frame of that size, the fourth or later" \
-    jq -e --arg f "$delivered" --argjson w "$width" --argjson h "$height" \
-    '.format == $f and .width == $w and .height == $h and .sequence >= 3' "$grab.json"
+  check "grab $format ${width}x$height: status 0, a $delivered frame of that size, the fourth or later" \
+    bash -c '[ "$1" = 0 ] && jq -e --arg f "$2" --argjson w "$3" --argjson h "$4" \
+             ".format == \$f and .width == \$w and .height == \$h and .sequence >= 3" "$5"' \
+    _ "$status" "$delivered" "$width" "$height" "$grab.json"
+  [ "$status" = 0 ] || { echo "grab $format ${width}x$height: status $status:"; tail -n 3 "$grab.err"; }
 done
 
 # The appliance on the webcam, the tracker and the buttons, all through the kernel.
@@ -75,7 +77,6 @@ run_pid=$!
 # The camera's events of TYPE, with line numbers; the Nth one's line; the first frame
 # drawn after line L whose banner says (or, with -v, does not say) the camera is missing.
 camera_events() { grep -n "\"type\":\"$1\"," "$events" 2>/dev/null | grep '"device":"camera"' || true; }
-count() { camera_events "$1" | grep -c . || true; }
 line_of() { camera_events "$1" | sed -n "$2p" | cut -d: -f1; }
 frame_after() { tail -n +"$(($1 + 1))" "$events" | grep '"type":"frame_presented"' | grep "$2" | head -n 1; }
 snapshot_taken() { grep -q '"type":"snapshot"' "$events" 2>/dev/null; }
@@ -100,21 +101,21 @@ check "no device is missing when the figure is taken (an empty band)" \
 
 # OK opens the menu and Back closes it, through hid-cp2112's polling (about 44 ms).
 menu_is() { grep '"type":"frame_presented"' "$events" | tail -n 1 | grep -q "\"menu\":\"$1\""; }
-buttons_say "press ok 150 5"
+buttons_say "press ok 150 5" || fail "the buttons' arkiosk-usbip is gone"
 wait_for 30 menu_is top || fail "OK pressed on the CP2112 did not open the menu within 30 s"
-buttons_say "press back 150 5"
+buttons_say "press back 150 5" || fail "the buttons' arkiosk-usbip is gone"
 wait_for 30 menu_is closed || fail "Back pressed on the CP2112 did not close the menu within 30 s"
 check "each press came through as one press and one release" \
   jq -s -e '[.[] | select(.type == "button") | [.button, .action]] ==
             [["ok", "press"], ["ok", "release"], ["back", "press"], ["back", "release"]]' "$events"
 
-camera_say unplug
+camera_say unplug || fail "the camera's arkiosk-usbip is gone"
 unplugged=$SECONDS
 wait_for 30 shown_missing || fail "the unplug was not noticed and drawn within 30 s"
 echo "unplug noticed and drawn in $((SECONDS - unplugged)) s: $(camera_events device_lost | head -n 1 | cut -d: -f2-)"
-camera_say replug
+camera_say replug || fail "the camera's arkiosk-usbip is gone"
 replugged=$SECONDS
-wait_for 20 uvc_camera_ready && udev_settle
+{ wait_for 20 uvc_camera_ready >/dev/null && udev_settle; } || fail "the camera's nodes were not back and settled within 40 s"
 wait_for 40 back_with_frames || fail "the camera was not back, with new frames drawn, within 40 s of the replug"
 echo "back with frames in $((SECONDS - replugged)) s: $(camera_events device_connected | sed -n 2p | cut -d: -f2-)"
 

@@ -1,6 +1,6 @@
 # Sourced by the guest tests (hil/vm/tests/*.sh): checks, the drivers, the USB/IP
-# server. The guest has no udevd and no Python worth starting (4-27 s under TCG): jq
-# reads the JSON.
+# server. The guest has no udevd (camera_uvc starts one) and no Python worth starting
+# (4-27 s under TCG): jq reads the JSON.
 set -euo pipefail
 [ "${ARKIOSK_IN_VM:-}" = 1 ] || { echo "$0: runs inside the VM (hil/vm/run)" >&2; exit 2; }
 test_name=$(basename "$0" .sh)
@@ -131,10 +131,16 @@ start_camera() {
 }
 camera_say() { device_say camera "$1"; }
 stop_camera() { stop_device camera; }
-# uvcvideo has bound the webcam: its video node and its media device are there.
+# uvcvideo has bound the webcam: its capture node's sysfs entry (the first video node
+# uvcvideo drives whose /dev node is there, and a media device), or false.
 uvc_camera_ready() {
-  [ -c /dev/video0 ] && [ -c /dev/media0 ] &&
-    [ "$(basename "$(readlink -f /sys/class/video4linux/video0/device/driver)")" = uvcvideo ]
+  local node
+  ls /sys/bus/media/devices/media* >/dev/null 2>&1 || return 1
+  for node in /sys/class/video4linux/video*; do
+    [ "$(basename "$(readlink -f "$node/device/driver")")" = uvcvideo ] && [ -c "/dev/${node##*/}" ] &&
+      { echo "$node"; return 0; }
+  done
+  return 1
 }
 
 # What libcamera (0.0.3 here, and up to 0.7) needs to list a UVC camera and see it go,
@@ -160,7 +166,9 @@ stop_udevd() { [ -z "$udevadm" ] || "$udevadm" control --exit 2>/dev/null || tru
 #    nearest ancestor with an ACPI path or a device-tree node (a PC's xHCI or a Pi's
 #    dwc2 has one). vhci_hcd, a platform device the module makes itself, has none, so
 #    /sys/devices/platform is given one: a tmpfs with firmware_node/path, each real
-#    entry bind-mounted back over it (sysfs itself takes no new files). Once a boot.
+#    entry bind-mounted back over it (sysfs itself takes no new files). Once a boot,
+#    and never undone: a platform device made after it would not show, so the test that
+#    calls it runs last in its boot.
 firmware_node_above_vhci() {
   local entry
   [ -e /sys/devices/platform/firmware_node/path ] && return 0

@@ -9,9 +9,10 @@
 // (bFrameIndex) 1 640x480 and 2 1280x720 in each, 30 fps. The host negotiates with
 // the probe and commit controls (UVC 1.1 4.3.1.1, 34 bytes); a commit starts the
 // stream, the host's CLEAR_FEATURE(ENDPOINT_HALT) on the endpoint stops it (what
-// uvcvideo and Windows send to a bulk camera). Each bulk transfer is one payload: a
+// uvcvideo and Windows send to a bulk camera). Each payload is a
 // 2-byte header (FID toggling each frame, EOF on its last payload) and up to
-// dwMaxPayloadTransferSize - 2 bytes of the frame.
+// dwMaxPayloadTransferSize - 2 bytes of the frame, in as many bulk transfers as the
+// host's transfer lengths need (uvcvideo's are the payload's size, 16 KiB).
 //
 // The pictures come from a FrameSupplier, called on the camera's own thread for each
 // frame it sends.
@@ -61,9 +62,12 @@ class UsbUvcCamera final : public UsbDevice {
   UsbUvcCamera(const UsbUvcCamera&) = delete;
   UsbUvcCamera& operator=(const UsbUvcCamera&) = delete;
 
+  // A fresh camera: unconfigured, not streaming, its controls at their defaults. Done
+  // by the constructor; call it again before each replug's attach, so the kernel's
+  // first requests meet the fresh device.
+  void power_cycle();
   // Starts the camera's thread, which sends its frames to server (attached already),
-  // and stops it (before the server goes away). A new power_on() is a fresh camera:
-  // unconfigured, not streaming.
+  // and stops it (before the server goes away).
   void power_on(Server& server);
   void power_off();
 

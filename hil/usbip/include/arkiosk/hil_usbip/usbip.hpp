@@ -71,6 +71,11 @@ std::array<std::uint8_t, kHeaderSize> ret_submit_header(std::uint32_t seqnum, st
                                                         std::int32_t error_count = 0);
 std::array<std::uint8_t, kHeaderSize> ret_unlink_header(std::uint32_t seqnum, std::int32_t status);
 
+// A device's string descriptor `index` from its strings (index 1 the first; 0 is the
+// language list, US English): UTF-16LE of ASCII text, or empty where it has none (the
+// device stalls the request).
+std::vector<std::uint8_t> string_descriptor(std::uint8_t index, std::span<const std::string> strings);
+
 // What a control request gets: a status (0, or -EPIPE for a stall, the device's "no")
 // and, for an IN request, the data (cut to the request's wLength by the server).
 struct ControlReply {
@@ -124,6 +129,9 @@ class Server {
   // status alone: -EPIPE stalls it). False when none is queued, as when a device has
   // a packet ready and no IN token has come.
   bool send_in(std::uint8_t ep, std::span<const std::uint8_t> data, std::int32_t status = 0);
+  // The length of the oldest IN transfer the host has queued on ep (what send_in would
+  // complete), or 0 when none is queued.
+  std::int32_t next_in_length(std::uint8_t ep) const;
   // Unplugs: vhci_hcd's detach, then waits for the server's thread to end.
   void detach();
   // Whether the connection is up (false after detach or when the kernel dropped it).
