@@ -615,6 +615,10 @@ Result<CapturedFrame> LibcameraSource::next(TimeNs timeout_ns) {
         continue;
       }
       slot.at = Slot::At::held;
+      if (format_.wire == CameraWire::direct) {  // a converted frame counts once it converted
+        ++s.status.frames;
+        s.status.state = "running";
+      }
       lock.unlock();
 
       CapturedFrame frame;
@@ -639,10 +643,6 @@ Result<CapturedFrame> LibcameraSource::next(TimeNs timeout_ns) {
         last_sequence_ = frame.sequence = sequence;
         return frame;
       }
-      lock.lock();
-      ++s.status.frames;
-      s.status.state = "running";
-      lock.unlock();
       frame.image = slot.view;
       last_sequence_ = frame.sequence = sequence;
       dmabuf_sync(slot.view, DMA_BUF_SYNC_START);
