@@ -148,6 +148,17 @@ Padded pad_rows(const std::uint8_t* data, int row_bytes, int rows, int pad) {
   return p;
 }
 
+// The largest difference in any channel between a read-back (RGBA rows) and an RGB picture.
+int worst_difference(const std::vector<std::uint8_t>& rgba, const cv::Mat& expected) {
+  int worst = 0;
+  for (int row = 0; row < expected.rows; ++row)
+    for (int col = 0; col < expected.cols; ++col)
+      for (int ch = 0; ch < 3; ++ch)
+        worst = std::max(worst, std::abs(rgba[4 * static_cast<std::size_t>(row * expected.cols + col) + ch] -
+                                         expected.at<cv::Vec3b>(row, col)[ch]));
+  return worst;
+}
+
 TEST_F(Render, Nv12AndI420AreConvertedAsOpenCvConvertsThem) {
   const ImageSize size{320, 240};
   const cv::Mat rgb = test_image(size);
@@ -188,16 +199,47 @@ TEST_F(Render, Nv12AndI420AreConvertedAsOpenCvConvertsThem) {
     f.occlusion = Occlusion::none;
     f.video = *frame;
     ASSERT_TRUE(c->render(f));
-    const auto rgba = c->read_rgba();
-    int worst = 0;
-    for (int row = 0; row < h; ++row)
-      for (int col = 0; col < w; ++col)
-        for (int ch = 0; ch < 3; ++ch)
-          worst = std::max(worst, std::abs(rgba[4 * static_cast<std::size_t>(row * w + col) + ch] -
-                                           expected->at<cv::Vec3b>(row, col)[ch]));
+    const int worst = worst_difference(c->read_rgba(), *expected);
     std::printf("%s (padded strides) against cv::cvtColor: worst %d of 255\n", name, worst);
     EXPECT_LE(worst, 2) << name;  // OpenCV rounds in fixed point, the shader in float
   }
+}
+
+// A webcam's YUYV (Y0 Cb Y1 Cr per pixel pair), sampled by the shader one RGBA texel a
+// pair, against OpenCV's own YUY2 conversion (BT.601, limited range), with a padded stride.
+TEST_F(Render, YuyvIsConvertedAsOpenCvConvertsIt) {
+  const ImageSize size{320, 240};
+  const int w = size.width, h = size.height;
+  cv::Mat yuyv(h, w, CV_8UC2);
+  for (int row = 0; row < h; ++row)
+    for (int col = 0; col < w; ++col) {
+      const int pair = col / 2;
+      yuyv.at<cv::Vec2b>(row, col) = {std::uint8_t(16 + (row * 3 + col * 5) % 220),  // Y
+                                      std::uint8_t(col % 2 == 0 ? 16 + (pair * 7 + row) % 225     // Cb
+                                                                : 16 + (pair * 3 + row * 2) % 225)};  // Cr
+    }
+  cv::Mat expected;
+  cv::cvtColor(yuyv, expected, cv::COLOR_YUV2RGB_YUY2);
+  const Padded padded = pad_rows(yuyv.data, w * 2, h, 64);
+  VideoFrame f_yuyv;
+  f_yuyv.format = PixelFormat::yuyv;
+  f_yuyv.size = size;
+  f_yuyv.planes[0] = {padded.bytes.data(), padded.stride};
+  auto c = compositor(size);
+  ASSERT_TRUE(c);
+  Frame f;
+  f.occlusion = Occlusion::none;
+  f.video = f_yuyv;
+  ASSERT_TRUE(c->render(f));
+  const int worst = worst_difference(c->read_rgba(), expected);
+  std::printf("YUYV (padded stride) against cv::cvtColor: worst %d of 255\n", worst);
+  EXPECT_LE(worst, 2);  // OpenCV rounds in fixed point, the shader in float
+  // A stride that is not a whole number of pixel pairs is refused, naming it.
+  f_yuyv.planes[0].stride = w * 2 + 2;
+  f.video = f_yuyv;
+  const auto bad = c->render(f);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("not a whole number of pixel pairs"), std::string::npos) << bad.error().message;
 }
 
 TEST_F(Render, DmabufFramesAreRefusedClearlyWhereEglCannotImportThem) {
@@ -218,6 +260,43 @@ TEST_F(Render, DmabufFramesAreRefusedClearlyWhereEglCannotImportThem) {
   const auto r = c->render(f);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("EGL_EXT_image_dma_buf_import"), std::string::npos) << r.error().message;
+  EXPECT_EQ(c->video_path().imported + c->video_path().uploaded, 0u);
+}
+
+// A dmabuf frame that is mapped as well (what the libcamera source hands out) is drawn
+// from its planes where EGL cannot import it, exactly as the same frame in memory is.
+TEST_F(Render, AMappedDmabufFrameIsUploadedWhereEglCannotImportIt) {
+  const ImageSize size{64, 48};
+  auto c = compositor(size);
+  ASSERT_TRUE(c);
+  if (c->dmabuf_import()) GTEST_SKIP() << "this EGL imports dmabufs";
+  std::vector<std::uint8_t> nv12(64 * 48 * 3 / 2);
+  for (std::size_t i = 0; i < nv12.size(); ++i) nv12[i] = std::uint8_t(i < 64 * 48 ? i % 64 * 3 + 16 : 128 + i % 7);
+  VideoFrame memory;
+  memory.format = PixelFormat::nv12;
+  memory.size = size;
+  memory.planes[0] = {nv12.data(), 64};
+  memory.planes[1] = {nv12.data() + 64 * 48, 64};
+  VideoFrame both = memory;
+  both.dmabuf[0] = {0, 0, 64};  // an open fd: the import is never tried here
+  both.dmabuf[1] = {0, 64 * 48, 64};
+  Frame f;
+  f.occlusion = Occlusion::none;
+  f.video = memory;
+  ASSERT_TRUE(c->render(f));
+  const auto from_memory = c->read_rgba();
+  f.video = both;
+  const auto r = c->render(f);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(c->read_rgba(), from_memory);
+  EXPECT_EQ(c->video_path().uploaded, 2u);
+  EXPECT_EQ(c->video_path().imported, 0u);
+  // A dmabuf frame whose mapped planes are malformed is refused, naming the plane.
+  both.planes[1].stride = 32;
+  f.video = both;
+  const auto bad = c->render(f);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("plane 1: stride 32"), std::string::npos) << bad.error().message;
 }
 
 }  // namespace

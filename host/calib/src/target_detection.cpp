@@ -127,8 +127,8 @@ Result<Detection> detect_target(const std::filesystem::path& image, const Target
 }
 
 Result<Detection> detect_target(const VideoFrame& frame, const TargetSpec& spec, std::string name) {
-  if (frame.is_dmabuf()) {
-    return fail(Errc::invalid_argument, name + ": target detection needs the frame in memory, not a dmabuf");
+  if (frame.planes[0].data == nullptr) {  // a dmabuf frame that is not also mapped
+    return fail(Errc::invalid_argument, name + ": target detection needs the frame in memory, not only a dmabuf");
   }
   if (auto ok = check_video_frame(frame); !ok) {
     return fail(Errc::invalid_argument, name + ": " + ok.error().message);
@@ -139,6 +139,11 @@ Result<Detection> detect_target(const VideoFrame& frame, const TargetSpec& spec,
   if (frame.format == PixelFormat::rgb24) {
     cv::Mat gray;
     cv::cvtColor(cv::Mat(frame.size.height, frame.size.width, CV_8UC3, first, stride), gray, cv::COLOR_RGB2GRAY);
+    return detect_in(gray, spec, std::move(name), true);
+  }
+  if (frame.format == PixelFormat::yuyv) {  // the luma is every other byte
+    cv::Mat gray;
+    cv::extractChannel(cv::Mat(frame.size.height, frame.size.width, CV_8UC2, first, stride), gray, 0);
     return detect_in(gray, spec, std::move(name), true);
   }
   return detect_in(cv::Mat(frame.size.height, frame.size.width, CV_8UC1, first, stride), spec, std::move(name), true);

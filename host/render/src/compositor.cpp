@@ -40,12 +40,12 @@ struct Compositor::Gl {
   std::array<GLuint, 4> lit{};  // [2 * soft + textured]
   GLuint depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
          real_z_program = 0, flat = 0, depth_view = 0;
-  std::array<GLuint, 3> background{};  // one per PixelFormat
+  std::array<GLuint, 4> background{};  // one per PixelFormat
   GLuint empty_vao = 0;
   std::vector<GpuMesh> meshes;
 
   std::vector<GLuint*> programs() {
-    return {&lit[0], &lit[1], &lit[2], &lit[3], &depth_only, &background[0], &background[1], &background[2], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
+    return {&lit[0], &lit[1], &lit[2], &lit[3], &depth_only, &background[0], &background[1], &background[2], &background[3], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
             &depth_view};
   }
 };
@@ -173,7 +173,7 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
     *p.out = *program;
   }
   // The background per camera layout, and the virtual objects with and without soft edges.
-  for (int format = 0; format < 3; ++format) {
+  for (int format = 0; format < 4; ++format) {
     auto program = detail::link_variant("background", s::fullscreen_vert, s::background_frag, {{"ARKIOSK_FORMAT", format}});
     if (!program) return tl::unexpected(program.error());
     gl.background[static_cast<std::size_t>(format)] = *program;
@@ -330,6 +330,7 @@ std::size_t Compositor::add_mesh(const Mesh& mesh) {
 }
 
 bool Compositor::dmabuf_import() const { return gl_->video->dmabuf_import(); }
+const VideoPathStats& Compositor::video_path() const { return gl_->video->stats(); }
 void Compositor::forget_dmabufs() { gl_->video->forget_dmabufs(); }
 unsigned Compositor::framebuffer() const { return gl_->framebuffer; }
 

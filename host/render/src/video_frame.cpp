@@ -17,6 +17,7 @@ constexpr std::int32_t fourcc(char a, char b, char c, char d) {
 constexpr std::int32_t kDrmBgr888 = fourcc('B', 'G', '2', '4');  // bytes R, G, B in memory
 constexpr std::int32_t kDrmNv12 = fourcc('N', 'V', '1', '2');
 constexpr std::int32_t kDrmYuv420 = fourcc('Y', 'U', '1', '2');
+constexpr std::int32_t kDrmYuyv = fourcc('Y', 'U', 'Y', 'V');
 
 }  // namespace
 
@@ -57,8 +58,10 @@ Result<std::vector<std::int32_t>> dmabuf_image_attributes(const VideoFrame& fram
                                   ") and this EGL lacks EGL_EXT_image_dma_buf_import_modifiers");
   }
   with_modifier = with_modifier && frame.modifier != kInvalid;  // implicit: say nothing
-  const std::int32_t drm_format = frame.format == PixelFormat::rgb24 ? kDrmBgr888
-                                  : frame.format == PixelFormat::nv12 ? kDrmNv12 : kDrmYuv420;
+  const std::int32_t drm_format = frame.format == PixelFormat::rgb24  ? kDrmBgr888
+                                  : frame.format == PixelFormat::nv12 ? kDrmNv12
+                                  : frame.format == PixelFormat::yuyv ? kDrmYuyv
+                                                                      : kDrmYuv420;
   std::vector<std::int32_t> a = {EGL_WIDTH, frame.size.width, EGL_HEIGHT, frame.size.height,
                                  EGL_LINUX_DRM_FOURCC_EXT, drm_format};
   // The plane attributes are not consecutive numbers, so they are listed per plane.

@@ -18,6 +18,10 @@ namespace arkiosk::render::detail {
 struct VideoTextures::Import {
   EGLDisplay display = EGL_NO_DISPLAY;
   bool modifiers = false;
+  // llvmpipe (Mesa 22.3, through kms_swrast) imports an NV12 dmabuf and then samples it
+  // wrong (its texture coordinates come back as the colour, measured on virtio-gpu),
+  // while single-plane YUYV and RGB come out right: multi-plane frames are uploaded there.
+  bool multi_plane = true;
   PFNEGLCREATEIMAGEKHRPROC create = nullptr;
   PFNEGLDESTROYIMAGEKHRPROC destroy = nullptr;
   PFNGLEGLIMAGETARGETTEXTURE2DOESPROC target = nullptr;
@@ -45,6 +49,8 @@ VideoTextures::Import* find_import() {
   auto* i = new VideoTextures::Import;
   i->display = display;
   i->modifiers = has_word(egl, "EGL_EXT_image_dma_buf_import_modifiers");
+  const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  i->multi_plane = renderer == nullptr || std::strncmp(renderer, "llvmpipe", 8) != 0;
   i->create = reinterpret_cast<PFNEGLCREATEIMAGEKHRPROC>(eglGetProcAddress("eglCreateImageKHR"));
   i->destroy = reinterpret_cast<PFNEGLDESTROYIMAGEKHRPROC>(eglGetProcAddress("eglDestroyImageKHR"));
   i->target = reinterpret_cast<PFNGLEGLIMAGETARGETTEXTURE2DOESPROC>(eglGetProcAddress("glEGLImageTargetTexture2DOES"));
@@ -85,72 +91,116 @@ void VideoTextures::forget_dmabufs() {
     import_->destroy(import_->display, i.image);
   }
   imported_.clear();
+  refused_.clear();
   current_external_ = 0;
+}
+
+Result<VideoTextures::Signature> VideoTextures::signature_of(const VideoFrame& frame) const {
+  Signature signature;
+  signature.format = static_cast<int>(frame.format);
+  signature.width = frame.size.width;
+  signature.height = frame.size.height;
+  signature.modifier = frame.modifier;
+  for (int p = 0; p < plane_count(frame.format); ++p) {
+    const auto i = static_cast<std::size_t>(p);
+    struct stat st {};
+    if (::fstat(frame.dmabuf[i].fd, &st) != 0) {
+      return fail(Errc::invalid_argument, "dmabuf plane " + std::to_string(p) + ": fd " +
+                                              std::to_string(frame.dmabuf[i].fd) + " is not open");
+    }
+    signature.device[i] = st.st_dev;
+    signature.inode[i] = st.st_ino;
+    signature.offset[i] = frame.dmabuf[i].offset;
+    signature.stride[i] = frame.dmabuf[i].stride;
+  }
+  return signature;
 }
 
 Status VideoTextures::update(const VideoFrame& frame) {
   if (auto ok = check_video_frame(frame); !ok) return ok;
+  const bool mapped = frame.planes[0].data != nullptr;
   if (frame.is_dmabuf()) {
-    if (import_ == nullptr) {
+    if (import_ == nullptr && !mapped) {
       return fail(Errc::device,
                   "this GPU's EGL does not offer EGL_EXT_image_dma_buf_import with GL_OES_EGL_image_external_essl3;"
                   " map the camera buffer and pass its planes instead");
     }
-    Signature signature;
-    signature.format = static_cast<int>(frame.format);
-    signature.width = frame.size.width;
-    signature.height = frame.size.height;
-    signature.modifier = frame.modifier;
-    for (int p = 0; p < plane_count(frame.format); ++p) {
-      const auto i = static_cast<std::size_t>(p);
-      struct stat st {};
-      if (::fstat(frame.dmabuf[i].fd, &st) != 0) {
-        return fail(Errc::invalid_argument, "dmabuf plane " + std::to_string(p) + ": fd " +
-                                                std::to_string(frame.dmabuf[i].fd) + " is not open");
+    if (import_ != nullptr) {
+      auto signature = signature_of(frame);
+      if (!signature) return tl::unexpected(signature.error());
+      if (std::find(refused_.begin(), refused_.end(), *signature) == refused_.end()) {
+        Status imported;
+        if (!import_->multi_plane && plane_count(frame.format) > 1) {
+          imported = fail(Errc::device, std::string("llvmpipe samples imported multi-plane dmabufs (") +
+                                            format_name(frame.format) + ") wrong, so they are uploaded");
+        } else {
+          imported = import(frame, *signature);
+        }
+        if (imported) {
+          ++stats_.imported;
+          return {};
+        }
+        if (!mapped) return imported;
+        // Refused, but the frame is in memory too: upload it, and do not ask again.
+        if (stats_.refused++ == 0) stats_.refusal = imported.error().message;
+        if (refused_.size() == kMaxImported) refused_.erase(refused_.begin());
+        refused_.push_back(*signature);
       }
-      signature.device[i] = st.st_dev;
-      signature.inode[i] = st.st_ino;
-      signature.offset[i] = frame.dmabuf[i].offset;
-      signature.stride[i] = frame.dmabuf[i].stride;
     }
-    for (auto i = imported_.begin(); i != imported_.end(); ++i)
-      if (i->signature == signature) {
-        current_external_ = i->texture;
-        external_ = true;
-        std::rotate(i, i + 1, imported_.end());  // most recently used last
-        return {};
-      }
-    auto attributes = dmabuf_image_attributes(frame, import_->modifiers);
-    if (!attributes) return tl::unexpected(attributes.error());
-    EGLImageKHR image = import_->create(import_->display, EGL_NO_CONTEXT, EGL_LINUX_DMA_BUF_EXT, nullptr,
-                                        attributes->data());
-    if (image == EGL_NO_IMAGE_KHR) {
-      return fail(Errc::device, "EGL refused to import dmabuf fd " + std::to_string(frame.dmabuf[0].fd) +
-                                    " (EGL error 0x" + hex(eglGetError()) + ")");
-    }
-    GLuint texture = 0;
-    glGenTextures(1, &texture);
-    glBindTexture(GL_TEXTURE_EXTERNAL_OES, texture);
-    set_nearest_clamp(GL_TEXTURE_EXTERNAL_OES);
-    while (glGetError() != GL_NO_ERROR) {
-    }
-    import_->target(GL_TEXTURE_EXTERNAL_OES, image);
-    if (glGetError() != GL_NO_ERROR) {
-      glDeleteTextures(1, &texture);
-      import_->destroy(import_->display, image);
-      return fail(Errc::device, "GL cannot sample the imported dmabuf (glEGLImageTargetTexture2DOES)");
-    }
-    if (imported_.size() == kMaxImported) {
-      glDeleteTextures(1, &imported_.front().texture);
-      import_->destroy(import_->display, imported_.front().image);
-      imported_.erase(imported_.begin());
-    }
-    imported_.push_back({signature, image, texture});
-    current_external_ = texture;
-    external_ = true;
-    return {};
   }
+  upload_planes(frame);
+  ++stats_.uploaded;
+  return {};
+}
+
+Status VideoTextures::import(const VideoFrame& frame, const Signature& signature) {
+  for (auto i = imported_.begin(); i != imported_.end(); ++i)
+    if (i->signature == signature) {
+      current_external_ = i->texture;
+      external_ = true;
+      std::rotate(i, i + 1, imported_.end());  // most recently used last
+      return {};
+    }
+  auto attributes = dmabuf_image_attributes(frame, import_->modifiers);
+  if (!attributes) return tl::unexpected(attributes.error());
+  EGLImageKHR image = import_->create(import_->display, EGL_NO_CONTEXT, EGL_LINUX_DMA_BUF_EXT, nullptr,
+                                      attributes->data());
+  if (image == EGL_NO_IMAGE_KHR) {
+    return fail(Errc::device, "EGL refused to import dmabuf fd " + std::to_string(frame.dmabuf[0].fd) +
+                                  " (EGL error 0x" + hex(eglGetError()) + ")");
+  }
+  GLuint texture = 0;
+  glGenTextures(1, &texture);
+  glBindTexture(GL_TEXTURE_EXTERNAL_OES, texture);
+  set_nearest_clamp(GL_TEXTURE_EXTERNAL_OES);
+  while (glGetError() != GL_NO_ERROR) {
+  }
+  import_->target(GL_TEXTURE_EXTERNAL_OES, image);
+  if (glGetError() != GL_NO_ERROR) {
+    glDeleteTextures(1, &texture);
+    import_->destroy(import_->display, image);
+    return fail(Errc::device, "GL cannot sample the imported dmabuf (glEGLImageTargetTexture2DOES)");
+  }
+  if (imported_.size() == kMaxImported) {
+    glDeleteTextures(1, &imported_.front().texture);
+    import_->destroy(import_->display, imported_.front().image);
+    imported_.erase(imported_.begin());
+  }
+  imported_.push_back({signature, image, texture});
+  current_external_ = texture;
+  external_ = true;
+  return {};
+}
+
+void VideoTextures::upload_planes(const VideoFrame& frame) {
   external_ = false;
+  if (frame.format == PixelFormat::yuyv) {  // one RGBA8 texel per pixel pair: Y0 Cb Y1 Cr
+    if (held_internal_[0] != GL_RGBA8) held_[0] = {};
+    held_internal_[0] = GL_RGBA8;
+    upload(planes_[0], held_[0], {frame.size.width / 2, frame.size.height}, frame.planes[0].stride / 4, GL_RGBA8,
+           GL_RGBA, GL_UNSIGNED_BYTE, frame.planes[0].data);
+    return;
+  }
   for (int p = 0; p < plane_count(frame.format); ++p) {
     const auto i = static_cast<std::size_t>(p);
     const int bpp = bytes_per_pixel(frame.format, p);
@@ -161,7 +211,6 @@ Status VideoTextures::update(const VideoFrame& frame) {
     upload(planes_[i], held_[i], plane_size(frame.format, frame.size, p), frame.planes[i].stride / bpp, internal,
            format, GL_UNSIGNED_BYTE, frame.planes[i].data);
   }
-  return {};
 }
 
 void VideoTextures::bind() const {

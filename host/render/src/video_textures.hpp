@@ -1,7 +1,10 @@
 #pragma once
 // The camera frame on the GPU: each plane uploaded into its own texture in the camera's
 // layout (the shader converts YUV), or a dmabuf imported as an external EGL image with
-// no copy where EGL offers EGL_EXT_image_dma_buf_import.
+// no copy where EGL offers EGL_EXT_image_dma_buf_import. A dmabuf frame that is also
+// mapped is uploaded where the import is not offered or is refused (a GPU that cannot
+// import another device's memory: virtio-gpu on Linux 6.1 and the camera's own buffers);
+// a refused buffer is not tried again until forget_dmabufs().
 #include <GLES3/gl3.h>
 
 #include <array>
@@ -20,8 +23,10 @@ class VideoTextures {
   VideoTextures& operator=(const VideoTextures&) = delete;
 
   bool dmabuf_import() const { return import_ != nullptr; }
-  // Uploads (or imports) the frame. Fails naming what is wrong with it.
+  // Uploads (or imports) the frame. Fails naming what is wrong with it, or why a frame
+  // that is only in dmabufs could not be imported.
   Status update(const VideoFrame& frame);
+  const VideoPathStats& stats() const { return stats_; }
   // Binds the planes to texture units 0..2, or the external image to unit 0.
   void bind() const;
   bool external() const { return external_; }
@@ -48,7 +53,13 @@ class VideoTextures {
     void* image;  // EGLImage
     GLuint texture;
   };
+  Result<Signature> signature_of(const VideoFrame& frame) const;
+  Status import(const VideoFrame& frame, const Signature& signature);
+  void upload_planes(const VideoFrame& frame);
+
   std::vector<Imported> imported_;  // most recent last
+  std::vector<Signature> refused_;  // buffers EGL would not import: uploaded instead
+  VideoPathStats stats_;
   GLuint current_external_ = 0;
   bool external_ = false;
   Import* import_ = nullptr;

@@ -1,9 +1,11 @@
 #pragma once
 // A camera frame's layout: a non-owning view of one image in the camera's own format
-// (packed RGB, or YUV as NV12 / I420 with their strides), or the dmabufs it lives in.
+// (packed RGB, or YUV as NV12 / I420 / YUYV with their strides), or the dmabufs it lives in.
 // The camera drivers produce it and the renderer consumes it, with no copy between.
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/error.hpp"
@@ -14,6 +16,7 @@ enum class PixelFormat {
   rgb24,  // one plane, 3 bytes a pixel
   nv12,   // Y plane, then one plane of interleaved U,V at half width and height
   i420,   // Y plane, U plane, V plane; chroma at half width and height
+  yuyv,   // one plane, 2 bytes a pixel: Y0 U Y1 V for each pair of pixels (4:2:2, a webcam's)
 };
 
 // The YUV encoding: which matrix and whether Y spans 16..235 (limited, video) or 0..255
@@ -37,21 +40,27 @@ struct VideoFrame {
   std::array<VideoPlane, 3> planes{};  // as many as the format has; row 0 at the top
   YuvMatrix matrix = YuvMatrix::bt601;
   YuvRange range = YuvRange::limited;
-  // When dmabuf[0].fd >= 0 the frame lives in these buffers instead of `planes`.
+  // When dmabuf[0].fd >= 0 the frame lives in these buffers; `planes` may then map them
+  // too (the renderer imports the dmabufs where it can and uploads the planes where not).
   std::array<DmabufPlane, 3> dmabuf{};
   std::uint64_t modifier = 0x00ffffffffffffffULL;  // DRM_FORMAT_MOD_INVALID: implicit layout
 
   bool is_dmabuf() const { return dmabuf[0].fd >= 0; }
 };
 
+// Memory for camera frames from another device: a linear dmabuf of at least `bytes`,
+// its fd owned by the caller, or an error naming the device. The KMS display gives
+// one (display::Display::buffer_allocator) so the camera fills buffers the GPU can import.
+using DmabufAllocator = std::function<Result<int>(std::size_t bytes)>;
+
 int plane_count(PixelFormat format);
 // Width and height of plane `plane` of a frame of `size`.
 ImageSize plane_size(PixelFormat format, ImageSize size, int plane);
 int bytes_per_pixel(PixelFormat format, int plane);
-const char* format_name(PixelFormat format);  // "RGB24", "NV12", "I420"
+const char* format_name(PixelFormat format);  // "RGB24", "NV12", "I420", "YUYV"
 
 // Checks a frame's layout before anything reads it: a known format, a size the format
-// allows (YUV needs even width and height), planes present, strides that hold a row.
+// allows (YUV 4:2:0 needs even width and height, YUYV an even width), planes present, strides that hold a row.
 Status check_video_frame(const VideoFrame& frame);
 
 }  // namespace arkiosk

@@ -82,8 +82,11 @@ class Compositor {
   // index names it in Instance::mesh. A closed mesh has its back faces culled.
   std::size_t add_mesh(const Mesh& mesh);
 
-  // Whether camera frames may come as dmabufs (VideoFrame::dmabuf) here.
+  // Whether this EGL offers dmabuf import: camera frames may then come only as dmabufs
+  // (VideoFrame::dmabuf); elsewhere a dmabuf frame must be mapped too, and is uploaded.
   bool dmabuf_import() const;
+  // How the frames rendered so far reached the GPU: imported or uploaded.
+  const VideoPathStats& video_path() const;
   // Drops the imported dmabufs: call when the camera frees or reallocates its buffers.
   void forget_dmabufs();
 

@@ -5,6 +5,7 @@
 // without a copy where EGL offers EGL_EXT_image_dma_buf_import.
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "arkiosk/core/camera.hpp"
@@ -35,6 +36,15 @@ struct YuvToRgb {
   std::array<float, 3> offset;
 };
 YuvToRgb yuv_to_rgb(YuvMatrix matrix, YuvRange range);
+
+// How the camera's frames reached the GPU: sampled from an imported dmabuf with no copy,
+// or uploaded from the CPU (a frame in memory, or a dmabuf frame whose import is not
+// offered or was refused). `refused`: distinct buffers EGL would not import, the first
+// one's reason in `refusal`.
+struct VideoPathStats {
+  std::uint64_t imported = 0, uploaded = 0, refused = 0;
+  std::string refusal;
+};
 
 // The EGL attribute list (EGL_LINUX_DMA_BUF_EXT) that imports a dmabuf frame: size,
 // DRM fourcc, each plane's fd, offset and pitch, the modifier when the driver takes
