@@ -31,10 +31,10 @@ TEST(CameraLibcameraFormat, NamesAreLibcamerasInAnyCase) {
   for (const char* name : {"NV12", "YUV420", "BGR888"}) EXPECT_EQ(wire(name), CameraWire::direct) << name;
 }
 
-// A webcam's formats are converted on the CPU into ones the renderer samples.
-TEST(CameraLibcameraFormat, AWebcamsYuyvBecomesI420AndItsMjpegRgb24) {
-  EXPECT_EQ(wire("YUYV"), CameraWire::yuyv);
-  EXPECT_EQ(delivered("yuyv"), PixelFormat::i420);
+// A webcam's YUYV the renderer samples as it comes; its MJPEG is decoded on the CPU.
+TEST(CameraLibcameraFormat, AWebcamsYuyvComesAsItIsAndItsMjpegAsRgb24) {
+  EXPECT_EQ(wire("YUYV"), CameraWire::direct);
+  EXPECT_EQ(delivered("yuyv"), PixelFormat::yuyv);
   EXPECT_EQ(wire("mjpeg"), CameraWire::mjpeg);
   EXPECT_EQ(delivered("MJPEG"), PixelFormat::rgb24);
 }
@@ -53,8 +53,8 @@ TEST(CameraLibcameraFormat, AnUnknownNameIsNamedWithTheChoices) {
   ASSERT_FALSE(f);
   EXPECT_EQ(f.error().code, Errc::invalid_argument);
   EXPECT_EQ(f.error().message, "camera format 'H264' is not supported; use one of NV12, YUV420, BGR888, YUYV, "
-                               "MJPEG (YUV420 is I420; BGR888 is R,G,B in memory; YUYV and MJPEG, a USB webcam's, "
-                               "are converted on the CPU)");
+                               "MJPEG (YUV420 is I420; BGR888 is R,G,B in memory; YUYV and MJPEG are a USB webcam's, "
+                               "MJPEG decoded on the CPU)");
   EXPECT_FALSE(parse_camera_format(""));
 }
 

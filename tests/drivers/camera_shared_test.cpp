@@ -128,7 +128,7 @@ TEST(SharedFramesHeader, EachBadFieldIsNamedWithWhatWouldBeRight) {
   EXPECT_NE(refusal(with<std::uint32_t>(l, 8, 2), size, Errc::version).find("layout version 2; this build reads version 1"),
             std::string::npos);
   EXPECT_NE(refusal(with<std::uint32_t>(l, 12, 96), size).find("header of 96 bytes"), std::string::npos);
-  EXPECT_NE(refusal(with<std::uint32_t>(l, 24, 0x56595559), size).find("\"YUYV\" is none of BG24 (RGB24), NV12"),
+  EXPECT_NE(refusal(with<std::uint32_t>(l, 24, 0x59565955), size).find("\"UYVY\" is none of BG24 (RGB24), NV12"),
             std::string::npos);
   EXPECT_NE(refusal(with<std::uint32_t>(l, 16, 63), size).find("needs an even width and height"), std::string::npos);
   EXPECT_NE(refusal(with<std::uint32_t>(l, 20, 0), size).find("must be 1 to 8192"), std::string::npos);

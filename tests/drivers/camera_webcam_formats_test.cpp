@@ -1,6 +1,6 @@
-// The USB-webcam formats (camera/webcam_formats.hpp) against truth made here: YUYV
-// bytes laid out by hand from the UVC payload format, and JPEGs encoded from a known
-// picture (with their Huffman tables, and stripped of them as MJPEG webcams send them).
+// The USB webcam's Motion-JPEG (camera/webcam_formats.hpp) against truth made here:
+// JPEGs encoded from a known picture (with their Huffman tables, and stripped of them as
+// MJPEG webcams send them).
 #include <cstdlib>
 #include <vector>
 
@@ -11,35 +11,6 @@
 
 namespace arkiosk::camera {
 namespace {
-
-TEST(WebcamFormats, YuyvBecomesI420WithEachTwoRowsChromaAveraged) {
-  // 4x2: row 0 is Y 10 20 30 40 with U 100 V 200 (first pair) and U 50 V 60; row 1 the
-  // same pairs with U 103 V 201 and U 51 V 62. Stride 12: 4 bytes of padding a row.
-  const std::vector<std::uint8_t> yuyv = {10, 100, 20, 200, 30, 50, 40, 60, 0xEE, 0xEE, 0xEE, 0xEE,
-                                          11, 103, 21, 201, 31, 51, 41, 62, 0xEE, 0xEE, 0xEE, 0xEE};
-  std::vector<std::uint8_t> i420(i420_bytes({4, 2}), 0);
-  ASSERT_EQ(i420.size(), 12u);
-  ASSERT_TRUE(yuyv_to_i420(yuyv, 12, {4, 2}, i420));
-  EXPECT_EQ(i420, (std::vector<std::uint8_t>{10, 20, 30, 40, 11, 21, 31, 41,  // Y
-                                             102, 51,                         // U: (100+103+1)/2, (50+51+1)/2
-                                             201, 61}));                      // V: (200+201+1)/2, (60+62+1)/2
-}
-
-TEST(WebcamFormats, BadYuyvInputIsRefusedNamingWhatIsWrong) {
-  std::vector<std::uint8_t> yuyv(640 * 2 * 480), i420(i420_bytes({640, 480}));
-  auto r = yuyv_to_i420(yuyv, 1280, {641, 480}, i420);
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("641x480 must be positive and even"), std::string::npos) << r.error().message;
-  r = yuyv_to_i420(yuyv, 1000, {640, 480}, i420);
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("stride 1000 is under 2 x 640"), std::string::npos) << r.error().message;
-  r = yuyv_to_i420(std::span(yuyv).first(1000), 1280, {640, 480}, i420);
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("needs 614400 bytes, has 1000"), std::string::npos) << r.error().message;
-  r = yuyv_to_i420(yuyv, 1280, {640, 480}, std::span(i420).first(10));
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("I420 buffer"), std::string::npos) << r.error().message;
-}
 
 // A smooth known picture (gradients in R and G, a constant B), as a JPEG.
 cv::Mat known_bgr(int w, int h) {

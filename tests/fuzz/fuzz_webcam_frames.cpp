@@ -1,7 +1,7 @@
 // Fuzz target: a USB webcam's frames (camera/webcam_formats.hpp) over arbitrary bytes,
 // as a broken or hostile camera could send them. The first two bytes choose the size
-// the stream claims (2..64 x 2..64); the rest is the frame, tried as Motion-JPEG and as
-// YUYV. Properties: never crashes, never writes past the output; a refusal says why.
+// the stream claims (2..64 x 2..64); the rest is the frame, tried as Motion-JPEG.
+// Properties: never crashes, never writes past the output; a refusal says why.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -20,10 +20,5 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (auto ok = mjpeg_to_rgb24(frame, claimed, std::span(rgb).first(pixels * 3)); !ok)
     fuzz_require(!ok.error().message.empty(), "a refused MJPEG frame says why");
   for (std::size_t i = pixels * 3; i < rgb.size(); ++i) fuzz_require(rgb[i] == 0xA5, "nothing written past the RGB frame");
-  std::vector<std::uint8_t> i420(i420_bytes(claimed) + 16, 0x5A);
-  const int stride = 2 * claimed.width + (data[0] >> 5);
-  if (auto ok = yuyv_to_i420(frame, stride, claimed, std::span(i420).first(i420_bytes(claimed))); !ok)
-    fuzz_require(!ok.error().message.empty(), "a refused YUYV frame says why");
-  for (std::size_t i = i420_bytes(claimed); i < i420.size(); ++i) fuzz_require(i420[i] == 0x5A, "nothing written past the I420 frame");
   return 0;
 }

@@ -20,7 +20,7 @@ constexpr NamedFormat kFormats[] = {
     {"NV12", {PixelFormat::nv12}},
     {"YUV420", {PixelFormat::i420}},
     {"BGR888", {PixelFormat::rgb24}},
-    {"YUYV", {PixelFormat::i420, CameraWire::yuyv}},
+    {"YUYV", {PixelFormat::yuyv}},
     {"MJPEG", {PixelFormat::rgb24, CameraWire::mjpeg}},
 };
 
@@ -46,8 +46,8 @@ Result<CameraFormat> parse_camera_format(const std::string& name) {
   std::string list;
   for (const auto& f : kFormats) list += (list.empty() ? "" : ", ") + std::string(f.name);
   return fail(Errc::invalid_argument, "camera format '" + name + "' is not supported; use one of " + list +
-                                          " (YUV420 is I420; BGR888 is R,G,B in memory; YUYV and MJPEG, a USB "
-                                          "webcam's, are converted on the CPU)");
+                                          " (YUV420 is I420; BGR888 is R,G,B in memory; YUYV and MJPEG are a USB "
+                                          "webcam's, MJPEG decoded on the CPU)");
 }
 
 #ifndef ARKIOSK_CAMERA_WITH_LIBCAMERA

@@ -86,12 +86,12 @@ std::string location_name(const lc::ControlList& properties) {
 }
 
 lc::PixelFormat to_libcamera(CameraFormat f) {
-  if (f.wire == CameraWire::yuyv) return lc::formats::YUYV;
   if (f.wire == CameraWire::mjpeg) return lc::formats::MJPEG;
   switch (f.delivered) {
     case PixelFormat::nv12: return lc::formats::NV12;
     case PixelFormat::i420: return lc::formats::YUV420;
     case PixelFormat::rgb24: return lc::formats::BGR888;  // R,G,B in memory
+    case PixelFormat::yuyv: return lc::formats::YUYV;
   }
   return {};
 }
@@ -302,6 +302,8 @@ class LibcameraSource final : public FrameSource {
     camera_->requestCompleted.disconnect(shared_.get());
     camera_->disconnected.disconnect(shared_.get());
     requests_.clear();
+    buffers_.clear();
+    own_buffers_.clear();
     allocator_.reset();  // frames still held keep their memory through Mappings
     if (acquired_) camera_->release();
     camera_.reset();
@@ -318,6 +320,7 @@ class LibcameraSource final : public FrameSource {
 
  private:
   Status configure(const LibcameraOptions& o, CameraFormat format);
+  Status allocate_buffers(const DmabufAllocator& from);
   Status map_buffers(PixelFormat format);
   Status map_wire_buffers();
   Status add_request(std::size_t b, Slot slot);
@@ -335,12 +338,15 @@ class LibcameraSource final : public FrameSource {
   bool acquired_ = false, started_ = false;
   std::unique_ptr<lc::CameraConfiguration> config_;
   lc::Stream* stream_ = nullptr;
-  std::unique_ptr<lc::FrameBufferAllocator> allocator_;
+  std::unique_ptr<lc::FrameBufferAllocator> allocator_;  // the camera's own buffers, or
+  std::vector<std::unique_ptr<lc::FrameBuffer>> own_buffers_;  // ones in the allocator's dmabufs
+  std::vector<lc::FrameBuffer*> buffers_;                      // either, one per request
+  std::string buffers_from_;                                   // for describe()
   std::vector<std::unique_ptr<lc::Request>> requests_;
   lc::ControlList start_controls_;
   std::shared_ptr<Mappings> mappings_ = std::make_shared<Mappings>();
   CameraFormat format_;
-  std::unique_ptr<detail::FramePool> converted_;  // frames made from a webcam's YUYV or MJPEG
+  std::unique_ptr<detail::FramePool> converted_;  // frames decoded from a webcam's MJPEG
   std::shared_ptr<Shared> shared_ = std::make_shared<Shared>();
   std::uint64_t sequence_base_ = 0, last_sequence_ = 0;  // sequence keeps rising across restarts
 };
@@ -354,6 +360,7 @@ Status LibcameraSource::open(const LibcameraOptions& o, CameraFormat format) {
   acquired_ = true;
   if (auto ok = configure(o, format); !ok) return ok;
   format_ = format;
+  if (auto ok = allocate_buffers(o.allocate); !ok) return ok;
   if (auto ok = format.wire == CameraWire::direct ? map_buffers(format.delivered) : map_wire_buffers(); !ok) return ok;
   if (auto ok = frame_rate(o.fps); !ok) return ok;
   camera_->requestCompleted.connect(shared_.get(), &Shared::on_request_completed);
@@ -388,11 +395,53 @@ Status LibcameraSource::configure(const LibcameraOptions& o, CameraFormat format
   return {};
 }
 
+// The stream's buffers: libcamera's (the camera's own memory, exported as dmabufs), or
+// dmabufs from `from` (the display's card), which the camera then fills (V4L2 imports
+// them), each plane where libcamera would put it in one of its own.
+Status LibcameraSource::allocate_buffers(const DmabufAllocator& from) {
+  const lc::StreamConfiguration& cfg = config_->at(0);
+  if (!from) {
+    allocator_ = std::make_unique<lc::FrameBufferAllocator>(camera_);
+    if (const int rc = allocator_->allocate(stream_); rc <= 0)
+      return fail(Errc::device, name() + " could not allocate buffers: " + errno_text(rc < 0 ? -rc : ENOMEM));
+    for (const auto& b : allocator_->buffers(stream_)) buffers_.push_back(b.get());
+    buffers_from_ = "the camera's";
+    return {};
+  }
+  std::vector<unsigned> lengths;  // the planes, one after the other
+  if (format_.wire == CameraWire::direct) {
+    for (int p = 0; p < plane_count(format_.delivered); ++p) {
+      const unsigned stride = cfg.stride / (format_.delivered == PixelFormat::i420 && p > 0 ? 2 : 1);
+      lengths.push_back(stride * static_cast<unsigned>(plane_size(format_.delivered, size_, p).height));
+    }
+  } else {
+    lengths.push_back(cfg.frameSize);  // one plane: a JPEG of at most this
+  }
+  unsigned total = 0;
+  for (const unsigned l : lengths) total += l;
+  for (unsigned b = 0; b < cfg.bufferCount; ++b) {
+    auto fd = from(std::max(total, cfg.frameSize));
+    if (!fd) return fail(Errc::device, name() + " buffer " + std::to_string(b) + ": " + fd.error().message);
+    const lc::SharedFD shared{lc::UniqueFD(*fd)};
+    std::vector<lc::FrameBuffer::Plane> planes;
+    unsigned offset = 0;
+    for (const unsigned l : lengths) {
+      lc::FrameBuffer::Plane plane;
+      plane.fd = shared;
+      plane.offset = offset;
+      plane.length = l;
+      planes.push_back(plane);
+      offset += l;
+    }
+    own_buffers_.push_back(std::make_unique<lc::FrameBuffer>(planes));
+    buffers_.push_back(own_buffers_.back().get());
+  }
+  buffers_from_ = "the display's";
+  return {};
+}
+
 Status LibcameraSource::map_buffers(PixelFormat format) {
   const lc::StreamConfiguration& cfg = config_->at(0);
-  allocator_ = std::make_unique<lc::FrameBufferAllocator>(camera_);
-  if (const int rc = allocator_->allocate(stream_); rc <= 0)
-    return fail(Errc::device, name() + " could not allocate buffers: " + errno_text(rc < 0 ? -rc : ENOMEM));
 
   VideoFrame view;
   view.format = format;
@@ -411,7 +460,7 @@ Status LibcameraSource::map_buffers(PixelFormat format) {
   for (int p = 0; p < planes; ++p)
     stride[p] = static_cast<int>(cfg.stride) / (format == PixelFormat::i420 && p > 0 ? 2 : 1);
 
-  const auto& buffers = allocator_->buffers(stream_);
+  const auto& buffers = buffers_;
   for (std::size_t b = 0; b < buffers.size(); ++b) {
     const std::string what = name() + " buffer " + std::to_string(b);
     const auto& fb_planes = buffers[b]->planes();
@@ -448,14 +497,14 @@ Status LibcameraSource::map_buffers(PixelFormat format) {
   }
   describe_ = "libcamera " + id_ + " " + cfg.size.toString() + " " + cfg.pixelFormat.toString() + " (" +
               lc::ColorSpace::toString(cfg.colorSpace) + ", stride " + std::to_string(cfg.stride) + "), " +
-              std::to_string(buffers.size()) + " buffers";
+              std::to_string(buffers.size()) + " of " + buffers_from_ + " buffers";
   return {};
 }
 
 Status LibcameraSource::add_request(std::size_t b, Slot slot) {
   std::unique_ptr<lc::Request> request = camera_->createRequest(b);
   if (request == nullptr) return fail(Errc::device, name() + " could not create a request");
-  if (const int rc = request->addBuffer(stream_, allocator_->buffers(stream_)[b].get()); rc != 0)
+  if (const int rc = request->addBuffer(stream_, buffers_[b]); rc != 0)
     return fail(Errc::device, name() + " buffer " + std::to_string(b) + " cannot join a request: " + errno_text(-rc));
   slot.request = request.get();
   std::lock_guard lock(shared_->mutex);
@@ -464,15 +513,12 @@ Status LibcameraSource::add_request(std::size_t b, Slot slot) {
   return {};
 }
 
-// A webcam's buffers hold one plane of YUYV or one JPEG: mapped for the CPU, which
-// converts each frame into a buffer of the source's own (the renderer cannot sample
-// either), so the camera's buffer goes straight back to it.
+// An MJPEG webcam's buffers hold one JPEG each: mapped for the CPU, which decodes each
+// frame into a buffer of the source's own (the renderer cannot sample JPEG), so the
+// camera's buffer goes straight back to it.
 Status LibcameraSource::map_wire_buffers() {
   const lc::StreamConfiguration& cfg = config_->at(0);
-  allocator_ = std::make_unique<lc::FrameBufferAllocator>(camera_);
-  if (const int rc = allocator_->allocate(stream_); rc <= 0)
-    return fail(Errc::device, name() + " could not allocate buffers: " + errno_text(rc < 0 ? -rc : ENOMEM));
-  const auto& buffers = allocator_->buffers(stream_);
+  const auto& buffers = buffers_;
   for (std::size_t b = 0; b < buffers.size(); ++b) {
     const std::string what = name() + " buffer " + std::to_string(b);
     if (buffers[b]->planes().empty()) return fail(Errc::device, what + " has no plane");
@@ -486,17 +532,16 @@ Status LibcameraSource::map_wire_buffers() {
     slot.wire_fd = map->fd;
     if (auto ok = add_request(b, slot); !ok) return ok;
   }
-  const bool yuyv = format_.wire == CameraWire::yuyv;
-  const std::size_t bytes = yuyv ? i420_bytes(size_) : std::size_t(size_.width) * std::size_t(size_.height) * 3;
+  const std::size_t bytes = std::size_t(size_.width) * std::size_t(size_.height) * 3;
   converted_ = std::make_unique<detail::FramePool>(buffers.size(), bytes);
   describe_ = "libcamera " + id_ + " " + cfg.size.toString() + " " + cfg.pixelFormat.toString() +
-              (yuyv ? " (stride " + std::to_string(cfg.stride) + "), into I420" : ", decoded into RGB24") + ", " +
-              std::to_string(buffers.size()) + " buffers";
+              ", decoded into RGB24, " +
+              std::to_string(buffers.size()) + " of " + buffers_from_ + " buffers";
   return {};
 }
 
-// One webcam frame into one of the source's own buffers. A frame that is not what the
-// format says (a truncated or corrupt JPEG) fails naming what is wrong.
+// One MJPEG frame into one of the source's own buffers, as RGB24. A truncated or corrupt
+// JPEG fails naming what is wrong.
 Status LibcameraSource::convert(const Slot& slot, const lc::FrameBuffer& buffer, CapturedFrame& frame) {
   std::shared_ptr<std::vector<std::uint8_t>> pixels = converted_->acquire();
   if (pixels == nullptr) return fail(Errc::timeout, "the consumer holds every converted frame");
@@ -505,9 +550,7 @@ Status LibcameraSource::convert(const Slot& slot, const lc::FrameBuffer& buffer,
   const std::span<const std::uint8_t> wire(slot.wire, used);
   dma_buf_sync sync{DMA_BUF_SYNC_START | DMA_BUF_SYNC_READ};
   ::ioctl(slot.wire_fd, DMA_BUF_IOCTL_SYNC, &sync);
-  Status ok = format_.wire == CameraWire::yuyv
-                  ? yuyv_to_i420(wire, static_cast<int>(config_->at(0).stride), size_, *pixels)
-                  : mjpeg_to_rgb24(wire, size_, *pixels);
+  Status ok = mjpeg_to_rgb24(wire, size_, *pixels);
   sync.flags = DMA_BUF_SYNC_END | DMA_BUF_SYNC_READ;
   ::ioctl(slot.wire_fd, DMA_BUF_IOCTL_SYNC, &sync);
   if (!ok) return ok;
@@ -516,16 +559,7 @@ Status LibcameraSource::convert(const Slot& slot, const lc::FrameBuffer& buffer,
   view.format = format_.delivered;
   view.size = size_;
   std::uint8_t* base = pixels->data();
-  if (view.format == PixelFormat::i420) {  // webcams' YUYV: BT.601, limited range
-    const std::size_t luma = std::size_t(size_.width) * std::size_t(size_.height);
-    view.planes[0] = {base, size_.width};
-    view.planes[1] = {base + luma, size_.width / 2};
-    view.planes[2] = {base + luma + luma / 4, size_.width / 2};
-    view.matrix = YuvMatrix::bt601;
-    view.range = YuvRange::limited;
-  } else {
-    view.planes[0] = {base, 3 * size_.width};
-  }
+  view.planes[0] = {base, 3 * size_.width};
   frame.buffer = std::shared_ptr<const void>(pixels, base);
   return {};
 }

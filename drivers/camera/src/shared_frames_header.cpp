@@ -30,7 +30,7 @@ constexpr std::uint32_t fourcc(char a, char b, char c, char d) {
 }
 // DRM's names: BG24 is R,G,B in memory (our rgb24), YU12 is I420.
 constexpr std::uint32_t kRgb24 = fourcc('B', 'G', '2', '4'), kNv12 = fourcc('N', 'V', '1', '2'),
-                        kI420 = fourcc('Y', 'U', '1', '2');
+                        kI420 = fourcc('Y', 'U', '1', '2'), kYuyv = fourcc('Y', 'U', 'Y', 'V');
 
 std::string printable(const void* data, std::size_t n) {
   std::string s;
@@ -87,6 +87,7 @@ std::uint32_t fourcc_of(PixelFormat format) {
     case PixelFormat::rgb24: return kRgb24;
     case PixelFormat::nv12: return kNv12;
     case PixelFormat::i420: return kI420;
+    case PixelFormat::yuyv: return kYuyv;
   }
   return 0;
 }
@@ -185,9 +186,10 @@ Result<SharedFramesLayout> parse_shared_frames_header(std::span<const std::byte>
   if (code == kRgb24) l.format = PixelFormat::rgb24;
   else if (code == kNv12) l.format = PixelFormat::nv12;
   else if (code == kI420) l.format = PixelFormat::i420;
+  else if (code == kYuyv) l.format = PixelFormat::yuyv;
   else {
     return fail(Errc::parse, where + "pixel format \"" + printable(h.data() + at::fourcc, 4) +
-                                 "\" is none of BG24 (RGB24), NV12 or YU12 (I420)");
+                                 "\" is none of BG24 (RGB24), NV12, YU12 (I420) or YUYV");
   }
   const auto width = read_at<std::uint32_t>(h, at::width), height = read_at<std::uint32_t>(h, at::height);
   l.slots = read_at<std::uint32_t>(h, at::slots);

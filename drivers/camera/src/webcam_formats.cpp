@@ -39,44 +39,6 @@ Result<ImageSize> jpeg_frame_size(std::span<const std::uint8_t> jpeg) {
 
 }  // namespace
 
-std::size_t i420_bytes(ImageSize s) {
-  if (s.width <= 0 || s.height <= 0) return 0;
-  return std::size_t(s.width) * std::size_t(s.height) * 3 / 2;
-}
-
-Status yuyv_to_i420(std::span<const std::uint8_t> yuyv, int stride, ImageSize size, std::span<std::uint8_t> i420) {
-  if (size.width <= 0 || size.height <= 0 || size.width % 2 != 0 || size.height % 2 != 0)
-    return fail(Errc::invalid_argument, "YUYV frame size " + size_text(size) + " must be positive and even");
-  if (stride < 2 * size.width)
-    return fail(Errc::invalid_argument, "YUYV stride " + std::to_string(stride) + " is under 2 x " +
-                                            std::to_string(size.width) + " bytes");
-  const std::size_t need = std::size_t(stride) * std::size_t(size.height - 1) + std::size_t(2 * size.width);
-  if (yuyv.size() < need)
-    return fail(Errc::invalid_argument, "YUYV frame " + size_text(size) + " needs " + std::to_string(need) +
-                                            " bytes, has " + std::to_string(yuyv.size()));
-  if (i420.size() < i420_bytes(size))
-    return fail(Errc::invalid_argument, "the I420 buffer for " + size_text(size) + " needs " +
-                                            std::to_string(i420_bytes(size)) + " bytes");
-  const std::size_t w = std::size_t(size.width), h = std::size_t(size.height);
-  std::uint8_t* y = i420.data();
-  std::uint8_t* u = y + w * h;
-  std::uint8_t* v = u + w * h / 4;
-  for (std::size_t row = 0; row < h; row += 2) {
-    const std::uint8_t* a = yuyv.data() + row * std::size_t(stride);
-    const std::uint8_t* b = a + std::size_t(stride);
-    for (std::size_t x = 0; x < w; x += 2) {
-      y[row * w + x] = a[2 * x];
-      y[row * w + x + 1] = a[2 * x + 2];
-      y[(row + 1) * w + x] = b[2 * x];
-      y[(row + 1) * w + x + 1] = b[2 * x + 2];
-      // 4:2:2 to 4:2:0: the two rows' chroma averaged, rounded half up.
-      u[(row / 2) * (w / 2) + x / 2] = std::uint8_t((a[2 * x + 1] + b[2 * x + 1] + 1) / 2);
-      v[(row / 2) * (w / 2) + x / 2] = std::uint8_t((a[2 * x + 3] + b[2 * x + 3] + 1) / 2);
-    }
-  }
-  return {};
-}
-
 Status mjpeg_to_rgb24(std::span<const std::uint8_t> jpeg, ImageSize size, std::span<std::uint8_t> rgb) {
   if (size.width <= 0 || size.height <= 0)
     return fail(Errc::invalid_argument, "MJPEG frame size " + size_text(size) + " must be positive");

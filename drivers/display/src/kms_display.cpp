@@ -27,6 +27,7 @@
 
 #include "arkiosk/display/display.hpp"
 #include "arkiosk/display/kms_selection.hpp"
+#include "dumb_buffers.hpp"
 #include "gl_blit.hpp"
 #include "present_stats.hpp"
 
@@ -240,6 +241,9 @@ class KmsDisplay final : public Display {
   Status present(unsigned gl_framebuffer, ImageSize size) override;
   std::string describe() const override { return description_; }
   PresentStats stats() const override { return stats_.stats(); }
+  DmabufAllocator buffer_allocator(std::string* why_not) const override {
+    return dumb_buffer_allocator(fd_, path_, why_not);
+  }
 
  private:
   Status init_egl();

@@ -238,6 +238,7 @@ class Appliance {
   Status reload_calibration();
   void update_status(TimeNs now);
   void log_status(TimeNs now);
+  nlohmann::json video_path_json() const;
   Status draw(TimeNs now);
   std::optional<Transform> receiver_at_frame(tracker::Receiver receiver, TimeNs* ahead_ns = nullptr) const;
   void take_snapshots(TimeNs now);
@@ -305,6 +306,7 @@ class Appliance {
   bool camera_stalled_ = false;  // the open camera has given no frame for kCameraStallNs
   std::uint64_t camera_stalls_ = 0;
   std::uint64_t camera_connects_ = 0, camera_losses_ = 0;
+  bool import_refusal_told_ = false;
   MenuScreenEvents menu_events_;
   std::vector<std::string> incident_lines_;  // calibration documents set aside, for the banner
   TimeNs incidents_until_ns_ = 0;
@@ -476,7 +478,7 @@ Status Appliance::reload_calibration() {
 
 void Appliance::watch_devices(TimeNs now) {
   if (camera_watch_.due(now)) {
-    auto camera = open_camera_source(request_.camera, s_);
+    auto camera = open_camera_source(request_.camera, s_, screen_ ? screen_->display.get() : nullptr);
     if (!camera) {
       camera_watch_.down(now, camera.error().message);
       if (camera_watch_.attempts() == 1) {
@@ -490,6 +492,7 @@ void Appliance::watch_devices(TimeNs now) {
       if (camera_watch_.attempts() == 1) log()->error("camera refused: {}", camera_watch_.why());
     } else {
       camera_ = std::move(*camera);
+      if (compositor_) compositor_->forget_dmabufs();  // images of the last camera's buffers
       camera_watch_.up(now);
       last_frame_ns_ = now;
       log()->info("camera: {} (frame {})", camera_->describe(), frames_);
@@ -687,6 +690,14 @@ void Appliance::feed_watchdog(TimeNs now) {
   }
 }
 
+// How the camera's frames reached the GPU since the compositor was made: imported
+// (zero-copy) or uploaded, and how many buffers EGL refused.
+nlohmann::json Appliance::video_path_json() const {
+  if (!compositor_) return nullptr;
+  const render::VideoPathStats& vp = compositor_->video_path();
+  return {{"imported", vp.imported}, {"uploaded", vp.uploaded}, {"refused", vp.refused}};
+}
+
 void Appliance::log_status(TimeNs now) {
   if (now - last_log_ns_ < s_to_ns(s_.appliance_status_interval_s)) return;
   const double dt = 1e-9 * static_cast<double>(now - last_log_ns_);
@@ -718,6 +729,7 @@ void Appliance::log_status(TimeNs now) {
                         {"loop_ticks", interaction_ ? nlohmann::json(interaction_->loop->stats().ticks) : nlohmann::json()},
                         {"camera_pose", camera_tracked_ ? "tracked" : "scene"},
                         {"occlusion", to_string(occlusion_)}, {"output", to_string(output_)},
+                        {"camera_frames", video_path_json()},
                         {"missing", missing_devices}, {"frame", frames_}});
   if (auto sent = notifier_.send(fmt::format("STATUS=render {:.1f} fps; missing: {}{}",
                                             static_cast<double>(frames_ - frames_at_log_) / dt,
@@ -819,6 +831,11 @@ Status Appliance::draw(TimeNs now) {
     f.depth = &occlusion_depth_;
   }
   if (auto ok = compositor_->render(f); !ok) return ok;
+  if (const render::VideoPathStats& vp = compositor_->video_path(); vp.refused > 0 && !import_refusal_told_) {
+    import_refusal_told_ = true;  // once: each refused buffer is uploaded from then on
+    log()->warn("camera frames are copied to the GPU: {}", vp.refusal);
+    emit_event("camera_frames_copied", {{"reason", vp.refusal}, {"frame", frames_}});
+  }
 
   const double half = std::max(3.0, size_.height / 240.0);
   for (const Vec2& corner : field_->target_corners())

@@ -56,6 +56,12 @@ cv::Mat to_bgr(const VideoFrame& f) {
                  bgr, cv::COLOR_RGB2BGR);
     return bgr;
   }
+  if (f.format == PixelFormat::yuyv) {
+    cv::cvtColor(cv::Mat(h, w, CV_8UC2, const_cast<std::uint8_t*>(f.planes[0].data),
+                         static_cast<std::size_t>(f.planes[0].stride)),
+                 bgr, cv::COLOR_YUV2BGR_YUY2);
+    return bgr;
+  }
   // YUV 4:2:0: the planes packed one after another, as cvtColor wants them.
   cv::Mat packed(h * 3 / 2, w, CV_8UC1);
   std::uint8_t* out = packed.data;
@@ -94,7 +100,8 @@ int camera_grab(const GrabRequest& r, const Settings& s) {
 
 }  // namespace
 
-Result<std::unique_ptr<camera::FrameSource>> open_camera_source(const std::string& name, const Settings& s) {
+Result<std::unique_ptr<camera::FrameSource>> open_camera_source(const std::string& name, const Settings& s,
+                                                               const display::Display* screen) {
   const std::string chosen = name.empty() ? s.camera_source : name;
   if (chosen.rfind("file:", 0) == 0) return camera::open_file({chosen.substr(5), s.camera_loop, s.camera_fps});
   if (chosen == "file") return camera::open_file({s.camera_file, s.camera_loop, s.camera_fps});
@@ -128,6 +135,14 @@ Result<std::unique_ptr<camera::FrameSource>> open_camera_source(const std::strin
     o.size = {s.camera_width, s.camera_height};
     o.format = s.camera_format;
     o.fps = s.camera_fps;
+    if (s.camera_buffers == "display" && screen != nullptr) {
+      std::string why_not;
+      o.allocate = screen->buffer_allocator(&why_not);
+      if (!o.allocate) {
+        return fail(Errc::invalid_argument, "camera.buffers = \"display\": " + why_not +
+                                                "; set camera.buffers = \"camera\" for the camera's own memory");
+      }
+    }
     return camera::open_libcamera(o);
   }
   return fail(Errc::invalid_argument,

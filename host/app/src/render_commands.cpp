@@ -249,7 +249,7 @@ Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
   // the compositor as they are (no copy), one new frame per displayed frame.
   std::unique_ptr<camera::FrameSource> camera;
   if (!r.camera.empty()) {
-    auto opened = open_camera_source(r.camera, s);
+    auto opened = open_camera_source(r.camera, s, &screen);
     if (!opened) return tl::unexpected(opened.error());
     camera = std::move(*opened);
     if (camera->size().width != size.width || camera->size().height != size.height) {
@@ -300,6 +300,11 @@ Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
                       {"frame_ms_median", median},          {"interval_ms_mean", st.interval_ms_mean},
                       {"interval_ms_max", st.interval_ms_max}, {"wait_ms_max", st.wait_ms_max},
                       {"late", st.late}};
+  if (camera) {  // how its frames reached the GPU: imported with no copy, or uploaded
+    const render::VideoPathStats& vp = l.compositor->video_path();
+    j["camera_frames"] = {{"imported", vp.imported}, {"uploaded", vp.uploaded}, {"refused", vp.refused},
+                          {"refusal", vp.refusal}};
+  }
   log()->info("{} frames on {}: render + present median {:.2f} ms, interval mean {:.2f} ms, max {:.2f} ms, {} late",
               st.frames, screen.describe(), median, st.interval_ms_mean, st.interval_ms_max, st.late);
   return j;

@@ -25,9 +25,13 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
                     "camera (camera.shm), or the emulated world (the shared camera arkiosk-emulate names)");
   schema.add_string("camera.id", &s.camera_id, {}, "libcamera: the camera's id, or its index in 'arkiosk camera list'");
   schema.add_string("camera.format", &s.camera_format, {"NV12", "YUV420", "BGR888", "YUYV", "MJPEG"},
-                    "libcamera: the viewfinder's pixel format (BGR888 is R,G,B in memory; the renderer samples YUV itself; "
-                    "a USB webcam's YUYV and MJPEG are converted on the CPU)");
+                    "libcamera: the viewfinder's pixel format (BGR888 is R,G,B in memory; the renderer samples YUV, a USB "
+                    "webcam's YUYV included, itself; a webcam's MJPEG is decoded on the CPU)");
   schema.add_real("camera.fps", &s.camera_fps, 1.0, 240.0, "frames per second asked of the camera, or a file's pace");
+  schema.add_string("camera.buffers", &s.camera_buffers, {"camera", "display"},
+                    "libcamera: where frames live: the camera's own memory, or dumb buffers of the KMS display's card "
+                    "that the camera fills (zero-copy on a GPU that cannot import the camera's memory, such as "
+                    "virtio-gpu; arkiosk run and render show only)");
   schema.add_string("camera.file", &s.camera_file, {},
                     "file: a video, an image, a printf pattern with %d, or a folder of images");
   schema.add_bool("camera.loop", &s.camera_loop, "file: start again at the end");

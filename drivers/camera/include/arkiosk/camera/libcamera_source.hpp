@@ -29,13 +29,18 @@ struct LibcameraOptions {
   double fps = 30.0;
   int buffers = 4;
   TimeNs stall_timeout_ns = 1'000'000'000;  // no frame for this long: restart the camera
+  // Where the frames' memory comes from: empty, the camera's own (libcamera allocates);
+  // else each buffer is a dmabuf from here, which the camera fills: the display's card
+  // (Display::buffer_allocator), so the renderer imports memory of its own device where
+  // it cannot import the camera's (virtio-gpu on Linux 6.1). docs/camera.md.
+  DmabufAllocator allocate;
 };
 
 // What a camera sends, and so how its frames reach the renderer: as they are (NV12,
-// I420, RGB24: the formats the renderer samples, straight from the camera's buffers),
-// or converted on the CPU first, as a USB webcam's YUYV (into I420) and MJPEG (decoded
-// into RGB24) are (webcam_formats.hpp).
-enum class CameraWire { direct, yuyv, mjpeg };
+// I420, RGB24, YUYV: the formats the renderer samples, straight from the camera's
+// buffers), or decoded on the CPU first, as a USB webcam's MJPEG is (into RGB24:
+// webcam_formats.hpp).
+enum class CameraWire { direct, mjpeg };
 struct CameraFormat {
   PixelFormat delivered = PixelFormat::nv12;  // what the frames handed out are
   CameraWire wire = CameraWire::direct;

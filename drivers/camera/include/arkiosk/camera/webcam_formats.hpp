@@ -1,10 +1,8 @@
 #pragma once
-// The formats a USB webcam sends (UVC 1.1): packed YUYV 4:2:2 and Motion-JPEG. The
-// renderer samples NV12, I420 and RGB24 (core/video_frame.hpp), so a frame in either is
-// turned into one of those first, on the CPU: YUYV into I420 (the chroma of each two
-// rows averaged, as 4:2:2 becomes 4:2:0), an MJPEG frame decoded into RGB24. Pure
-// functions, for the libcamera source with a camera that offers only these
-// (camera.format = "YUYV" or "MJPEG": docs/camera.md).
+// Motion-JPEG, the compressed format a USB webcam sends (UVC 1.1), which the renderer
+// cannot sample: each frame is decoded into RGB24 on the CPU first. (A webcam's other
+// format, packed YUYV 4:2:2, the renderer samples itself.) A pure function, for the
+// libcamera source with camera.format = "MJPEG" (docs/camera.md).
 #include <cstdint>
 #include <span>
 
@@ -12,14 +10,6 @@
 #include "arkiosk/core/error.hpp"
 
 namespace arkiosk::camera {
-
-// Bytes of an I420 frame of this size (even width and height).
-std::size_t i420_bytes(ImageSize size);
-
-// YUYV (Y0 U Y1 V per two pixels, `stride` bytes a row) to I420 planes packed one
-// after the other in `i420` (Y, then U and V at half size, no padding). Fails naming
-// what is wrong: an odd or non-positive size, a stride under 2 x width, too few bytes.
-Status yuyv_to_i420(std::span<const std::uint8_t> yuyv, int stride, ImageSize size, std::span<std::uint8_t> i420);
 
 // One Motion-JPEG frame into RGB24 (R, G, B; width x 3 bytes a row, no padding),
 // through OpenCV's imdecode (libjpeg-turbo). Frames without Huffman tables, as many

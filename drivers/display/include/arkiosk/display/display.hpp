@@ -17,6 +17,7 @@
 
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/error.hpp"
+#include "arkiosk/core/video_frame.hpp"
 
 namespace arkiosk::display {
 
@@ -60,6 +61,15 @@ class Display {
   virtual std::string describe() const = 0;
 
   virtual PresentStats stats() const = 0;
+
+  // Dmabufs in this display's own memory, for the camera to fill (camera.buffers =
+  // "display"), so the renderer imports buffers of its own device: a KMS card that
+  // exports PRIME buffers gives its dumb buffers. Empty where the display has none
+  // to give (headless, window, a card without PRIME such as bochs-drm); `why_not` says why.
+  virtual DmabufAllocator buffer_allocator(std::string* why_not = nullptr) const {
+    if (why_not != nullptr) *why_not = describe() + " has no buffers of its own to give the camera";
+    return {};
+  }
 };
 
 // --- headless: files ------------------------------------------------------------------

@@ -20,6 +20,7 @@ struct Settings {
   std::string camera_id = "0";              // libcamera: the camera's id, or its index
   std::string camera_format = "NV12";       // libcamera: NV12, YUV420, BGR888, YUYV or MJPEG
   double camera_fps = 30.0;
+  std::string camera_buffers = "camera";    // libcamera: the frames' memory: the camera's, or the display's
   std::string camera_file;                  // file: a video, an image, a %d pattern or a folder
   bool camera_loop = true;                  // file: play it again at the end
   std::string camera_shm;                   // shm: the shared camera's name, "/arkiosk-cam-1234"
