@@ -286,7 +286,7 @@ int run_buttons(ControlFifo& control, const std::string& vhci, double seconds) {
 }
 
 // The webcam: the image at each of its sizes. With a save folder, each format and size
-// it streams is kept there once, as sent (FORMAT-WxH.yuyv or .jpg) beside the picture
+// it streams is kept there once, as sent (FORMAT-WxH.yuyv, .nv12 or .jpg) beside the picture
 // it was made from (rgb-WxH.ppm), for a test to compare what arrived with.
 int run_camera(ControlFifo& control, const std::string& vhci, double seconds, arkiosk::hil::usbip::WebcamPictures pictures,
                const std::string& save) {
@@ -295,18 +295,19 @@ int run_camera(ControlFifo& control, const std::string& vhci, double seconds, ar
   std::set<std::string> saved;
   const auto keep = [&](usbip::UvcFormat format, usbip::UvcFrameSize size, const std::vector<std::uint8_t>& bytes) {
     const std::string dims = std::to_string(size.width) + "x" + std::to_string(size.height);
-    const std::string name = (format == usbip::UvcFormat::yuyv ? "yuyv-" : "mjpeg-") + dims;
+    const std::string name = usbip::uvc_format_name(format) + ("-" + dims);
     {
       const std::lock_guard lock(saved_mutex);
       if (save.empty() || !saved.insert(name).second) return;
     }
-    std::ofstream(save + "/" + name + (format == usbip::UvcFormat::yuyv ? ".yuyv" : ".jpg"), std::ios::binary)
+    const std::string extension = format == usbip::UvcFormat::mjpeg ? ".jpg" : std::string(".") + usbip::uvc_format_name(format);
+    std::ofstream(save + "/" + name + extension, std::ios::binary)
         .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     const auto rgb = pictures.rgb(size);
     std::ofstream ppm(save + "/rgb-" + dims + ".ppm", std::ios::binary);
     ppm << "P6\n" << size.width << " " << size.height << "\n255\n";
     ppm.write(reinterpret_cast<const char*>(rgb.data()), std::streamsize(rgb.size()));
-    emit({{"event", "stream"}, {"format", format == usbip::UvcFormat::yuyv ? "yuyv" : "mjpeg"}, {"size", dims},
+    emit({{"event", "stream"}, {"format", usbip::uvc_format_name(format)}, {"size", dims},
           {"frame_bytes", bytes.size()}});
   };
   usbip::UsbUvcCameraOptions options;

@@ -9,9 +9,10 @@
 #include <array>
 #include <cerrno>
 #include <chrono>
-#include <mutex>
-#include <thread>
 #include <cstring>
+#include <mutex>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -398,8 +399,22 @@ TEST(UvcCameraDescriptors, EveryLengthAddsUpAndTheTotalsCoverTheirDescriptors) {
       {2, 0}, {11, 0}, {4, 0}, {0x24, 1}, {0x24, 2}, {0x24, 3},           // IAD, control: header, camera, output
       {4, 0}, {0x24, 1},                                                   // streaming: input header
       {0x24, 4}, {0x24, 5}, {0x24, 5}, {0x24, 0x0D},                      // YUY2, two frames, colour
-      {0x24, 6}, {0x24, 7}, {0x24, 7}, {0x24, 0x0D}, {5, 0}};             // MJPEG, two frames, colour; bulk IN
+      {0x24, 6}, {0x24, 7}, {0x24, 7}, {0x24, 0x0D},                      // MJPEG, two frames, colour
+      {0x24, 4}, {0x24, 5}, {0x24, 5}, {0x24, 0x0D}, {5, 0}};             // NV12, two frames, colour; bulk IN
   EXPECT_EQ(kinds, expected);
+  // Each uncompressed format's GUID and bits a pixel, and its frames' dwMaxVideoFrameBufferSize
+  // (what uvcvideo gives V4L2 as sizeimage): the exact frame size.
+  std::vector<std::string> guids;
+  std::vector<std::uint32_t> frame_bytes;
+  for (std::size_t at = 0; at < d.size(); at += d[at]) {
+    if (d[at + 1] != 0x24) continue;
+    if (d[at + 2] == 4) guids.push_back(std::string(d.begin() + std::ptrdiff_t(at + 5), d.begin() + std::ptrdiff_t(at + 9)) +
+                                        "/" + std::to_string(d[at + 21]));
+    if (d[at + 2] == 5)
+      frame_bytes.push_back(std::uint32_t(d[at + 17] | (d[at + 18] << 8) | (d[at + 19] << 16) | (d[at + 20] << 24)));
+  }
+  EXPECT_EQ(guids, (std::vector<std::string>{"YUY2/16", "NV12/12"}));
+  EXPECT_EQ(frame_bytes, (std::vector<std::uint32_t>{640 * 480 * 2, 1280 * 720 * 2, 640 * 480 * 3 / 2, 1280 * 720 * 3 / 2}));
 }
 
 // Probe and commit as uvcvideo does them, then the stream: a frame reassembled from
@@ -555,6 +570,24 @@ TEST(WebcamPictures, YuyvIsBt601LimitedRangeWithEachBlocksChroma) {
   EXPECT_EQ(yuyv[3], 151);
   EXPECT_EQ(yuyv[5], yuyv[1]) << "both rows share the block's chroma";
   EXPECT_EQ(yuyv[7], yuyv[3]);
+}
+
+// NV12 from the same samples: the luma rows as they were, then one Cb Cr pair for each
+// 2x2 block.
+TEST(WebcamPictures, Nv12HasTheYuyvLumaAndOneChromaPairForEachBlock) {
+  // Four by two pixels: two blocks, each its own colour.
+  const std::uint8_t rgb[] = {255, 255, 255, 0, 0, 0, 0, 255, 0, 0, 255, 0,
+                              255, 0, 0, 0, 0, 255, 0, 255, 0, 0, 255, 0};
+  const std::vector<std::uint8_t> yuyv = rgb_to_yuyv(rgb, 4, 2);
+  const std::vector<std::uint8_t> nv12 = yuyv_to_nv12(yuyv, 4, 2);
+  ASSERT_EQ(nv12.size(), 12u);
+  for (std::size_t i = 0; i < 8; ++i) EXPECT_EQ(nv12[i], yuyv[i * 2]) << "luma " << i;
+  EXPECT_EQ(nv12[0], 235) << "white's Y";
+  EXPECT_EQ(nv12[8], 147) << "the first block's Cb";
+  EXPECT_EQ(nv12[9], 151) << "the first block's Cr";
+  // Pure green (0, 255, 0): Cb 128 - 74.203 = 53.8, Cr 128 - 93.786 = 34.2.
+  EXPECT_EQ(nv12[10], 54);
+  EXPECT_EQ(nv12[11], 34);
 }
 
 }  // namespace

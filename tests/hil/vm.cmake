@@ -92,6 +92,17 @@ if(ARKIOSK_WITH_LIBCAMERA AND ARKIOSK_WITH_HIDAPI AND ARKIOSK_WITH_GPIOD AND TAR
                   HOST_CHECK bash "${_vm_tests}/camera_uvc_frames.sh" "${_vm_dir}/results-1/camera_uvc")
   set(_vm_world_frame $<TARGET_FILE:arkiosk-emulate> --camera table -- $<TARGET_FILE:arkiosk> camera grab
       --source emulated --skip 2 --out "${_vm_dir}/inputs/table-world.png")
+  # The webcam's YUYV on virtio-gpu (the second boot's second head), drawn with no copy:
+  # the camera fills the card's own buffers and the renderer imports them; the camera's
+  # own buffers, which virtio-gpu cannot import, are uploaded instead. Both screens
+  # against the headless render over the frame the camera sent.
+  if(ARKIOSK_WITH_KMS)
+    arkiosk_vm_test(camera_zero_copy 240 BOOT 2 bash "${_vm_tests}/camera_zero_copy.sh" $<TARGET_FILE:arkiosk>
+                    $<TARGET_FILE:arkiosk-usbip> "${_vm_dir}/inputs/table-world.png"
+                    "${PROJECT_SOURCE_DIR}/build/side/udev-252/root"
+                    HOST_CHECK bash "${_vm_tests}/camera_zero_copy_screens.sh" "${_vm_dir}/results-2/camera_zero_copy"
+                    $<TARGET_FILE:arkiosk>)
+  endif()
 else()
   set(_vm_world_frame true)
 endif()
@@ -115,7 +126,7 @@ endif()
 add_test(NAME hil_vm_boot
   COMMAND bash "${PROJECT_SOURCE_DIR}/hil/vm/stage" --first "${_vm_dir}/plan.txt" --results "${_vm_dir}/results-1"
           --second "${_vm_dir}/plan-2.txt" --results-2 "${_vm_dir}/results-2" --after tracker_stream
-          --timeout ${_vm_seconds} --accel auto)
+          --timeout ${_vm_seconds} --accel auto --gpu-2 both)
 math(EXPR _vm_ctest_timeout "${_vm_seconds} + 30")
 # Alone: the guest's 1 kHz stream needs a host core to itself (beside a busy neighbour
 # the VM fell to 235 reports a second); the second boot starts after it.

@@ -40,7 +40,10 @@ void put32(std::vector<std::uint8_t>& d, std::uint32_t v) {
 }
 
 std::uint32_t frame_interval_100ns(double fps) { return std::uint32_t(1e7 / fps + 0.5); }
-std::uint32_t max_frame_bytes(UvcFrameSize s) { return std::uint32_t(s.width * s.height * 2); }
+// An uncompressed frame's exact size; MJPEG's bound (a JPEG is far smaller).
+std::uint32_t max_frame_bytes(UvcFormat f, UvcFrameSize s) {
+  return std::uint32_t(s.width * s.height * (f == UvcFormat::nv12 ? 3 : 4) / 2);
+}
 
 std::vector<std::uint8_t> device_descriptor() {
   std::vector<std::uint8_t> d = {18, kDtDevice, 0x00, 0x02, 0xEF, 0x02, 0x01, 64};  // USB 2.0, IAD class triple
@@ -53,15 +56,16 @@ std::vector<std::uint8_t> device_descriptor() {
 // A high-speed device's qualifier: what it would be at full speed (USB 2.0 9.6.2).
 std::vector<std::uint8_t> device_qualifier() { return {10, kDtQualifier, 0x00, 0x02, 0xEF, 0x02, 0x01, 64, 1, 0}; }
 
-void frame_descriptor(std::vector<std::uint8_t>& d, std::uint8_t subtype, std::uint8_t index, UvcFrameSize s,
+void frame_descriptor(std::vector<std::uint8_t>& d, UvcFormat format, std::uint8_t index, UvcFrameSize s,
                       std::uint32_t interval) {
+  const std::uint8_t subtype = format == UvcFormat::mjpeg ? kVsFrameMjpeg : kVsFrameUncompressed;
   d.insert(d.end(), {30, kCsInterface, subtype, index, 0x00});
   put16(d, std::uint32_t(s.width));
   put16(d, std::uint32_t(s.height));
-  const std::uint32_t bits_per_s = max_frame_bytes(s) * 8 * std::uint32_t(1e7 / interval);
+  const std::uint32_t bits_per_s = max_frame_bytes(format, s) * 8 * std::uint32_t(1e7 / interval);
   put32(d, bits_per_s);  // dwMinBitRate
   put32(d, bits_per_s);  // dwMaxBitRate
-  put32(d, max_frame_bytes(s));
+  put32(d, max_frame_bytes(format, s));
   put32(d, interval);  // dwDefaultFrameInterval
   d.push_back(1);      // one discrete interval
   put32(d, interval);
@@ -71,22 +75,29 @@ void frame_descriptor(std::vector<std::uint8_t>& d, std::uint8_t subtype, std::u
 // is made with.
 void color_matching(std::vector<std::uint8_t>& d) { d.insert(d.end(), {6, kCsInterface, kVsColorFormat, 1, 1, 4}); }
 
+// An uncompressed format (UVC 1.1 payload "Uncompressed", table 3-1) with its frames.
+void uncompressed_format(std::vector<std::uint8_t>& d, UvcFormat format, const char fourcc[4], std::uint8_t bits,
+                         std::uint32_t interval) {
+  d.insert(d.end(), {27, kCsInterface, kVsFormatUncompressed, std::uint8_t(format), 2});
+  d.insert(d.end(), fourcc, fourcc + 4);  // the GUID: the fourcc, then the fixed tail
+  d.insert(d.end(), {0x00, 0x00, 0x10, 0x00, 0x80, 0x00, 0x00, 0xAA, 0x00, 0x38, 0x9B, 0x71});
+  d.insert(d.end(), {bits, 1, 0, 0, 0, 0});  // bits a pixel, frame 1 by default
+  for (std::uint8_t i = 0; i < 2; ++i) frame_descriptor(d, format, i + 1, kUvcFrameSizes[i], interval);
+  color_matching(d);
+}
+
 std::vector<std::uint8_t> streaming_descriptors(std::uint32_t interval) {
   std::vector<std::uint8_t> formats;
-  static constexpr std::uint8_t kYuy2Guid[16] = {'Y', 'U', 'Y', '2', 0x00, 0x00, 0x10, 0x00,
-                                                 0x80, 0x00, 0x00, 0xAA, 0x00, 0x38, 0x9B, 0x71};
-  formats.insert(formats.end(), {27, kCsInterface, kVsFormatUncompressed, std::uint8_t(UvcFormat::yuyv), 2});
-  formats.insert(formats.end(), std::begin(kYuy2Guid), std::end(kYuy2Guid));
-  formats.insert(formats.end(), {16, 1, 0, 0, 0, 0});  // 16 bits a pixel, frame 1 by default
-  for (std::uint8_t i = 0; i < 2; ++i) frame_descriptor(formats, kVsFrameUncompressed, i + 1, kUvcFrameSizes[i], interval);
-  color_matching(formats);
+  uncompressed_format(formats, UvcFormat::yuyv, "YUY2", 16, interval);
   formats.insert(formats.end(), {11, kCsInterface, kVsFormatMjpeg, std::uint8_t(UvcFormat::mjpeg), 2, 0x01, 1, 0, 0, 0, 0});
-  for (std::uint8_t i = 0; i < 2; ++i) frame_descriptor(formats, kVsFrameMjpeg, i + 1, kUvcFrameSizes[i], interval);
+  for (std::uint8_t i = 0; i < 2; ++i) frame_descriptor(formats, UvcFormat::mjpeg, i + 1, kUvcFrameSizes[i], interval);
   color_matching(formats);
+  uncompressed_format(formats, UvcFormat::nv12, "NV12", 12, interval);
 
-  std::vector<std::uint8_t> d = {15, kCsInterface, kVsInputHeader, 2};  // two formats
-  put16(d, std::uint32_t(15 + formats.size()));
-  d.insert(d.end(), {kStreamingEndpoint, 0, 2, 0, 0, 0, 1, 0, 0});  // linked to the output terminal (2)
+  std::vector<std::uint8_t> d = {16, kCsInterface, kVsInputHeader, 3};  // three formats
+  put16(d, std::uint32_t(16 + formats.size()));
+  // Linked to the output terminal (2); each format's bmaControls byte (none).
+  d.insert(d.end(), {kStreamingEndpoint, 0, 2, 0, 0, 0, 1, 0, 0, 0});
   d.insert(d.end(), formats.begin(), formats.end());
   return d;
 }
@@ -127,7 +138,7 @@ struct StreamParameters {
     d.insert(d.end(), {format, frame});
     put32(d, interval);
     d.insert(d.end(), 10, 0);  // key frame rate, P frame rate, quality, window, delay
-    put32(d, max_frame_bytes(size()));
+    put32(d, max_frame_bytes(uvc_format(), size()));
     put32(d, kMaxPayload);
     put32(d, kClockHz);
     d.insert(d.end(), {0x03, 0x11, 0x10, 0x11});  // FID and EOF in every header; UVC 1.1
@@ -138,6 +149,15 @@ struct StreamParameters {
 }  // namespace
 
 std::vector<std::uint8_t> uvc_configuration_descriptor() { return configuration(333'333); }
+
+const char* uvc_format_name(UvcFormat format) {
+  switch (format) {
+    case UvcFormat::yuyv: return "yuyv";
+    case UvcFormat::mjpeg: return "mjpeg";
+    case UvcFormat::nv12: return "nv12";
+  }
+  return "?";
+}
 
 struct UsbUvcCamera::Impl {
   UsbUvcCameraOptions options;
@@ -166,7 +186,7 @@ struct UsbUvcCamera::Impl {
   // first), and its one frame interval whatever interval was asked for.
   StreamParameters negotiate(std::span<const std::uint8_t> data) const {
     StreamParameters p;
-    p.format = data[2] == 1 || data[2] == 2 ? data[2] : 1;
+    p.format = data[2] >= 1 && data[2] <= 3 ? data[2] : 1;
     p.frame = data[3] == 1 || data[3] == 2 ? data[3] : 1;
     p.interval = interval;
     return p;

@@ -42,6 +42,20 @@ std::vector<std::uint8_t> rgb_to_yuyv(const std::uint8_t* rgb, int width, int he
   return out;
 }
 
+std::vector<std::uint8_t> yuyv_to_nv12(const std::vector<std::uint8_t>& yuyv, int width, int height) {
+  const auto w = std::size_t(width), h = std::size_t(height);
+  std::vector<std::uint8_t> out(w * h * 3 / 2);
+  for (std::size_t y = 0; y < h; ++y) {
+    const std::uint8_t* row = yuyv.data() + y * w * 2;
+    for (std::size_t x = 0; x < w; ++x) out[y * w + x] = row[x * 2];
+    if (y % 2 == 0) {  // the block's chroma, the same on both of its rows
+      std::uint8_t* uv = out.data() + w * h + (y / 2) * w;
+      for (std::size_t x = 0; x < w; x += 2) uv[x] = row[x * 2 + 1], uv[x + 1] = row[x * 2 + 3];
+    }
+  }
+  return out;
+}
+
 Result<WebcamPictures> WebcamPictures::load(const std::filesystem::path& image, int jpeg_quality) {
   auto img = std::make_shared<Image>();
   img->bgr = cv::imread(image.string(), cv::IMREAD_COLOR);
@@ -64,6 +78,8 @@ const std::vector<std::uint8_t>& WebcamPictures::frame(UvcFormat format, UvcFram
   std::vector<std::uint8_t> bytes;
   if (format == UvcFormat::yuyv) {
     bytes = rgb_to_yuyv(rgb(size).data(), size.width, size.height);
+  } else if (format == UvcFormat::nv12) {
+    bytes = yuyv_to_nv12(rgb_to_yuyv(rgb(size).data(), size.width, size.height), size.width, size.height);
   } else {
     std::vector<std::uint8_t> pixels = rgb(size);
     const cv::Mat picture(size.height, size.width, CV_8UC3, pixels.data());

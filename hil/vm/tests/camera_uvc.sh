@@ -1,8 +1,8 @@
 #!/bin/bash
 # In the VM: a USB webcam through the kernel's UVC stack. arkiosk-usbip presents a UVC
-# 1.1 camera (YUYV and MJPEG, 640x480 and 1280x720, bulk) streaming the emulated world's
-# table frame; uvcvideo binds it, libcamera's UVC pipeline handler finds it, and
-# arkiosk's libcamera source converts its frames (YUYV into I420, MJPEG into RGB24).
+# 1.1 camera (YUYV, MJPEG and NV12, 640x480 and 1280x720, bulk) streaming the emulated
+# world's table frame; uvcvideo binds it, libcamera's UVC pipeline handler finds it, and
+# arkiosk's libcamera source hands its YUYV out as it is and decodes its MJPEG into RGB24.
 #   1. `camera list` names it; `camera grab` in each format and size: the grabs and what
 #      the camera sent go to the results share, where the host compares them
 #      (camera_uvc_frames.sh).
@@ -38,7 +38,7 @@ check "libcamera lists the webcam: one camera, external, its model the USB produ
          and (.[0].id | endswith("-1209:000c"))' "$keep/list.json"
 
 # Each format and size, a grab after three frames dropped.
-for spec in "YUYV 640 480 I420" "YUYV 1280 720 I420" "MJPEG 640 480 RGB24" "MJPEG 1280 720 RGB24"; do
+for spec in "YUYV 640 480 YUYV" "YUYV 1280 720 YUYV" "MJPEG 640 480 RGB24" "MJPEG 1280 720 RGB24"; do
   read -r format width height delivered <<<"$spec"
   printf '[camera]\nsource = "libcamera"\nformat = "%s"\nwidth = %s\nheight = %s\n' "$format" "$width" "$height" \
     >/tmp/grab.toml

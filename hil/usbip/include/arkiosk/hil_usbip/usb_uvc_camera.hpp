@@ -5,7 +5,8 @@
 // would a webcam a kiosk builder plugs in. High speed; one video streaming interface
 // with a bulk IN endpoint (one alternate setting: uvcvideo then streams over bulk).
 //
-// Formats (bFormatIndex): 1 uncompressed YUY2 (YUYV 4:2:2), 2 MJPEG; frames
+// Formats (bFormatIndex): 1 uncompressed YUY2 (YUYV 4:2:2), 2 MJPEG, 3 uncompressed
+// NV12 (4:2:0, what the renderer samples straight from the camera's buffers); frames
 // (bFrameIndex) 1 640x480 and 2 1280x720 in each, 30 fps. The host negotiates with
 // the probe and commit controls (UVC 1.1 4.3.1.1, 34 bytes); a commit starts the
 // stream, the host's CLEAR_FEATURE(ENDPOINT_HALT) on the endpoint stops it (what
@@ -28,14 +29,17 @@ namespace arkiosk::hil::usbip {
 
 inline constexpr std::uint16_t kUvcVendor = 0x1209, kUvcProduct = 0x000c;  // pid.codes test range
 
-enum class UvcFormat : std::uint8_t { yuyv = 1, mjpeg = 2 };  // bFormatIndex
+enum class UvcFormat : std::uint8_t { yuyv = 1, mjpeg = 2, nv12 = 3 };  // bFormatIndex
+// "yuyv", "mjpeg", "nv12"
+const char* uvc_format_name(UvcFormat format);
 struct UvcFrameSize {
   int width = 0, height = 0;
 };
 inline constexpr UvcFrameSize kUvcFrameSizes[] = {{640, 480}, {1280, 720}};  // bFrameIndex 1, 2
 
 // One frame's bytes as the format has them on the wire: YUYV exactly width x height x 2
-// bytes, MJPEG one JPEG. `frame` counts from 0 at each stream start.
+// bytes, NV12 width x height x 3/2 (the Y rows, then the interleaved Cb Cr rows), MJPEG
+// one JPEG. `frame` counts from 0 at each stream start.
 using FrameSupplier = std::function<std::vector<std::uint8_t>(UvcFormat, UvcFrameSize, std::uint64_t frame)>;
 
 struct UsbUvcCameraOptions {

@@ -1,9 +1,10 @@
 #pragma once
 // The emulated webcam's pictures: one still image (a render of the emulated world,
 // such as `arkiosk render frame --mode none` makes) at each frame size the camera
-// offers, as the wire has them. YUYV is BT.601 limited range, its chroma the mean of
-// each 2x2 block (4:2:0 content in the 4:2:2 container, so a YUYV-to-I420 conversion
-// loses nothing and a test can expect exact pixels); MJPEG is a baseline JPEG. Made
+// offers, as the wire has them. YUYV and NV12 are BT.601 limited range, their chroma the
+// mean of each 2x2 block (in YUYV, 4:2:0 content in the 4:2:2 container, so a
+// YUYV-to-I420 conversion loses nothing and a test can expect exact pixels; NV12 has
+// the same samples); MJPEG is a baseline JPEG. Made
 // once per format and size, on first use.
 #include <cstdint>
 #include <filesystem>
@@ -19,6 +20,8 @@ namespace arkiosk::hil::usbip {
 
 // R, G, B rows to YUYV (Y0 U Y1 V); width and height even.
 std::vector<std::uint8_t> rgb_to_yuyv(const std::uint8_t* rgb, int width, int height);
+// YUYV (as rgb_to_yuyv makes it) to NV12: the same luma, each 2x2 block's one chroma pair.
+std::vector<std::uint8_t> yuyv_to_nv12(const std::vector<std::uint8_t>& yuyv, int width, int height);
 
 class WebcamPictures {
  public:
