@@ -291,6 +291,19 @@ TEST_F(Render, AMappedDmabufFrameIsUploadedWhereEglCannotImportIt) {
   EXPECT_EQ(c->read_rgba(), from_memory);
   EXPECT_EQ(c->video_path().uploaded, 2u);
   EXPECT_EQ(c->video_path().imported, 0u);
+  // A mapping whose rows are not whole pixels cannot be uploaded: without an import the
+  // frame is refused, naming the extension (a camera's padded RGB rows still open).
+  std::vector<std::uint8_t> rgb_rows(static_cast<std::size_t>((64 * 3 + 2) * 48), 0x40);
+  VideoFrame padded_rgb;
+  padded_rgb.format = PixelFormat::rgb24;
+  padded_rgb.size = size;
+  padded_rgb.planes[0] = {rgb_rows.data(), 64 * 3 + 2};
+  padded_rgb.dmabuf[0] = {0, 0, 64 * 3 + 2};
+  EXPECT_TRUE(check_video_frame(padded_rgb));
+  f.video = padded_rgb;
+  const auto unaligned = c->render(f);
+  ASSERT_FALSE(unaligned);
+  EXPECT_NE(unaligned.error().message.find("EGL_EXT_image_dma_buf_import"), std::string::npos) << unaligned.error().message;
   // A dmabuf frame whose mapped planes are malformed is refused, naming the plane.
   both.planes[1].stride = 32;
   f.video = both;

@@ -710,7 +710,9 @@ Status check_options(const LibcameraOptions& o, CameraFormat camera_format) {
   const std::string size = std::to_string(o.size.width) + "x" + std::to_string(o.size.height);
   if (o.size.width <= 0 || o.size.height <= 0)
     return fail(Errc::invalid_argument, "camera size " + size + " is empty; give a width and height above 0");
-  if (format != PixelFormat::rgb24 && (o.size.width % 2 != 0 || o.size.height % 2 != 0))
+  if (format == PixelFormat::yuyv && o.size.width % 2 != 0)
+    return fail(Errc::invalid_argument, "camera size " + size + ": YUYV needs an even width");
+  if ((format == PixelFormat::nv12 || format == PixelFormat::i420) && (o.size.width % 2 != 0 || o.size.height % 2 != 0))
     return fail(Errc::invalid_argument, "camera size " + size + ": " + format_name(format) +
                                             " needs an even width and height");
   if (!(o.fps > 0.0) || !std::isfinite(o.fps))

@@ -68,7 +68,10 @@ Status check_shape(std::uint64_t width, std::uint64_t height, PixelFormat format
     return fail(Errc::invalid_argument,
                 "shared camera frames of " + what + ": width and height must be 1 to " + std::to_string(kMaxSide));
   }
-  if (format != PixelFormat::rgb24 && (width % 2 != 0 || height % 2 != 0)) {
+  if (format == PixelFormat::yuyv && width % 2 != 0) {
+    return fail(Errc::invalid_argument, "shared camera frames of " + what + ": YUYV needs an even width");
+  }
+  if ((format == PixelFormat::nv12 || format == PixelFormat::i420) && (width % 2 != 0 || height % 2 != 0)) {
     return fail(Errc::invalid_argument, "shared camera frames of " + what + ": YUV 4:2:0 needs an even width and height");
   }
   if (slots == 0 || slots > kSharedFramesMaxSlots) {

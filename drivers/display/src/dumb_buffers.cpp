@@ -39,8 +39,9 @@ DmabufAllocator dumb_buffer_allocator(int fd, const std::string& path, std::stri
     create.height = static_cast<std::uint32_t>((bytes + kRow - 1) / kRow);
     create.bpp = 32;
     if (drmIoctl(*card, DRM_IOCTL_MODE_CREATE_DUMB, &create) != 0) {
+      const int e = errno;
       return fail(Errc::device, path + ": cannot make a dumb buffer of " + std::to_string(bytes) +
-                                    " bytes: " + std::strerror(errno));
+                                    " bytes: " + std::strerror(e));
     }
     int dmabuf = -1;
     const int rc = drmPrimeHandleToFD(*card, create.handle, DRM_CLOEXEC | DRM_RDWR, &dmabuf);

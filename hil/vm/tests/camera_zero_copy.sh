@@ -53,7 +53,8 @@ ppm_size() { sed -n 2p "$1" 2>/dev/null | tr ' ' x; }
 # 720x400 placeholder while virtio-gpu's scanout changes resource) and not the console's
 # black (a flip qemu has not shown yet: the scene is bright), as KEEP/NAME.ppm.
 grab_once() {  # NAME: one screendump of the virtio head, as KEEP/NAME.ppm
-  echo virtio >"$ARKIOSK_VM_RESULTS/screendump/$1.request"
+  # Written whole, then named: the host reads the head from the request as it appears.
+  echo virtio >"$ARKIOSK_VM_RESULTS/screendump/$1.part" && mv "$ARKIOSK_VM_RESULTS/screendump/$1.part" "$ARKIOSK_VM_RESULTS/screendump/$1.request"
   wait_for 30 test -f "$ARKIOSK_VM_RESULTS/screendump/$1.ppm" &&
     mv "$ARKIOSK_VM_RESULTS/screendump/$1.ppm" "$keep/$1.ppm"
 }

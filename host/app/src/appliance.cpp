@@ -492,7 +492,6 @@ void Appliance::watch_devices(TimeNs now) {
       if (camera_watch_.attempts() == 1) log()->error("camera refused: {}", camera_watch_.why());
     } else {
       camera_ = std::move(*camera);
-      if (compositor_) compositor_->forget_dmabufs();  // images of the last camera's buffers
       camera_watch_.up(now);
       last_frame_ns_ = now;
       log()->info("camera: {} (frame {})", camera_->describe(), frames_);
@@ -573,6 +572,7 @@ void Appliance::next_frame(TimeNs now) {
                                {"connects", camera_connects_}, {"disconnects", ++camera_losses_}});
     latest_.reset();
     camera_.reset();
+    if (compositor_) compositor_->forget_dmabufs();  // let the lost camera's buffers go
     camera_watch_.down(now, why);
   }
 }

@@ -35,6 +35,11 @@ int bytes_per_pixel(PixelFormat format, int plane) {
   return format == PixelFormat::nv12 && plane == 1 ? 2 : 1;
 }
 
+bool upload_stride_ok(const VideoFrame& frame, int plane) {
+  const int unit = frame.format == PixelFormat::yuyv ? 4 : bytes_per_pixel(frame.format, plane);
+  return frame.planes[static_cast<std::size_t>(plane)].stride % unit == 0;
+}
+
 Status check_video_frame(const VideoFrame& frame) {
   const int planes = plane_count(frame.format);
   if (planes == 0) return fail(Errc::invalid_argument, "video frame: unknown pixel format");
@@ -63,9 +68,10 @@ Status check_video_frame(const VideoFrame& frame) {
         return fail(Errc::invalid_argument, name + ": stride " + std::to_string(stride) +
                                                 " bytes is shorter than a row (" + std::to_string(row) + ")");
       }
-      // YUYV's unit is a pixel pair (4 bytes): the renderer uploads it one texel a pair.
-      const int unit = frame.format == PixelFormat::yuyv ? 4 : bytes_per_pixel(frame.format, p);
-      if (!in_dmabuf && stride % unit != 0) {
+      // YUYV's unit is a pixel pair (4 bytes): the renderer uploads it one texel a pair. A
+      // dmabuf frame's mapping may have any padding (the import takes it); the renderer
+      // uploads it only where its rows are whole units (upload_stride_ok).
+      if (!in_dmabuf && !frame.is_dmabuf() && !upload_stride_ok(frame, p)) {
         return fail(Errc::invalid_argument, name + ": stride " + std::to_string(stride) + " is not a whole number of " +
                                                 (frame.format == PixelFormat::yuyv ? "pixel pairs" : "pixels"));
       }

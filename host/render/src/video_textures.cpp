@@ -67,7 +67,7 @@ std::string hex(int value) {
   return text;
 }
 
-constexpr std::size_t kMaxImported = 16;  // a camera cycles through a handful of buffers
+constexpr std::size_t kMaxImported = 32;  // a camera cycles through its buffers: up to 32 (LibcameraOptions)
 
 }  // namespace
 
@@ -118,7 +118,8 @@ Result<VideoTextures::Signature> VideoTextures::signature_of(const VideoFrame& f
 
 Status VideoTextures::update(const VideoFrame& frame) {
   if (auto ok = check_video_frame(frame); !ok) return ok;
-  const bool mapped = frame.planes[0].data != nullptr;
+  bool mapped = frame.planes[0].data != nullptr;  // and so uploadable, with whole-pixel rows
+  for (int p = 0; mapped && p < plane_count(frame.format); ++p) mapped = upload_stride_ok(frame, p);
   if (frame.is_dmabuf()) {
     if (import_ == nullptr && !mapped) {
       return fail(Errc::device,
@@ -132,7 +133,8 @@ Status VideoTextures::update(const VideoFrame& frame) {
         Status imported;
         if (!import_->multi_plane && plane_count(frame.format) > 1) {
           imported = fail(Errc::device, std::string("llvmpipe samples imported multi-plane dmabufs (") +
-                                            format_name(frame.format) + ") wrong, so they are uploaded");
+                                            format_name(frame.format) + ") wrong" +
+                                            (mapped ? ", so they are uploaded" : "; map the frame to upload it"));
         } else {
           imported = import(frame, *signature);
         }

@@ -2,9 +2,9 @@
 // The emulated webcam's pictures: one still image (a render of the emulated world,
 // such as `arkiosk render frame --mode none` makes) at each frame size the camera
 // offers, as the wire has them. YUYV and NV12 are BT.601 limited range, their chroma the
-// mean of each 2x2 block (in YUYV, 4:2:0 content in the 4:2:2 container, so a
-// YUYV-to-I420 conversion loses nothing and a test can expect exact pixels; NV12 has
-// the same samples); MJPEG is a baseline JPEG. Made
+// mean of each 2x2 block (in YUYV, 4:2:0 content in the 4:2:2 container: both formats
+// carry the same samples, so a test can expect the same pixels from either); MJPEG is a
+// baseline JPEG. Made
 // once per format and size, on first use.
 #include <cstdint>
 #include <filesystem>

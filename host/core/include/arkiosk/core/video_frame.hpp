@@ -59,6 +59,10 @@ ImageSize plane_size(PixelFormat format, ImageSize size, int plane);
 int bytes_per_pixel(PixelFormat format, int plane);
 const char* format_name(PixelFormat format);  // "RGB24", "NV12", "I420", "YUYV"
 
+// Whether plane `plane` of the frame's mapped planes has a stride of whole pixels (whole
+// pixel pairs for YUYV): what an upload into a texture needs.
+bool upload_stride_ok(const VideoFrame& frame, int plane);
+
 // Checks a frame's layout before anything reads it: a known format, a size the format
 // allows (YUV 4:2:0 needs even width and height, YUYV an even width), planes present, strides that hold a row.
 Status check_video_frame(const VideoFrame& frame);
