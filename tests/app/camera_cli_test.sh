@@ -103,4 +103,12 @@ printf '[camera]\nsource = "shm"\nshm = "%s"\n' "$shm" >"$work/shm.toml"
 run 1 "camera.shm naming no camera" -- "$arkiosk" --config "$work/shm.toml" camera grab --out "$work/x.png"
 says "$err" "no shared camera '$shm': is arkiosk-emulate --camera running?" "opens the configured name"
 
+# Camera buffers from a display that has none to give: refused before libcamera is asked,
+# naming the display and the setting to change.
+printf '[camera]\nsource = "libcamera"\nbuffers = "display"\n' >"$work/buffers.toml"
+run 1 "camera.buffers = display on the headless display" -- "$arkiosk" --config "$work/buffers.toml" \
+  render show --display headless --scene table --camera libcamera --frames 1
+says "$err" "camera.buffers = \"display\": headless 1280x720 has no buffers of its own to give the camera; set camera.buffers = \"camera\" for the camera's own memory" \
+  "names the display that has no buffers, and the setting to change"
+
 finish

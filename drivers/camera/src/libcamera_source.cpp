@@ -111,6 +111,12 @@ std::string offered(const lc::StreamFormats& formats) {
   return out.empty() ? "nothing" : out;
 }
 
+// A plane's stride from the luma stride libcamera reports, as libcamera derives it: the
+// same for NV12's chroma, half for I420's.
+unsigned plane_stride(PixelFormat format, unsigned luma_stride, int plane) {
+  return luma_stride / (format == PixelFormat::i420 && plane > 0 ? 2 : 1);
+}
+
 TimeNs clock_ns(clockid_t clock) {
   timespec ts{};
   ::clock_gettime(clock, &ts);
@@ -411,8 +417,8 @@ Status LibcameraSource::allocate_buffers(const DmabufAllocator& from) {
   std::vector<unsigned> lengths;  // the planes, one after the other
   if (format_.wire == CameraWire::direct) {
     for (int p = 0; p < plane_count(format_.delivered); ++p) {
-      const unsigned stride = cfg.stride / (format_.delivered == PixelFormat::i420 && p > 0 ? 2 : 1);
-      lengths.push_back(stride * static_cast<unsigned>(plane_size(format_.delivered, size_, p).height));
+      lengths.push_back(plane_stride(format_.delivered, cfg.stride, p) *
+                        static_cast<unsigned>(plane_size(format_.delivered, size_, p).height));
     }
   } else {
     lengths.push_back(cfg.frameSize);  // one plane: a JPEG of at most this
@@ -453,17 +459,13 @@ Status LibcameraSource::map_buffers(PixelFormat format) {
     view.matrix = e == Encoding::Rec709 || e == Encoding::Rec2020 ? YuvMatrix::bt709 : YuvMatrix::bt601;
     view.range = cfg.colorSpace->range == lc::ColorSpace::Range::Full ? YuvRange::full : YuvRange::limited;
   }
-  // Chroma strides follow the luma stride (libcamera reports that one only): NV12 has the
-  // same bytes per row, I420 half.
   const int planes = plane_count(format);
   std::array<int, 3> stride{};
-  for (int p = 0; p < planes; ++p)
-    stride[p] = static_cast<int>(cfg.stride) / (format == PixelFormat::i420 && p > 0 ? 2 : 1);
+  for (int p = 0; p < planes; ++p) stride[p] = static_cast<int>(plane_stride(format, cfg.stride, p));
 
-  const auto& buffers = buffers_;
-  for (std::size_t b = 0; b < buffers.size(); ++b) {
+  for (std::size_t b = 0; b < buffers_.size(); ++b) {
     const std::string what = name() + " buffer " + std::to_string(b);
-    const auto& fb_planes = buffers[b]->planes();
+    const auto& fb_planes = buffers_[b]->planes();
     // One FrameBuffer plane may carry every colour plane, one after the other.
     const bool one_plane = fb_planes.size() == 1;
     if (fb_planes.empty() || (!one_plane && fb_planes.size() < static_cast<std::size_t>(planes)))
@@ -497,7 +499,7 @@ Status LibcameraSource::map_buffers(PixelFormat format) {
   }
   describe_ = "libcamera " + id_ + " " + cfg.size.toString() + " " + cfg.pixelFormat.toString() + " (" +
               lc::ColorSpace::toString(cfg.colorSpace) + ", stride " + std::to_string(cfg.stride) + "), " +
-              std::to_string(buffers.size()) + " of " + buffers_from_ + " buffers";
+              std::to_string(buffers_.size()) + " of " + buffers_from_ + " buffers";
   return {};
 }
 
@@ -518,11 +520,10 @@ Status LibcameraSource::add_request(std::size_t b, Slot slot) {
 // camera's buffer goes straight back to it.
 Status LibcameraSource::map_wire_buffers() {
   const lc::StreamConfiguration& cfg = config_->at(0);
-  const auto& buffers = buffers_;
-  for (std::size_t b = 0; b < buffers.size(); ++b) {
+  for (std::size_t b = 0; b < buffers_.size(); ++b) {
     const std::string what = name() + " buffer " + std::to_string(b);
-    if (buffers[b]->planes().empty()) return fail(Errc::device, what + " has no plane");
-    const lc::FrameBuffer::Plane& plane = buffers[b]->planes()[0];
+    if (buffers_[b]->planes().empty()) return fail(Errc::device, what + " has no plane");
+    const lc::FrameBuffer::Plane& plane = buffers_[b]->planes()[0];
     const std::size_t offset = plane.offset == lc::FrameBuffer::Plane::kInvalidOffset ? 0 : plane.offset;
     auto map = mappings_->map(plane.fd.get(), offset + plane.length, what);
     if (!map) return tl::unexpected(map.error());
@@ -533,10 +534,10 @@ Status LibcameraSource::map_wire_buffers() {
     if (auto ok = add_request(b, slot); !ok) return ok;
   }
   const std::size_t bytes = std::size_t(size_.width) * std::size_t(size_.height) * 3;
-  converted_ = std::make_unique<detail::FramePool>(buffers.size(), bytes);
+  converted_ = std::make_unique<detail::FramePool>(buffers_.size(), bytes);
   describe_ = "libcamera " + id_ + " " + cfg.size.toString() + " " + cfg.pixelFormat.toString() +
               ", decoded into RGB24, " +
-              std::to_string(buffers.size()) + " of " + buffers_from_ + " buffers";
+              std::to_string(buffers_.size()) + " of " + buffers_from_ + " buffers";
   return {};
 }
 

@@ -38,8 +38,6 @@ card=$(virtio_card)
 minor=${card#card}
 echo "virtio-gpu: /dev/dri/$card"
 state=/sys/kernel/debug/dri/$minor/state
-fb_owner() { awk '/^plane\[/ { p = 1 } p && /allocated by/ { sub(/.*= */, ""); print; exit }' "$state"; }
-owned_by_arkiosk() { [ "$(fb_owner)" = arkiosk ]; }
 
 firmware_node_above_vhci || { fail "could not give /sys/devices/platform a firmware node"; finish; }
 start_udevd "$udev_root" || { fail "no udevd"; finish; }
@@ -47,7 +45,6 @@ start_camera "$keep/camera.jsonl" --image "$world" --save "$keep"
 wait_for 20 uvc_camera_ready >/dev/null || { fail "uvcvideo made no video node and media device within 20 s"; finish; }
 udev_settle || fail "udevd did not settle within 20 s"
 
-crtc_mode() { sed -n 's/^\tmode: "\([^"]*\)".*/\1/p' "$state" | head -n 1; }
 ppm_size() { sed -n 2p "$1" 2>/dev/null | tr ' ' x; }
 # grab NAME: the virtio head's picture once it is in the CRTC's mode (qemu shows a
 # 720x400 placeholder while virtio-gpu's scanout changes resource) and not the console's

@@ -26,12 +26,6 @@ keep=$ARKIOSK_VM_RESULTS/display_kms
 rm -rf "$keep"
 mkdir -p "$keep"
 
-# The primary plane's framebuffer (its id and the process that made it) and the CRTC's
-# mode, as the kernel's atomic state has them now.
-plane_fb() { awk '/^plane\[/ { p = 1 } p && /^\tfb=/ { sub(/.*fb=/, ""); print; exit }' "$state"; }
-fb_owner() { awk '/^plane\[/ { p = 1 } p && /allocated by/ { sub(/.*= */, ""); print; exit }' "$state"; }
-crtc_mode() { sed -n 's/^\tmode: "\([^"]*\)".*/\1/p' "$state" | head -n 1; }
-owned_by_arkiosk() { [ "$(fb_owner)" = arkiosk ]; }  # the comm of the process that made it
 # grab NAME: the virtual monitor's picture now, as KEEP/NAME.ppm.
 grab() {
   : >"$ARKIOSK_VM_RESULTS/screendump/$1.request"

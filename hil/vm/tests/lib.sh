@@ -183,3 +183,11 @@ firmware_node_above_vhci() {
   mount --bind /run/platform-with-node /sys/devices/platform
   for entry in /run/platform-real/*; do mount --bind "$entry" "/sys/devices/platform/${entry##*/}"; done
 }
+
+# The KMS card's atomic state as the kernel has it now ($state: debugfs dri/N/state, set
+# by the test): the primary plane's framebuffer id and the process that made it, the
+# CRTC's mode; owned_by_arkiosk: arkiosk's buffers are on the plane.
+plane_fb() { awk '/^plane\[/ { p = 1 } p && /^\tfb=/ { sub(/.*fb=/, ""); print; exit }' "$state"; }
+fb_owner() { awk '/^plane\[/ { p = 1 } p && /allocated by/ { sub(/.*= */, ""); print; exit }' "$state"; }
+crtc_mode() { sed -n 's/^\tmode: "\([^"]*\)".*/\1/p' "$state" | head -n 1; }
+owned_by_arkiosk() { [ "$(fb_owner)" = arkiosk ]; }  # the comm of the process that made it

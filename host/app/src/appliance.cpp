@@ -238,7 +238,6 @@ class Appliance {
   Status reload_calibration();
   void update_status(TimeNs now);
   void log_status(TimeNs now);
-  nlohmann::json video_path_json() const;
   Status draw(TimeNs now);
   std::optional<Transform> receiver_at_frame(tracker::Receiver receiver, TimeNs* ahead_ns = nullptr) const;
   void take_snapshots(TimeNs now);
@@ -690,14 +689,6 @@ void Appliance::feed_watchdog(TimeNs now) {
   }
 }
 
-// How the camera's frames reached the GPU since the compositor was made: imported
-// (zero-copy) or uploaded, and how many buffers EGL refused.
-nlohmann::json Appliance::video_path_json() const {
-  if (!compositor_) return nullptr;
-  const render::VideoPathStats& vp = compositor_->video_path();
-  return {{"imported", vp.imported}, {"uploaded", vp.uploaded}, {"refused", vp.refused}};
-}
-
 void Appliance::log_status(TimeNs now) {
   if (now - last_log_ns_ < s_to_ns(s_.appliance_status_interval_s)) return;
   const double dt = 1e-9 * static_cast<double>(now - last_log_ns_);
@@ -729,7 +720,7 @@ void Appliance::log_status(TimeNs now) {
                         {"loop_ticks", interaction_ ? nlohmann::json(interaction_->loop->stats().ticks) : nlohmann::json()},
                         {"camera_pose", camera_tracked_ ? "tracked" : "scene"},
                         {"occlusion", to_string(occlusion_)}, {"output", to_string(output_)},
-                        {"camera_frames", video_path_json()},
+                        {"camera_frames", compositor_ ? video_path_json(compositor_->video_path()) : nullptr},
                         {"missing", missing_devices}, {"frame", frames_}});
   if (auto sent = notifier_.send(fmt::format("STATUS=render {:.1f} fps; missing: {}{}",
                                             static_cast<double>(frames_ - frames_at_log_) / dt,

@@ -300,11 +300,7 @@ Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
                       {"frame_ms_median", median},          {"interval_ms_mean", st.interval_ms_mean},
                       {"interval_ms_max", st.interval_ms_max}, {"wait_ms_max", st.wait_ms_max},
                       {"late", st.late}};
-  if (camera) {  // how its frames reached the GPU: imported with no copy, or uploaded
-    const render::VideoPathStats& vp = l.compositor->video_path();
-    j["camera_frames"] = {{"imported", vp.imported}, {"uploaded", vp.uploaded}, {"refused", vp.refused},
-                          {"refusal", vp.refusal}};
-  }
+  if (camera) j["camera_frames"] = video_path_json(l.compositor->video_path());
   log()->info("{} frames on {}: render + present median {:.2f} ms, interval mean {:.2f} ms, max {:.2f} ms, {} late",
               st.frames, screen.describe(), median, st.interval_ms_mean, st.interval_ms_max, st.late);
   return j;
@@ -327,6 +323,10 @@ void add_display_options(CLI::App& command, DisplayChoice& choice) {
   command.add_option("--display", choice.backend, "kms, window or headless (default: display.backend)");
   command.add_option("--frames-out", choice.frames_pattern, "headless: PNG pattern with %d (default: display.frames)");
   command.add_option("--video", choice.video, "headless: .mp4, .mkv or .avi to write (default: display.video)");
+}
+
+nlohmann::json video_path_json(const render::VideoPathStats& path) {
+  return {{"imported", path.imported}, {"uploaded", path.uploaded}, {"refused", path.refused}, {"refusal", path.refusal}};
 }
 
 Result<OpenedDisplay> open_display(const DisplayChoice& c, ImageSize size, const Settings& s) {

@@ -10,6 +10,7 @@
 
 #include "arkiosk/display/display.hpp"
 #include "arkiosk/render/gl_context.hpp"
+#include "arkiosk/render/video_frame.hpp"
 
 #include "arkiosk/app/calibration_commands.hpp"  // Action
 
@@ -31,6 +32,9 @@ void add_display_options(CLI::App& command, DisplayChoice& choice);
 // Opens the display for frames of `size`. A window or KMS output makes its own GL
 // context current; a headless one gets a surfaceless context, current on this thread.
 Result<OpenedDisplay> open_display(const DisplayChoice& choice, ImageSize size, const Settings& s);
+// How the camera's frames reached the GPU (imported, uploaded, refused and why), as the
+// status events and `render show`'s result report it.
+nlohmann::json video_path_json(const render::VideoPathStats& path);
 
 // The scene composited over `frames` frames of a camera source (as `render show
 // --camera`), written headless to the PNG pattern (empty: display.frames and
