@@ -113,6 +113,7 @@ arkiosk_unit_test(core_gl_projection_test SINGLE_THREADED SOURCES core/gl_projec
 arkiosk_unit_test(core_depth_test SINGLE_THREADED SOURCES core/depth_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_transform_test SINGLE_THREADED SOURCES core/transform_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_config_test SINGLE_THREADED SOURCES core/config_test.cpp LIBS arkiosk::core)
+arkiosk_unit_test(core_enum_names_test SINGLE_THREADED SOURCES core/enum_names_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_state_store_test SERIAL SOURCES core/state_store_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_event_log_test SOURCES core/event_log_test.cpp LIBS arkiosk::core)
 arkiosk_unit_test(core_time_test SERIAL SOURCES core/time_test.cpp LIBS arkiosk::core)
@@ -195,6 +196,11 @@ add_test(NAME app_cli
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/cli_test.sh" $<TARGET_FILE:arkiosk>
           "${CMAKE_CURRENT_SOURCE_DIR}/app/data")
 set_tests_properties(app_cli PROPERTIES TIMEOUT 120 ENVIRONMENT
+  "${ARKIOSK_LLVMPIPE_ASAN};TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
+# Each drawing and physics mode takes effect in `arkiosk run` (its threads: TSan's too).
+add_test(NAME app_run_modes
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/app/run_modes_test.sh" $<TARGET_FILE:arkiosk> "${PROJECT_SOURCE_DIR}/hil/scenes")
+set_tests_properties(app_run_modes PROPERTIES TIMEOUT 300 ENVIRONMENT
   "${ARKIOSK_LLVMPIPE_ASAN};TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/tsan.supp")
 # One-shot commands (no thread of ours): not in the TSan build.
 if(NOT ARKIOSK_TSAN)

@@ -25,10 +25,10 @@ x = 0.0
 y = 0.0
 z = -1.0
 TOML
-# The menu, from when the button driver has opened its lines: OK opens it, Down three
-# times to "Drop objects", OK drops, Back closes it. The crate stands still from 9 s of
+# The menu, from when the button driver has opened its lines: OK opens it, Down to
+# "Drop objects" and OK (select:drop, 0.5 s apart), Back closes it. The crate stands still from 9 s of
 # the trajectory, 1-2 s less of the appliance's time.
-write_presses "$dir/presses.json" "ok 10.0" "down 10.5" "down 11.0" "down 11.5" "ok 12.0" "back 12.5"
+write_presses "$dir/presses.json" "ok 10.0" "select:drop 10.5" "back 12.5"
 run 0 "the appliance follows the carried crate on the emulated devices" -- \
 "$emulate" --events "$dir/emulate.jsonl" --camera carry --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \
   run --max-s 60 --snapshot-dir "$dir" --snapshot view-1=2 --snapshot view-2=4 --snapshot view-3=6 \

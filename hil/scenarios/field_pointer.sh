@@ -16,7 +16,7 @@ write_run_config "$dir/arkiosk.toml" "$dir" table 1280 720 <<TOML
 [menu]
 countdown_s = 1.0
 TOML
-write_presses "$dir/presses.json" "ok 1.0" "down 1.6" "ok 2.2" "ok 15.0" "back 16.0"
+write_presses "$dir/presses.json" "ok 1.0" "select:pointer 1.6 0.6" "ok 15.0" "back 16.0"
 trajectory="$here/../trajectories/pivot-calibration.json"
 run 0 "the appliance calibrates the pointer from its menu on the emulated devices" -- \
   "$emulate" --camera table --trajectory "$trajectory" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \

@@ -25,7 +25,7 @@ test -s "$dir/state/pointer.json" && echo "ok: the pointer calibration was store
 # middle of its hold however long the appliance took to start: the holds are at 0-13.5,
 # 14-17.5, 18-21.5 and 22-25.5 s, and the menu is walked to the flow at 8-9.8 s, once the
 # buttons are open (1-2 s after the start here, about 5 s beside a heavy neighbour).
-CLOCK=emulator write_presses "$dir/presses.json" "ok 8.0" "down 8.6" "down 9.2" "ok 9.8" "ok 11.75" "ok 15.75" \
+CLOCK=emulator write_presses "$dir/presses.json" "ok 8.0" "select:registration 8.6 0.6" "ok 11.75" "ok 15.75" \
   "ok 19.75" "ok 23.75" "ok 26.0" "back 26.7"
 trajectory="$here/../trajectories/register-table.json"
 run 0 "the appliance registers the table from its menu on the emulated devices" -- \

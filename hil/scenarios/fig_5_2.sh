@@ -9,6 +9,6 @@ source "$(dirname "$0")/../../tests/lib/cli_assert.sh"
 source "$(dirname "$0")/scenario.sh"
 source "$(dirname "$0")/occlusion.sh"
 check_occlusion "$1" doorway fig-5.2 still-doorway.json "$2"
-event_true "$2/events.jsonl" "[(x['occlusion'], x['output']) for x in of('started', command='run', scene='doorway')] == [('depth', 'alpha_key')]" \
+event_true "$2/events.jsonl" "[(x['occlusion'], x['output']) for x in of('started', command='run', scene='doorway')] == [('depth', 'alpha')]" \
   "the run used depth-based occlusion and the keyed output"
 finish

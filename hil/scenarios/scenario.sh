@@ -69,15 +69,20 @@ write_run_config() {
 # CLOCK=emulator in the environment, from the emulated devices' t = 0 instead (their
 # trajectory's and camera script's: app/test_emulation.hpp), for presses that must land
 # in a pose or a view of those scripts.
-# usage: [CLOCK=emulator] write_presses FILE "ok 1.0" "down 1.6" ...
+# "select:ITEM AT [EVERY]" goes Down from the top menu's first item to ITEM (its place
+# from the menu model, app/menu.hpp) and presses OK, EVERY seconds apart (0.5).
+# usage: [CLOCK=emulator] write_presses FILE "ok 1.0" "select:pointer 1.6 0.6" ...
 write_presses() {
   local file=$1 sep="" press button at
   shift
   {
     echo "{\"clock\": \"${CLOCK:-open}\", \"presses\": ["
     for press in "$@"; do
-      read -r button at <<<"$press"
-      echo "$sep  {\"button\": \"$button\", \"at_s\": $at, \"hold_ms\": 80, \"bounce_ms\": 5}"
+      read -r button at every <<<"$press"
+      case $button in
+        select:*) echo "$sep  {\"select\": \"${button#select:}\", \"at_s\": $at, \"every_s\": ${every:-0.5}, \"hold_ms\": 80, \"bounce_ms\": 5}" ;;
+        *) echo "$sep  {\"button\": \"$button\", \"at_s\": $at, \"hold_ms\": 80, \"bounce_ms\": 5}" ;;
+      esac
       sep=","
     done
     echo ']}'

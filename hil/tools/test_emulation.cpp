@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "arkiosk/app/menu.hpp"
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
@@ -70,14 +71,28 @@ Result<PressScript> load_presses(const std::filesystem::path& path) {
   for (std::size_t i = 0; i < j["presses"].size(); ++i) {
     const auto& p = j["presses"][i];
     const std::string where = fmt::format("{}: presses[{}]", path.string(), i);
-    const std::string button = p.is_object() && p.contains("button") && p["button"].is_string() ? p["button"].get<std::string>() : "";
-    const auto known = std::find(std::begin(kButtons), std::end(kButtons), button);
-    if (known == std::end(kButtons)) return fail(Errc::parse, where + ".button: one of up, down, ok, back");
-    hil::ScriptedPress press;
-    press.line = static_cast<unsigned>(known - std::begin(kButtons));
+    const auto string_at = [&](const char* key) {
+      return p.is_object() && p.contains(key) && p[key].is_string() ? p[key].get<std::string>() : std::string();
+    };
+    // {"select": ITEM}: Down from the top menu's first item to ITEM, then OK, `every_s`
+    // apart: the place comes from the menu model (app/menu.hpp), so no script copies it.
+    const bool select = p.is_object() && p.contains("select");
+    std::vector<unsigned> lines;
+    if (select) {
+      const auto item = enum_named<TopItem>(string_at("select"));
+      if (!item) return fail(Errc::parse, where + ".select: one of " + choices_text<TopItem>());
+      lines.assign(static_cast<std::size_t>(place_of(*item)), 1);  // down
+      lines.push_back(2);                                           // ok
+    } else {
+      const auto known = std::find(std::begin(kButtons), std::end(kButtons), string_at("button"));
+      if (known == std::end(kButtons)) return fail(Errc::parse, where + ".button: one of up, down, ok, back (or select)");
+      lines.push_back(static_cast<unsigned>(known - std::begin(kButtons)));
+    }
     for (const auto& [key, value] : p.items()) {
-      if (key != "button" && key != "at_s" && key != "hold_ms" && key != "bounce_ms") {
-        return fail(Errc::parse, where + ": unknown key '" + key + "' (button, at_s, hold_ms, bounce_ms)");
+      if (key != (select ? "select" : "button") && key != "at_s" && key != "hold_ms" && key != "bounce_ms" &&
+          !(select && key == "every_s")) {
+        return fail(Errc::parse, where + ": unknown key '" + key + "' (" +
+                                     (select ? "select, at_s, every_s" : "button, at_s") + ", hold_ms, bounce_ms)");
       }
     }
     const auto number = [&](const char* key, double fallback, double most, double& out) {
@@ -86,8 +101,10 @@ Result<PressScript> load_presses(const std::filesystem::path& path) {
       out = v.get<double>();
       return true;
     };
-    double at_s = 0;
+    hil::ScriptedPress press;
+    double at_s = 0, every_s = 0.5;
     if (!number("at_s", -1, 3600, at_s)) return fail(Errc::parse, where + ".at_s: seconds, from 0 to 3600");
+    if (!number("every_s", 0.5, 60, every_s)) return fail(Errc::parse, where + ".every_s: seconds, from 0 to 60");
     if (!number("hold_ms", 80, 60e3, press.hold_ms) || press.hold_ms <= 0) {
       return fail(Errc::parse, where + ".hold_ms: milliseconds, more than 0 and at most 60000");
     }
@@ -95,14 +112,17 @@ Result<PressScript> load_presses(const std::filesystem::path& path) {
     if (!number("bounce_ms", 0, 50, press.bounce_ms) || press.bounce_ms >= press.hold_ms) {
       return fail(Errc::parse, where + ".bounce_ms: milliseconds, from 0 to 50 and less than hold_ms");
     }
-    press.at_ms = 1e3 * at_s;
-    for (const hil::ScriptedPress& earlier : presses) {
-      if (earlier.line == press.line && press.at_ms < earlier.at_ms + earlier.hold_ms + earlier.bounce_ms &&
-          earlier.at_ms < press.at_ms + press.hold_ms + press.bounce_ms) {
-        return fail(Errc::parse, where + ": overlaps an earlier press of the same button");
+    for (std::size_t k = 0; k < lines.size(); ++k) {
+      press.line = lines[k];
+      press.at_ms = 1e3 * (at_s + static_cast<double>(k) * every_s);
+      for (const hil::ScriptedPress& earlier : presses) {
+        if (earlier.line == press.line && press.at_ms < earlier.at_ms + earlier.hold_ms + earlier.bounce_ms &&
+            earlier.at_ms < press.at_ms + press.hold_ms + press.bounce_ms) {
+          return fail(Errc::parse, where + ": overlaps an earlier press of the same button");
+        }
       }
+      presses.push_back(press);
     }
-    presses.push_back(press);
   }
   return script;
 }

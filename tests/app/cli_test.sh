@@ -43,7 +43,7 @@ says "$err" "arkiosk: log level 'loud' is not one of trace, debug, info, warn, e
 
 demo_out=$(mktemp -d)
 expect 2 "an unknown demo output is a usage error" -- demo --output rainbow --headless --out "$demo_out"
-says "$err" "--output: rainbow not in {composite,luma,alpha}" "the bad output and the choices are named"
+says "$err" "--output: 'rainbow' is not one of composite, luma, alpha or depth" "the bad output and the choices are named"
 expect 2 "an unknown demo scene is a usage error" -- demo --scene garden --headless --out "$demo_out"
 says "$err" "--scene must be table, doorway, wall or all, not 'garden'" "the bad scene is named"
 [ -z "$(ls -A "$demo_out")" ] && echo "ok: a refused demo writes nothing" || {

@@ -79,9 +79,9 @@ done
 run 2 "gravity with two numbers" -- "$arkiosk" drop --scene table --object block --gravity 1,2
 run 2 "gravity given both ways" -- "$arkiosk" drop --scene table --object block --gravity 0,1,0 --gravity-world 0,0,-1
 run 2 "an unknown point set" -- "$arkiosk" drop --scene table --object block --points octree
-says "$err" "--points: octree not in {bbox,vertices,hierarchy}" "names the choices"
+says "$err" "--points: 'octree' is not one of bbox, vertices or hierarchy" "names the choices"
 run 2 "an unknown world" -- "$arkiosk" drop --scene table --object block --world octree
-says "$err" "--world: octree not in {depth,model}" "names the choices"
+says "$err" "--world: 'octree' is not one of depth or model" "names the choices"
 run 1 "a missing depth map" -- "$arkiosk" drop --scene table --object block --depth-map /nonexistent/depth.png
 says "$err" "/nonexistent/depth.png: cannot open: No such file or directory" "names the file"
 finish

@@ -22,6 +22,8 @@ namespace arkiosk {
 namespace {
 
 using app::Screen;
+using app::TopItem;
+using app::place_of;
 using gpio::Button;
 namespace fs = std::filesystem;
 
@@ -68,7 +70,7 @@ struct Bench {
   }
   // One whole pointer flow from the top menu; ends on its verdict screen.
   void pointer_flow(const Vec3& tip, int poses) {
-    while (menu.view().selected != 1) press(Button::down);  // "Calibrate pointer"
+    while (menu.view().selected != place_of(TopItem::pointer)) press(Button::down);
     press(Button::ok);
     t += 2'000'000'000;   // past the countdown
     menu.on_tick(t);
@@ -135,7 +137,7 @@ TEST(FieldCalibration, APivotAcceptedIsStoredAndARejectedOneChangesNothing) {
 TEST(FieldCalibration, HoldingThePointerStillAddsNoPoses) {
   const fs::path dir = fresh_dir("field-still");
   Bench b = bench(dir);
-  b.press(Button::down);
+  while (b.menu.view().selected != place_of(TopItem::pointer)) b.press(Button::down);
   b.press(Button::ok);
   b.t += 2'000'000'000;
   b.menu.on_tick(b.t);
@@ -166,9 +168,8 @@ TEST(FieldCalibration, RegistrationWithoutAPointerCalibrationSaysSoAndStartsNoth
   ASSERT_TRUE(menu);
   Bench b{std::move(*menu), std::move(*field)};
   b.press(Button::ok);
-  b.press(Button::down);
-  b.press(Button::down);
-  b.press(Button::ok);  // "Register object"
+  while (b.menu.view().selected != place_of(TopItem::registration)) b.press(Button::down);
+  b.press(Button::ok);
   EXPECT_EQ(b.menu.screen(), Screen::flow_error);
   EXPECT_FALSE(b.menu.running());
   fs::remove_all(dir);
@@ -196,7 +197,7 @@ TEST(FieldCalibration, ATouchTakesTheHeldPoseButRefusesOneMeasuredLongBefore) {
   b.pointer_flow(tip, 10);
   ASSERT_EQ(b.menu.screen(), Screen::verdict);
   b.press(Button::ok);  // accept: registration needs the tip
-  while (b.menu.view().selected != 2) b.press(Button::down);  // "Register object"
+  while (b.menu.view().selected != place_of(TopItem::registration)) b.press(Button::down);
   b.press(Button::ok);
   ASSERT_EQ(b.menu.screen(), Screen::registration_touch);
   ASSERT_EQ(b.menu.view().landmark, 0);

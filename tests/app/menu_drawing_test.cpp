@@ -384,7 +384,8 @@ struct Kiosk {
     menu.on_button({b, Action::release, t});
     menu.take_commands();
   }
-  void choose(int item) {  // from the top menu
+  void choose(TopItem top_item) {  // from the top menu, by its place in the menu model
+    const int item = place_of(top_item);
     for (int i = 0; i < 20 && menu.view().selected != item; ++i) press(Button::down);
     press(Button::ok);
   }
@@ -409,7 +410,7 @@ std::vector<Shot> walk() {
   k.press(Button::ok);
   shoot("top");
   // Camera: three views, then the solve and a good verdict, accepted.
-  k.choose(0);
+  k.choose(TopItem::camera);
   k.menu.on_target_seen(true, "Tilt the board left");
   for (int i = 1; i <= 3; ++i) {
     k.press(Button::ok);
@@ -424,7 +425,7 @@ std::vector<Shot> walk() {
   shoot("verdict_camera_good");
   k.press(Button::ok);
   // Pointer: the countdown, the collection, the solve and a poor verdict, rejected.
-  k.choose(1);
+  k.choose(TopItem::pointer);
   k.wait(1 * kS);
   shoot("pointer_countdown");
   k.wait(2 * kS);
@@ -437,7 +438,7 @@ std::vector<Shot> walk() {
   shoot("verdict_pointer_poor");
   k.press(Button::back);
   // Registration: the table top's four corners, then a good verdict over the wireframe.
-  k.choose(2);
+  k.choose(TopItem::registration);
   shoot("registration_loading");
   k.menu.on_registration_started({"table top, front left corner", "table top, front right corner",
                                   "table top, back right corner", "table top, back left corner"});
@@ -454,15 +455,15 @@ std::vector<Shot> walk() {
   shoot("verdict_registration_good");
   k.press(Button::ok);
   // A flow the app could not go on with.
-  k.choose(0);
+  k.choose(TopItem::camera);
   k.menu.on_flow_failed(Flow::camera, "No camera frames for 2 s: check the camera cable");
   shoot("flow_error");
   k.press(Button::ok);
   // The settings and the status.
-  k.choose(4);
+  k.choose(TopItem::occlusion);
   shoot("occlusion");
   k.press(Button::back);
-  k.choose(5);
+  k.choose(TopItem::output);
   shoot("output");
   k.press(Button::back);
   MenuStatus status;
@@ -475,10 +476,10 @@ std::vector<Shot> walk() {
   status.camera_age_s = 3600 * 5;
   status.pointer_age_s = 600;
   k.menu.on_status(status);
-  k.choose(6);
+  k.choose(TopItem::status);
   shoot("status");
   k.press(Button::back);
-  k.choose(7);
+  k.choose(TopItem::data);
   shoot("calibration_data");
   k.press(Button::down);
   k.press(Button::down);

@@ -38,9 +38,12 @@ constexpr TimeNs kMs = 1'000'000;
 constexpr TimeNs kS = 1000 * kMs;
 
 // The top menu's items, as the header's order.
+// The top items' places, from the menu model.
 namespace top {
-constexpr int camera = 0, pointer = 1, registration = 2, drop = 3, occlusion = 4, output = 5, status = 6, data = 7,
-              close = 8;
+const int camera = place_of(TopItem::camera), pointer = place_of(TopItem::pointer),
+          registration = place_of(TopItem::registration), drop = place_of(TopItem::drop),
+          occlusion = place_of(TopItem::occlusion), output = place_of(TopItem::output),
+          status = place_of(TopItem::status), data = place_of(TopItem::data), close = place_of(TopItem::close);
 }
 
 // The menu and a clock for the buttons' times.
@@ -580,7 +583,7 @@ TEST(Menu, SaveAndRestoreGoStraightOut) {
 
 TEST(Menu, OcclusionAndOutputChoicesSendTheirCommands) {
   MenuOptions o;
-  o.output = OutputChoice::luma_key;
+  o.output = render::OutputMode::luma_key;
   Kiosk k = open_kiosk(o);
   EXPECT_EQ(item(k.view(), top::output), "Output: Luma key") << "starts from what the app runs";
 
@@ -590,30 +593,34 @@ TEST(Menu, OcclusionAndOutputChoicesSendTheirCommands) {
   EXPECT_EQ(v.items, (std::vector<std::string>{"Model", "Depth", "Off"}));
   EXPECT_EQ(v.selected, 0);
   k.press(Button::down);
-  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOcclusion{OcclusionChoice::depth}});
+  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOcclusion{render::Occlusion::depth}});
   v = k.view();
   EXPECT_EQ(v.screen, Screen::top);
   EXPECT_EQ(item(v, top::occlusion), "Occlusion: Depth");
   EXPECT_EQ(v.hint, "Occlusion: Depth");
-  EXPECT_EQ(k.menu.occlusion(), OcclusionChoice::depth);
+  EXPECT_EQ(k.menu.occlusion(), render::Occlusion::depth);
   k.press(Button::ok);
   EXPECT_EQ(k.view().selected, 1) << "the current choice is selected";
   EXPECT_TRUE(k.press(Button::back).empty()) << "Back changes nothing";
   k.press(Button::ok);
   k.press(Button::up);
   k.press(Button::up);
-  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOcclusion{OcclusionChoice::off}});
+  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOcclusion{render::Occlusion::none}});
 
   EXPECT_TRUE(k.choose(top::output).empty());
   v = k.view();
-  EXPECT_EQ(v.items, (std::vector<std::string>{"Composite", "Luma key", "Alpha key"}));
+  EXPECT_EQ(v.items, (std::vector<std::string>{"Composite", "Luma key", "Alpha key", "Depth view"}));
   EXPECT_EQ(v.selected, 1);
   k.press(Button::down);
-  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOutput{OutputChoice::alpha_key}});
+  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOutput{render::OutputMode::alpha_key}});
   EXPECT_EQ(item(k.view(), top::output), "Output: Alpha key");
   k.press(Button::ok);
   k.press(Button::down);
-  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOutput{OutputChoice::composite}}) << "wraps";
+  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOutput{render::OutputMode::depth_view}}) << "the depth view too";
+  EXPECT_EQ(item(k.view(), top::output), "Output: Depth view");
+  k.press(Button::ok);
+  k.press(Button::down);
+  EXPECT_EQ(k.press(Button::ok), Commands{menu::SetOutput{render::OutputMode::composite}}) << "wraps";
 }
 
 TEST(Menu, DropAndCloseAreOnePress) {
@@ -661,7 +668,8 @@ TEST(Menu, StatusShowsTheFiguresGiven) {
 TEST(Menu, CommandsReadForLogs) {
   EXPECT_EQ(to_string(MenuCommand{menu::Start{Flow::camera}}), "start camera");
   EXPECT_EQ(to_string(MenuCommand{menu::RecordLandmark{2}}), "record landmark 2");
-  EXPECT_EQ(to_string(MenuCommand{menu::SetOutput{OutputChoice::luma_key}}), "set output luma_key");
+  EXPECT_EQ(to_string(MenuCommand{menu::SetOutput{render::OutputMode::luma_key}}), "set output luma")
+      << "by the configuration's name";
   EXPECT_EQ(to_string(MenuCommand{menu::Reject{Flow::registration}}), "reject registration");
   EXPECT_EQ(to_string(Screen::confirm_reset), "confirm_reset");
 }

@@ -22,9 +22,9 @@ run 0 "render frame, model-based, luma key" -- "$arkiosk" render frame --scene "
 # The GL renderer's name is the driver's, not arkiosk's ("llvmpipe (LLVM 15.0.6, 256 bits)"
 # here; it differs by machine): read it from this frame's line, then match every frame's
 # line whole with it.
-line=$(grep -F ' 320x240 luma-key frame, model occlusion (hard edges), on ' "$err")
+line=$(grep -F ' 320x240 frame, output luma, model occlusion (hard edges), on ' "$err")
 renderer=${line#* on }; renderer=${renderer%: "$work/model.png"}
-says "$err" "320x240 luma-key frame, model occlusion (hard edges), on $renderer: $work/model.png" \
+says "$err" "320x240 frame, output luma, model occlusion (hard edges), on $renderer: $work/model.png" \
   "says what it drew, on which renderer, into which file"
 run 0 "render frame, depth-based from the artificial depth map" -- "$arkiosk" render frame \
   --scene "$data/scene.json" --mode depth --output luma --out "$work/depth.png"
@@ -52,17 +52,17 @@ says "$err" "$work/with-depth.json: virtual[1].mesh.obj: $work/tetra.obj: Cannot
 printf '{"arkiosk_scene": 2}' >"$work/v2.json"
 run 1 "a newer scene version is refused" -- "$arkiosk" render frame --scene "$work/v2.json" --out "$work/x.png"
 says "$err" "$work/v2.json: scene version 2 is not supported; this build reads version 1" "naming the version"
-run 1 "an unknown mode is refused" -- "$arkiosk" render frame --scene "$data/scene.json" --mode fancy --out "$work/x.png"
-says "$err" "--mode must be model, depth or none, not 'fancy'" "naming the choices"
-run 1 "an unknown edge mode is refused" -- "$arkiosk" render frame --scene "$data/scene.json" --edges fuzzy --out "$work/x.png"
-says "$err" "--edges must be hard or soft, not 'fuzzy'" "naming the choices"
+run 2 "an unknown mode is a usage error" -- "$arkiosk" render frame --scene "$data/scene.json" --mode fancy --out "$work/x.png"
+says "$err" "--mode: 'fancy' is not one of model, depth or none" "naming the choices"
+run 2 "an unknown edge mode is a usage error" -- "$arkiosk" render frame --scene "$data/scene.json" --edges fuzzy --out "$work/x.png"
+says "$err" "--edges: 'fuzzy' is not one of hard or soft" "naming the choices"
 
 # Output modes, edges and overlays; the configuration gives the defaults, flags override.
 run 0 "render frame, depth view" -- "$arkiosk" render frame --scene "$data/scene.json" --output depth --out "$work/dv.png"
-says "$err" "320x240 depth-view frame, model occlusion (hard edges), on $renderer: $work/dv.png" "says it is the depth view"
+says "$err" "320x240 frame, output depth, model occlusion (hard edges), on $renderer: $work/dv.png" "says it is the depth view"
 run 0 "render frame, soft edges, wireframe and bounds" -- "$arkiosk" render frame --scene "$data/scene.json" \
   --edges soft --wireframe --bounds --out "$work/soft.png"
-says "$err" "320x240 composite frame, model occlusion (soft edges), on $renderer: $work/soft.png" "says the edges are soft"
+says "$err" "320x240 frame, output composite, model occlusion (soft edges), on $renderer: $work/soft.png" "says the edges are soft"
 printf '[render]\noutput = "luma"\n' >"$work/luma.toml"
 run 0 "render.output from the configuration" -- "$arkiosk" --config "$work/luma.toml" render frame \
   --scene "$data/scene.json" --out "$work/config-luma.png"
@@ -116,7 +116,7 @@ mkdir -p "$artifacts"
 for scene in table doorway wall; do
   run 0 "render frame --scene $scene (composite with model-based occlusion)" -- "$arkiosk" render frame \
     --scene "$scene" --out "$artifacts/$scene.png"
-  says "$err" "1280x720 composite frame, model occlusion (hard edges), on $renderer: $artifacts/$scene.png" "at 1280x720"
+  says "$err" "1280x720 frame, output composite, model occlusion (hard edges), on $renderer: $artifacts/$scene.png" "at 1280x720"
 done
 run 0 "render frame --scene doorway with depth-based occlusion" -- "$arkiosk" render frame --scene doorway \
   --mode depth --out "$artifacts/doorway-depth.png"

@@ -40,6 +40,8 @@ namespace {
 using namespace std::chrono_literals;
 using app::Flow;
 using app::Screen;
+using app::TopItem;
+using app::place_of;
 using gpio::Button;
 namespace fs = std::filesystem;
 
@@ -324,7 +326,7 @@ TEST_F(FieldRig, CameraFlowWithButtonsAndTheTargetCameraStoresTheIntrinsicsWithi
 
 TEST_F(FieldRig, PointerFlowRejectedChangesNothingThenAcceptedStoresTheTipWithin1mm) {
   press(Button::ok);
-  select(1);  // "Calibrate pointer"
+  select(place_of(TopItem::pointer));
   press(Button::ok);
   pivot_once();
   std::string verdict = verdict_text();
@@ -359,7 +361,7 @@ TEST_F(FieldRig, RegistrationFlowTouchesTheTablesLandmarksAndStoresItsPoseWithin
   // plus a stall, so this runs in a sanitizer build too.
   // Registration needs the pointer's calibration: without it the flow says so.
   press(Button::ok);
-  select(2);  // "Register object"
+  select(place_of(TopItem::registration));
   press(Button::ok);
   pump_for(100ms);
   ASSERT_EQ(menu_->screen(), Screen::flow_error);
@@ -368,14 +370,14 @@ TEST_F(FieldRig, RegistrationFlowTouchesTheTablesLandmarksAndStoresItsPoseWithin
   pump_for(100ms);
 
   // Calibrate the pointer through its flow first.
-  select(1);
+  select(place_of(TopItem::pointer));
   press(Button::ok);
   pivot_once();
   verdict_text();
   press(Button::ok);
   ASSERT_TRUE(pump_until([&] { return fs::exists(state_dir_ / "pointer.json"); }, 5s));
 
-  select(2);
+  select(place_of(TopItem::registration));
   press(Button::ok);
   ASSERT_TRUE(pump_until([&] { return menu_->screen() == Screen::registration_touch; }, 5s));
   const Transform T_tracker_world = scene_.rig->T_world_tracker.inverse();
@@ -418,7 +420,7 @@ TEST_F(FieldRig, RegistrationFlowTouchesTheTablesLandmarksAndStoresItsPoseWithin
   // "Save now" keeps the current set as the last good one; "Restore last good" puts it
   // back; a factory reset moves every document aside, the last good set included.
   const nlohmann::json pointer_before = payload(state_dir_ / "pointer.json");
-  select(7);  // "Calibration data"
+  select(place_of(TopItem::data));
   press(Button::ok);
   press(Button::ok);  // "Save now"
   ASSERT_TRUE(pump_until([&] { return fs::exists(state_dir_ / "pointer-good.json"); }, 5s));
@@ -434,7 +436,7 @@ TEST_F(FieldRig, RegistrationFlowTouchesTheTablesLandmarksAndStoresItsPoseWithin
   press(Button::ok);
   ASSERT_TRUE(pump_until([&] { return !fs::exists(state_dir_ / "pointer.json"); }, 5s));
   EXPECT_FALSE(fs::exists(state_dir_ / "object.json"));
-  select(7);
+  select(place_of(TopItem::data));
   press(Button::ok);
   select(1);  // "Restore last good"
   press(Button::ok);

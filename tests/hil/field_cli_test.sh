@@ -24,8 +24,7 @@ TOML
 cat >"$work/presses.json" <<'JSON'
 {"presses": [
   {"button": "ok",   "at_s": 1.0,  "hold_ms": 80, "bounce_ms": 5},
-  {"button": "down", "at_s": 1.6,  "hold_ms": 80, "bounce_ms": 5},
-  {"button": "ok",   "at_s": 2.2,  "hold_ms": 80, "bounce_ms": 5},
+  {"select": "pointer", "at_s": 1.6, "every_s": 0.6, "hold_ms": 80, "bounce_ms": 5},
   {"button": "ok",   "at_s": 15.0, "hold_ms": 80, "bounce_ms": 5},
   {"button": "back", "at_s": 16.0, "hold_ms": 80, "bounce_ms": 5}
 ]}

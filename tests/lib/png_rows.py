@@ -4,7 +4,8 @@ import struct
 import zlib
 
 
-def rows(path):
+def rows(path, alpha=False):
+    """With alpha, each pixel is (r, g, b, a), a 255 in an RGB PNG."""
     data, pos, idat = open(path, 'rb').read(), 8, b''
     while pos < len(data):
         n, kind = struct.unpack('>I4s', data[pos:pos + 8])
@@ -28,6 +29,10 @@ def rows(path):
             pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
             paeth = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
             line[i] = (line[i] + [0, a, b, (a + b) // 2, paeth][f]) & 255
-        out.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)])
+        if alpha:
+            out.append([tuple(line[x * bpp:x * bpp + 4]) if bpp == 4 else tuple(line[x * 3:x * 3 + 3]) + (255,)
+                        for x in range(w)])
+        else:
+            out.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)])
         prev = line
     return out

@@ -9,19 +9,12 @@
 namespace arkiosk::camera {
 namespace {
 
-// libcamera names packed RGB as DRM does, by the bits of a little-endian word, so the
-// memory order is the name reversed: RGB888 is B,G,R in memory and BGR888 is R,G,B, which
-// is our rgb24 (and what the renderer imports as DRM_FORMAT_BGR888).
-struct NamedFormat {
-  const char* name;
-  CameraFormat format;
-};
-constexpr NamedFormat kFormats[] = {
-    {"NV12", {PixelFormat::nv12}},
-    {"YUV420", {PixelFormat::i420}},
-    {"BGR888", {PixelFormat::rgb24}},
-    {"YUYV", {PixelFormat::yuyv}},
-    {"MJPEG", {PixelFormat::rgb24, CameraWire::mjpeg}},
+constexpr CameraFormat kFormats[] = {
+    {PixelFormat::nv12},  // CaptureFormat's order
+    {PixelFormat::i420},
+    {PixelFormat::rgb24},
+    {PixelFormat::yuyv},
+    {PixelFormat::rgb24, CameraWire::mjpeg},
 };
 
 std::string upper(std::string s) {
@@ -32,19 +25,19 @@ std::string upper(std::string s) {
 
 }  // namespace
 
+CameraFormat camera_format_of(CaptureFormat format) { return kFormats[static_cast<std::size_t>(format)]; }
+
 Result<CameraFormat> parse_camera_format(const std::string& name) {
   const std::string key = upper(name);
-  for (const auto& f : kFormats)
-    if (key == f.name) return f.format;
-  // The two names people reach for first: say what they would get.
-  if (key == "I420") return CameraFormat{PixelFormat::i420};
+  if (auto f = enum_named<CaptureFormat>(key)) return camera_format_of(*f);
+  // The name people reach for first: say what they would get.
   if (key == "RGB888") {
     return fail(Errc::invalid_argument,
                 "camera format 'RGB888' is B,G,R in memory (libcamera and DRM name packed RGB by "
                 "the bits of a little-endian word); for R,G,B ask for BGR888");
   }
   std::string list;
-  for (const auto& f : kFormats) list += (list.empty() ? "" : ", ") + std::string(f.name);
+  for (const auto& n : enum_choices<CaptureFormat>()) list += (list.empty() ? "" : ", ") + n;
   return fail(Errc::invalid_argument, "camera format '" + name + "' is not supported; use one of " + list +
                                           " (YUV420 is I420; BGR888 is R,G,B in memory; YUYV and MJPEG are a USB "
                                           "webcam's, MJPEG decoded on the CPU)");

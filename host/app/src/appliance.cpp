@@ -68,35 +68,6 @@ struct RunRequest {
 std::atomic<bool> stop_requested{false};
 extern "C" void on_run_stop_signal(int) { stop_requested = true; }
 
-render::Occlusion occlusion_of(OcclusionChoice c) {
-  switch (c) {
-    case OcclusionChoice::model: return render::Occlusion::model;
-    case OcclusionChoice::depth: return render::Occlusion::depth;
-    case OcclusionChoice::off: return render::Occlusion::none;
-  }
-  return render::Occlusion::model;
-}
-render::OutputMode output_of(OutputChoice c) {
-  switch (c) {
-    case OutputChoice::composite: return render::OutputMode::composite;
-    case OutputChoice::luma_key: return render::OutputMode::luma_key;
-    case OutputChoice::alpha_key: return render::OutputMode::alpha_key;
-  }
-  return render::OutputMode::composite;
-}
-std::optional<OcclusionChoice> occlusion_named(std::string_view s) {
-  if (s == "model") return OcclusionChoice::model;
-  if (s == "depth") return OcclusionChoice::depth;
-  if (s == "none" || s == "off") return OcclusionChoice::off;
-  return std::nullopt;
-}
-std::optional<OutputChoice> output_named(std::string_view s) {
-  if (s == "composite") return OutputChoice::composite;
-  if (s == "luma" || s == "luma_key") return OutputChoice::luma_key;
-  if (s == "alpha" || s == "alpha_key") return OutputChoice::alpha_key;
-  return std::nullopt;
-}
-
 // Runs `fn` on a thread of its own and waits: what renders on a headless GL context of
 // its own (the registered models' depth map) must not meet the display's current one.
 template <class Fn>
@@ -120,6 +91,7 @@ struct Interaction {
   std::unique_ptr<physics::PointSet> points;
   std::unique_ptr<physics::DepthWorld> world;
   std::unique_ptr<RealtimeLoop> loop;
+  Vec3 gravity_screen = Vec3::Zero();  // what the loop lets the object fall along
 };
 
 Result<std::unique_ptr<Interaction>> start_interaction(const render::Scene& scene, const DepthMap& depth,
@@ -129,19 +101,16 @@ Result<std::unique_ptr<Interaction>> start_interaction(const render::Scene& scen
   auto collider = physics::DepthCollider::create(scene.intrinsics, depth);
   if (!collider) return tl::unexpected(collider.error());
   out->collider = std::make_unique<physics::DepthCollider>(std::move(*collider));
-  auto kind = point_set_kind(s.physics_points);
-  if (!kind) return tl::unexpected(kind.error());
-  auto points = point_set_of(object.mesh, *kind);
+  auto physics = drop_request(scene, s);  // the configured collision test and gravity, as a drop's
+  if (!physics) return tl::unexpected(physics.error());
+  auto points = point_set_of(object.mesh, physics->points);
   if (!points) return tl::unexpected(points.error());
   out->points = std::make_unique<physics::PointSet>(std::move(*points));
   ManipulationSetup setup;
   setup.tip_in_receiver = *c.tip_in_receiver;
   setup.T_world_tracker = c.T_world_tracker;
   setup.T_world_camera = scene.T_world_camera;
-  setup.collision.tolerance_m = s.physics_tolerance_m;
-  setup.collision.vote_fraction = s.physics_vote_fraction;
-  setup.collision.out_of_view =
-      s.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
+  setup.collision = physics->collision;
   auto m = Manipulator::create(*out->collider, *out->points, setup, object.T_world_object);
   if (!m) return tl::unexpected(m.error());
   auto world = physics::DepthWorld::create(*out->collider, *out->points, setup.collision);
@@ -150,8 +119,7 @@ Result<std::unique_ptr<Interaction>> start_interaction(const render::Scene& scen
   auto bounds = physics::bounds_of(vertices_of(object.mesh));
   if (!bounds) return tl::unexpected(bounds.error());
   LoopOptions options;
-  const Vec3 g(s.gravity_x, s.gravity_y, s.gravity_z);
-  options.gravity.gravity_screen = s.gravity_frame == "world" ? Vec3(scene.T_world_camera.linear().transpose() * g) : g;
+  options.gravity.gravity_screen = out->gravity_screen = physics->gravity.gravity_screen;
   auto loop = RealtimeLoop::start(*m, out->world.get(), {*bounds, centroid_of(object.mesh)}, options);
   if (!loop) return tl::unexpected(loop.error());
   out->loop = std::move(*loop);
@@ -278,8 +246,8 @@ class Appliance {
 
   std::optional<Menu> menu_;
   std::optional<FieldCalibration> field_;
-  OcclusionChoice occlusion_ = OcclusionChoice::model;
-  OutputChoice output_ = OutputChoice::composite;
+  render::Occlusion occlusion_ = render::Occlusion::model;
+  render::OutputMode output_ = render::OutputMode::composite;
 
   std::optional<OpenedDisplay> screen_;
   std::unique_ptr<render::Compositor> compositor_;
@@ -352,8 +320,8 @@ Status Appliance::set_up() {
   auto store = StateStore::open(s_.state_dir);
   if (!store) return fail(store.error().code, "state.dir: " + store.error().message);
   store_ = std::move(*store);
-  if (auto o = occlusion_named(s_.render_occlusion)) occlusion_ = *o;
-  if (auto o = output_named(s_.render_output)) output_ = *o;
+  occlusion_ = s_.render_occlusion;
+  output_ = s_.render_output;
   if (auto prefs = store_->load(kPreferencesState, "appliance_preferences")) {
     // What the menu chose last time; a value that is not one we know keeps the configured one.
     const auto named = [&](const char* key) {
@@ -363,9 +331,9 @@ Status Appliance::set_up() {
     if (!prefs->data.is_object()) {
       log()->warn("{}: not an object; using the configured modes", store_->path_of(kPreferencesState).string());
     } else {
-      if (auto o = occlusion_named(named("occlusion"))) occlusion_ = *o;
-      if (auto o = output_named(named("output"))) output_ = *o;
-      log()->info("preferences restored: occlusion {}, output {}", to_string(occlusion_), to_string(output_));
+      if (auto o = enum_named<render::Occlusion>(named("occlusion"))) occlusion_ = *o;
+      if (auto o = enum_named<render::OutputMode>(named("output"))) output_ = *o;
+      log()->info("preferences restored: occlusion {}, output {}", name_of(occlusion_), name_of(output_));
     }
   } else if (store_->exists(kPreferencesState)) {
     log()->warn("preferences not restored ({}); using the configured modes", prefs.error().message);
@@ -469,7 +437,11 @@ Status Appliance::reload_calibration() {
       }
       log()->info("the pointer moves {} ({}), checked against {}", object.name, interaction_->loop->stats().scheduling,
                   interaction_->world->describe());
-      emit_event("manipulation_on", {{"object", object.name}, {"scheduling", interaction_->loop->stats().scheduling}});
+      const Vec3& g = interaction_->gravity_screen;
+      emit_event("manipulation_on", {{"object", object.name}, {"scheduling", interaction_->loop->stats().scheduling},
+                                     {"world", interaction_->world->describe()},
+                                     {"points", name_of(interaction_->points->kind())},
+                                     {"gravity_screen", {g.x(), g.y(), g.z()}}});
     }
   }
   return {};
@@ -578,7 +550,7 @@ void Appliance::next_frame(TimeNs now) {
 
 void Appliance::save_preferences() {
   const StateDocument doc{"appliance_preferences", 1, 0,
-                          {{"occlusion", std::string(to_string(occlusion_))}, {"output", std::string(to_string(output_))}}};
+                          {{"occlusion", std::string(name_of(occlusion_))}, {"output", std::string(name_of(output_))}}};
   if (auto ok = store_->save(kPreferencesState, doc); !ok) {
     log()->error("preferences not saved: {}", ok.error().message);
     menu_->on_notice("Not saved: " + ok.error().message);
@@ -710,7 +682,7 @@ void Appliance::log_status(TimeNs now) {
               static_cast<double>(frames_ - frames_at_log_) / dt,
               camera_ ? (camera_stalled_ ? std::string("stalled") : camera_->status().state) : std::string("missing"),
               st.connected ? "connected" : "missing", st.reports, st.lost, st.rejected(), buttons_ ? "open" : "missing", loop,
-              camera_tracked_ ? "tracked" : "the scene's", to_string(occlusion_), to_string(output_),
+              camera_tracked_ ? "tracked" : "the scene's", name_of(occlusion_), name_of(output_),
               missing.empty() ? "nothing" : missing);
   emit_event("status", {{"interval_s", dt}, {"render_fps", static_cast<double>(frames_ - frames_at_log_) / dt},
                         {"camera", camera_ ? (camera_stalled_ ? std::string("stalled") : camera_->status().state) : std::string("missing")},
@@ -719,7 +691,7 @@ void Appliance::log_status(TimeNs now) {
                         {"buttons", buttons_ ? "open" : "missing"},
                         {"loop_ticks", interaction_ ? nlohmann::json(interaction_->loop->stats().ticks) : nlohmann::json()},
                         {"camera_pose", camera_tracked_ ? "tracked" : "scene"},
-                        {"occlusion", to_string(occlusion_)}, {"output", to_string(output_)},
+                        {"occlusion", name_of(occlusion_)}, {"output", name_of(output_)},
                         {"camera_frames", compositor_ ? video_path_json(compositor_->video_path()) : nullptr},
                         {"missing", missing_devices}, {"frame", frames_}});
   if (auto sent = notifier_.send(fmt::format("STATUS=render {:.1f} fps; missing: {}{}",
@@ -786,9 +758,9 @@ Status Appliance::draw(TimeNs now) {
   if (view.screen == Screen::verdict) snapshots_->on_verdict(now);
   menu_events_.on_view(view, frames_);
   render::Frame f;
-  f.occlusion = occlusion_of(occlusion_);
-  f.mode = output_of(output_);
-  f.edges = s_.render_edges == "soft" ? render::OcclusionEdge::soft : render::OcclusionEdge::hard;
+  f.occlusion = occlusion_;
+  f.mode = output_;
+  f.edges = s_.render_edges;
   f.depth_bias_per_m = s_.render_depth_bias_per_m;
   f.soft.ramp_fraction = s_.render_soft_ramp;
   if (latest_) f.video = latest_->image;
@@ -946,9 +918,9 @@ int Appliance::run() {
   if (auto sent = notifier_.send("READY=1\nSTATUS=running"); !sent)
     log()->warn("service notification: {}", sent.error().message);
   log()->info("running on {}; world {}; occlusion {}, output {}; state in {}", screen_->display->describe(),
-              s_.world_scene, to_string(occlusion_), to_string(output_), s_.state_dir);
+              s_.world_scene, name_of(occlusion_), name_of(output_), s_.state_dir);
   emit_event("started", {{"command", "run"}, {"display", screen_->display->describe()}, {"world", s_.world_scene},
-                         {"occlusion", to_string(occlusion_)}, {"output", to_string(output_)}, {"state_dir", s_.state_dir}});
+                         {"occlusion", name_of(occlusion_)}, {"output", name_of(output_)}, {"state_dir", s_.state_dir}});
   start_ns_ = last_menu_status_ns_ = last_log_ns_ = monotonic_ns();
   while (!stop_requested && !screen_->display->close_requested()) {
     const TimeNs now = monotonic_ns();

@@ -12,6 +12,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "arkiosk/app/enum_option.hpp"
+#include "arkiosk/app/menu.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/calib/stored.hpp"
 #include "arkiosk/core/event_log.hpp"
@@ -32,7 +34,7 @@ const Vec3 kDemoTip(0.0, 0.0, 0.15);
 struct Story {
   std::string scene;
   std::string trajectory;                   // in hil/trajectories
-  std::string occlusion = "model";
+  render::Occlusion occlusion = render::Occlusion::model;
   std::vector<std::string> snapshots;       // app/snapshots.hpp specs
   std::vector<std::string> figures;         // what each snapshot is, for people
   nlohmann::json presses = nlohmann::json::array();
@@ -52,13 +54,17 @@ std::vector<Story> stories() {
   table.figures = {"Fig. 5.1: the real table hides the virtual chairs (model-based occlusion)",
                    "Fig. 4.1: the registered table's wireframe on its image",
                    "Fig. 6.2: the block, the ball and the bottle at rest on the table"};
-  // The menu: OK opens it, Down three times to "Drop objects", OK drops, Back closes it.
-  table.presses = {press("ok", 3.0), press("down", 3.5), press("down", 4.0), press("down", 4.5),
-                   press("ok", 5.0), press("back", 5.5)};
+  // The menu: OK opens it, Down to "Drop objects" (its place in the menu model), OK
+  // drops, Back closes it.
+  table.presses = nlohmann::json::array({press("ok", 3.0)});
+  double at_s = 3.5;
+  for (int i = 0; i < place_of(TopItem::drop); ++i, at_s += 0.5) table.presses.push_back(press("down", at_s));
+  table.presses.push_back(press("ok", at_s));
+  table.presses.push_back(press("back", at_s + 0.5));
   Story doorway;
   doorway.scene = "doorway";
   doorway.trajectory = "still-doorway.json";
-  doorway.occlusion = "depth";
+  doorway.occlusion = render::Occlusion::depth;
   doorway.snapshots = {"fig-5.2=1.5"};
   doorway.figures = {"Fig. 5.2: the virtual sofa through the real doorway (depth-based occlusion)"};
   Story wall;
@@ -75,7 +81,7 @@ struct DemoRequest {
   bool headless = false;
   std::string out = "arkiosk-demo";
   double max_s = 90;  // per scene
-  std::string output = "composite";  // render.output: the composite, or a keyed signal
+  render::OutputMode output = render::OutputMode::composite;  // render.output: the composite, or a keyed signal
 };
 
 // arkiosk-emulate: $ARKIOSK_EMULATE, beside this binary, in its build tree, or on PATH.
@@ -168,11 +174,12 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
     }
     const fs::path video = out / (story.scene + ".mp4");
     const std::string config = fmt::format(
-        "[log]\nlevel = \"{}\"\n[state]\ndir = \"{}\"\n[camera]\nsource = \"emulated\"\nwidth = 1280\nheight = 720\n"
+        "[log]\nlevel = \"{}\"\n[state]\ndir = \"{}\"\n[camera]\nsource = \"{}\"\nwidth = 1280\nheight = 720\n"
         "[render]\nocclusion = \"{}\"\noutput = \"{}\"\n[display]\nbackend = \"{}\"\nvideo = \"{}\"\n"
         "[gravity]\nframe = \"world\"\nx = 0.0\ny = 0.0\nz = -1.0\n[world]\nscene = \"{}\"\nobject = \"\"\n"
         "[appliance]\nstatus_interval_s = 5.0\n",
-        settings.log_level, (dir / "state").string(), story.occlusion, r.output, window ? "window" : "headless",
+        settings.log_level, (dir / "state").string(), name_of(CameraSource::emulated), name_of(story.occlusion), name_of(r.output),
+        name_of(window ? DisplayBackend::window : DisplayBackend::headless),
         window ? std::string() : video.string(), story.scene);
     if (auto w = write_file_atomically(dir / "arkiosk.toml", config); !w) {
       log()->error("{}", w.error().message);
@@ -201,7 +208,7 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
       argv.insert(program + 1, {"--events", run_events.string()});
     }
     log()->info("{}: {} ...", story.scene, story.figures.front());
-    emit_event("scene_started", {{"scene", story.scene}, {"occlusion", story.occlusion}});
+    emit_event("scene_started", {{"scene", story.scene}, {"occlusion", name_of(story.occlusion)}});
     const int rc = run_child(argv, dir / "summary.json");
     if (events_open())
       if (auto forwarded = forward_events(run_events, {{"scene", story.scene}}); !forwarded)
@@ -243,11 +250,9 @@ void add_demo_command(CLI::App& app, const std::function<void(CLI::App*, Action)
   c->add_option("--scene", r->scene, "table, doorway, wall or all")->capture_default_str();
   c->add_flag("--headless", r->headless, "write the figures and videos even when a display exists");
   c->add_option("--out", r->out, "where the figures (fig-*.png) and videos (SCENE.mp4) go")->capture_default_str();
-  c->add_option("--output", r->output,
-                 "composite (video and virtual objects), or the keyed signal for a mixer: luma (on "
-                 "black) or alpha (the figures' PNGs keep it)")
-      ->check(CLI::IsMember({"composite", "luma", "alpha"}))
-      ->capture_default_str();
+  add_enum_option(*c, "--output", r->output,
+                  "composite (video and virtual objects), the keyed signal for a mixer: luma (on black) or alpha "
+                  "(the figures' PNGs keep it), or the depth view");
   c->add_option("--max-s", r->max_s, "give up on a scene after this many seconds")
       ->check(CLI::Range(5.0, 3600.0))->capture_default_str();
   set_action(c, [r](const Settings& s) { return command_demo(*r, s); });

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "arkiosk/app/enum_option.hpp"
 #include "arkiosk/app/scene_physics.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/core/log.hpp"
@@ -109,16 +110,12 @@ void log_outcome(const std::string& object, const DropOutcome& o) {
 // The configured collision test and gravity (settings' [physics] and [gravity]).
 Result<DropRequest> drop_request(const render::Scene& scene, const Settings& settings) {
   DropRequest r;
-  auto kind = point_set_kind(settings.physics_points);
-  if (!kind) return tl::unexpected(kind.error());
-  r.points = *kind;
+  r.points = settings.physics_points;
   r.collision.tolerance_m = settings.physics_tolerance_m;
   r.collision.vote_fraction = settings.physics_vote_fraction;
-  r.collision.out_of_view =
-      settings.physics_out_of_view == "collides" ? physics::OutOfView::collides : physics::OutOfView::free;
+  r.collision.out_of_view = settings.physics_out_of_view;
   const Vec3 g(settings.gravity_x, settings.gravity_y, settings.gravity_z);
-  // The world's down carried into screen space (the camera's axes).
-  r.gravity.gravity_screen = settings.gravity_frame == "world" ? Vec3(scene.T_world_camera.linear().transpose() * g) : g;
+  r.gravity.gravity_screen = physics::gravity_on_screen(settings.gravity_frame, g, scene.T_world_camera.linear());
   return r;
 }
 
@@ -155,7 +152,9 @@ Result<nlohmann::json> drop_all(const std::string& name, const Settings& setting
 namespace {
 
 struct DropArgs {
-  std::string scene, object, world = "depth", points, depth_map;
+  std::string scene, object, depth_map;
+  DropWorld world = DropWorld::depth;
+  std::optional<physics::PointSet::Kind> points;
   std::optional<double> tolerance_m;
   std::vector<double> gravity, gravity_world, at, turn_deg;
   int max_steps = 20000;
@@ -187,14 +186,14 @@ int command_drop(const DropArgs& a, const Settings& settings) {
   if (!configured) return failed(configured.error());
   DropRequest r = *configured;
   r.object = a.object;
-  r.world = a.world == "model" ? DropWorld::model : DropWorld::depth;  // CLI11 allowed only these
+  r.world = a.world;
   if (r.world == DropWorld::model) {  // options of the depth test mean nothing to the models
-    for (const auto& [given, name] : {std::pair{!a.points.empty(), "--points"}, {a.tolerance_m.has_value(), "--tolerance"},
+    for (const auto& [given, name] : {std::pair{a.points.has_value(), "--points"}, {a.tolerance_m.has_value(), "--tolerance"},
                                       {!a.depth_map.empty(), "--depth-map"}}) {
       if (given) return failed({Errc::invalid_argument, std::string(name) + " is for the depth world, not --world model"});
     }
   }
-  if (!a.points.empty()) r.points = *point_set_kind(a.points);  // CLI11 allowed only the three
+  r.points = a.points.value_or(r.points);
   if (a.tolerance_m) {
     if (!std::isfinite(*a.tolerance_m))
       return failed({Errc::invalid_argument, "--tolerance must be a finite number of metres from 0 to 1"});
@@ -258,10 +257,8 @@ void add_drop_command(CLI::App& app, const std::function<void(CLI::App*, Action)
       ->delimiter(',')
       ->expected(3)
       ->excludes(g);
-  d->add_option("--world", a->world, "depth (the depth map) or model (the registered real models, FCL)")
-      ->check(CLI::IsMember({"depth", "model"}));
-  d->add_option("--points", a->points, "depth world: bbox, vertices or hierarchy (default: physics.points)")
-      ->check(CLI::IsMember({"bbox", "vertices", "hierarchy"}));
+  add_enum_option(*d, "--world", a->world, "what the object falls onto: the depth map or the registered models (FCL)");
+  add_enum_option(*d, "--points", a->points, "depth world: the test points (default: physics.points)");
   d->add_option("--tolerance", a->tolerance_m, "depth world: the collision tolerance, metres (default: physics.tolerance_m)")
       ->check(CLI::Range(0.0, 1.0));
   d->add_option("--depth-map", a->depth_map,

@@ -134,7 +134,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   // The landmark to touch and the registered wireframe are drawn from the scene's camera
   // (as `render show` draws): right for the scene's own emulated camera. Following the
   // tracked camera is the real-time loop's (issue #9).
-  const bool emulated = (r.camera.empty() ? s.camera_source : r.camera) == "emulated";
+  const bool emulated = r.camera.empty() ? s.camera_source == CameraSource::emulated : r.camera == "emulated";
   const bool scene_camera = emulated && size.width == scene->size.width && size.height == scene->size.height;
   if (!scene_camera) {
     log()->warn("the camera ({}, {}x{}) is not scene {}'s emulated camera: no landmark or wireframe over the video",

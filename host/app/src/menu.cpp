@@ -9,11 +9,6 @@
 namespace arkiosk::app {
 namespace {
 
-// The top menu, in order; the indices are what press_ok() acts on.
-namespace top_item {
-constexpr int camera = 0, pointer = 1, registration = 2, drop = 3, occlusion = 4, output = 5, status = 6, data = 7,
-              close = 8;
-}
 // The calibration data screen's items.
 namespace data_item {
 constexpr int save = 0, restore = 1, reset = 2;
@@ -51,29 +46,25 @@ std::string_view saving_text(Flow flow) {
 
 int top_item_of(Flow flow) {
   switch (flow) {
-    case Flow::camera: return top_item::camera;
-    case Flow::pointer: return top_item::pointer;
-    case Flow::registration: return top_item::registration;
+    case Flow::camera: return place_of(TopItem::camera);
+    case Flow::pointer: return place_of(TopItem::pointer);
+    case Flow::registration: return place_of(TopItem::registration);
   }
   return 0;
 }
 
-std::string_view label_of(OcclusionChoice c) {
-  switch (c) {
-    case OcclusionChoice::model: return "Model";
-    case OcclusionChoice::depth: return "Depth";
-    case OcclusionChoice::off: return "Off";
-  }
-  return "";
+// The item shown at `place` of a mode's screen (in its table's order).
+template <NamedEnum E>
+E chosen(int place) {
+  return enum_values<E>().at(static_cast<std::size_t>(place));
 }
 
-std::string_view label_of(OutputChoice c) {
-  switch (c) {
-    case OutputChoice::composite: return "Composite";
-    case OutputChoice::luma_key: return "Luma key";
-    case OutputChoice::alpha_key: return "Alpha key";
-  }
-  return "";
+// A mode's screen: its labels, in its table's order.
+template <NamedEnum E>
+std::vector<std::string> labels() {
+  std::vector<std::string> out;
+  for (E value : enum_values<E>()) out.emplace_back(label_of(value));
+  return out;
 }
 
 // "45 s", "12 min", "5 h", "3 d": coarse, as a technician reads it.
@@ -110,24 +101,6 @@ std::string_view to_string(Verdict verdict) {
   return "?";
 }
 
-std::string_view to_string(OcclusionChoice choice) {
-  switch (choice) {
-    case OcclusionChoice::model: return "model";
-    case OcclusionChoice::depth: return "depth";
-    case OcclusionChoice::off: return "off";
-  }
-  return "?";
-}
-
-std::string_view to_string(OutputChoice choice) {
-  switch (choice) {
-    case OutputChoice::composite: return "composite";
-    case OutputChoice::luma_key: return "luma_key";
-    case OutputChoice::alpha_key: return "alpha_key";
-  }
-  return "?";
-}
-
 std::string to_string(const MenuCommand& command) {
   struct Describe {
     std::string operator()(const menu::Start& c) const { return fmt::format("start {}", to_string(c.flow)); }
@@ -140,9 +113,9 @@ std::string to_string(const MenuCommand& command) {
     std::string operator()(const menu::Reject& c) const { return fmt::format("reject {}", to_string(c.flow)); }
     std::string operator()(const menu::DropObjects&) const { return "drop objects"; }
     std::string operator()(const menu::SetOcclusion& c) const {
-      return fmt::format("set occlusion {}", to_string(c.mode));
+      return fmt::format("set occlusion {}", arkiosk::name_of(c.mode));
     }
-    std::string operator()(const menu::SetOutput& c) const { return fmt::format("set output {}", to_string(c.mode)); }
+    std::string operator()(const menu::SetOutput& c) const { return fmt::format("set output {}", arkiosk::name_of(c.mode)); }
     std::string operator()(const menu::SaveCalibration&) const { return "save calibration"; }
     std::string operator()(const menu::RestoreLastGood&) const { return "restore last good"; }
     std::string operator()(const menu::FactoryReset&) const { return "factory reset"; }
@@ -189,15 +162,20 @@ Menu::Menu(const MenuOptions& options)
 
 std::vector<std::string> Menu::items() const {
   switch (screen_) {
-    case Screen::top:
-      return {"Calibrate camera", "Calibrate pointer", "Register object", "Drop objects",
-              fmt::format("Occlusion: {}", label_of(occlusion_)), fmt::format("Output: {}", label_of(output_)),
-              "Status", "Calibration data", "Close menu"};
+    case Screen::top: {
+      std::vector<std::string> out;
+      for (const TopItem item : enum_values<TopItem>()) {
+        if (item == TopItem::occlusion) out.push_back(fmt::format("{}: {}", label_of(item), label_of(occlusion_)));
+        else if (item == TopItem::output) out.push_back(fmt::format("{}: {}", label_of(item), label_of(output_)));
+        else out.emplace_back(label_of(item));
+      }
+      return out;
+    }
     case Screen::camera_capture:
       if (views_ >= options_.min_camera_views) return {"Capture view", fmt::format("Solve ({} views)", views_)};
       return {"Capture view"};
-    case Screen::occlusion: return {"Model", "Depth", "Off"};
-    case Screen::output: return {"Composite", "Luma key", "Alpha key"};
+    case Screen::occlusion: return labels<render::Occlusion>();
+    case Screen::output: return labels<render::OutputMode>();
     case Screen::calibration_data: return {"Save now", "Restore last good", "Factory reset"};
     case Screen::confirm_reset: return {"No", "Yes"};
     default: return {};
@@ -254,42 +232,41 @@ void Menu::press_ok(TimeNs t_ns) {
   switch (screen_) {
     case Screen::top:
       top_selected_ = sel;
-      switch (sel) {
-        case top_item::camera: start(Flow::camera, t_ns); break;
-        case top_item::pointer: start(Flow::pointer, t_ns); break;
-        case top_item::registration: start(Flow::registration, t_ns); break;
-        case top_item::drop:
+      switch (chosen<TopItem>(sel)) {
+        case TopItem::camera: start(Flow::camera, t_ns); break;
+        case TopItem::pointer: start(Flow::pointer, t_ns); break;
+        case TopItem::registration: start(Flow::registration, t_ns); break;
+        case TopItem::drop:
           emit(menu::DropObjects{});
           notice_ = "Dropping the objects";
           break;
-        case top_item::occlusion:
+        case TopItem::occlusion:
           screen_ = Screen::occlusion;
-          selected_ = static_cast<int>(occlusion_);
+          selected_ = place_of(occlusion_);
           break;
-        case top_item::output:
+        case TopItem::output:
           screen_ = Screen::output;
-          selected_ = static_cast<int>(output_);
+          selected_ = place_of(output_);
           break;
-        case top_item::status: screen_ = Screen::status; break;
-        case top_item::data:
+        case TopItem::status: screen_ = Screen::status; break;
+        case TopItem::data:
           screen_ = Screen::calibration_data;
           selected_ = 0;
           break;
-        case top_item::close:
+        case TopItem::close:
           emit(menu::ExitMenu{});
           screen_ = Screen::closed;
           break;
-        default: break;
       }
       break;
     case Screen::occlusion:
-      occlusion_ = static_cast<OcclusionChoice>(sel);
+      occlusion_ = chosen<render::Occlusion>(sel);
       emit(menu::SetOcclusion{occlusion_});
       notice_ = fmt::format("Occlusion: {}", label_of(occlusion_));
       to_top();
       break;
     case Screen::output:
-      output_ = static_cast<OutputChoice>(sel);
+      output_ = chosen<render::OutputMode>(sel);
       emit(menu::SetOutput{output_});
       notice_ = fmt::format("Output: {}", label_of(output_));
       to_top();

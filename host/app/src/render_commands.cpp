@@ -17,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "arkiosk/app/camera_commands.hpp"
+#include "arkiosk/app/enum_option.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/display/display.hpp"
@@ -34,11 +35,14 @@ namespace {
 // configuration's [render] and [display] tables.
 struct RenderRequest {
   std::string scene, out;
-  std::string occlusion, output, edges;
+  std::optional<render::Occlusion> occlusion;
+  std::optional<render::OutputMode> output;
+  std::optional<render::OcclusionEdge> edges;
   std::optional<double> depth_bias;
   bool wireframe = false, bounds = false;
   // render show
-  std::string display, device, connector, display_mode, frames_pattern, video;
+  std::optional<DisplayBackend> display;
+  std::string device, connector, display_mode, frames_pattern, video;
   std::string camera;  // a camera source for the background (see open_camera_source)
   int frames = 300;
   double spin_deg = 0.0;
@@ -105,21 +109,9 @@ std::string pick(const std::string& asked, const std::string& configured) {
 
 // The frame's options from the request, the rest from the configuration.
 Status choose_options(const RenderRequest& r, const Settings& s, render::Frame& f) {
-  const std::string occlusion = pick(r.occlusion, s.render_occlusion);
-  if (occlusion == "model") f.occlusion = render::Occlusion::model;
-  else if (occlusion == "depth") f.occlusion = render::Occlusion::depth;
-  else if (occlusion == "none") f.occlusion = render::Occlusion::none;
-  else return fail(Errc::invalid_argument, "--mode must be model, depth or none, not '" + occlusion + "'");
-  const std::string output = pick(r.output, s.render_output);
-  if (output == "composite") f.mode = render::OutputMode::composite;
-  else if (output == "luma") f.mode = render::OutputMode::luma_key;
-  else if (output == "alpha") f.mode = render::OutputMode::alpha_key;
-  else if (output == "depth") f.mode = render::OutputMode::depth_view;
-  else return fail(Errc::invalid_argument, "--output must be composite, luma, alpha or depth, not '" + output + "'");
-  const std::string edges = pick(r.edges, s.render_edges);
-  if (edges == "hard") f.edges = render::OcclusionEdge::hard;
-  else if (edges == "soft") f.edges = render::OcclusionEdge::soft;
-  else return fail(Errc::invalid_argument, "--edges must be hard or soft, not '" + edges + "'");
+  f.occlusion = r.occlusion.value_or(s.render_occlusion);
+  f.mode = r.output.value_or(s.render_output);
+  f.edges = r.edges.value_or(s.render_edges);
   f.depth_bias_per_m = r.depth_bias.value_or(s.render_depth_bias_per_m);
   f.soft.ramp_fraction = s.render_soft_ramp;
   f.wireframe_real = r.wireframe || s.render_wireframe_real;
@@ -173,16 +165,6 @@ Result<std::unique_ptr<PreparedFrame>> prepare_frame(Loaded& l, const RenderRequ
   return p;
 }
 
-const char* output_name(render::OutputMode m) {
-  switch (m) {
-    case render::OutputMode::composite: return "composite";
-    case render::OutputMode::luma_key: return "luma-key";
-    case render::OutputMode::alpha_key: return "alpha-key";
-    case render::OutputMode::depth_view: return "depth-view";
-  }
-  return "?";
-}
-
 int render_frame(const RenderRequest& r, const Settings& s) {
   auto loaded = load(r.scene);
   if (!loaded) return failed(loaded.error());
@@ -195,8 +177,8 @@ int render_frame(const RenderRequest& r, const Settings& s) {
   cv::Mat image(l.scene.size.height, l.scene.size.width, CV_8UC4, const_cast<std::uint8_t*>(rgba.data())), bgra;
   cv::cvtColor(image, bgra, cv::COLOR_RGBA2BGRA);
   if (!cv::imwrite(r.out, bgra)) return failed({Errc::io, r.out + ": cannot write the image (PNG)"});
-  log()->info("{}x{} {} frame, {} occlusion ({} edges), on {}: {}", l.scene.size.width, l.scene.size.height,
-              output_name(f.mode), pick(r.occlusion, s.render_occlusion), pick(r.edges, s.render_edges),
+  log()->info("{}x{} frame, output {}, {} occlusion ({} edges), on {}: {}", l.scene.size.width, l.scene.size.height,
+              name_of(f.mode), name_of(f.occlusion), name_of(f.edges),
               l.gl ? l.gl->renderer() : std::string("the display's GPU"), r.out);
   return 0;
 }
@@ -216,9 +198,9 @@ int render_depth(const RenderRequest& r) {
 }
 
 void add_frame_options(CLI::App& cmd, RenderRequest& r) {
-  cmd.add_option("--mode", r.occlusion, "occlusion: model, depth or none (default: render.occlusion)");
-  cmd.add_option("--output", r.output, "composite, luma (key), alpha (key) or depth (view) (default: render.output)");
-  cmd.add_option("--edges", r.edges, "occlusion edges: hard or soft (default: render.edges)");
+  add_enum_option(cmd, "--mode", r.occlusion, "occlusion (default: render.occlusion)");
+  add_enum_option(cmd, "--output", r.output, "the output: a composite, a key, or the depth view (default: render.output)");
+  add_enum_option(cmd, "--edges", r.edges, "occlusion edges (default: render.edges)");
   cmd.add_option("--depth-bias", r.depth_bias, "depth-based: push the real surface back by this fraction of Z")
       ->check(CLI::Range(0.0, 0.5));
   cmd.add_flag("--wireframe", r.wireframe, "draw the real models as a wireframe");
@@ -307,7 +289,7 @@ Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
 }
 
 int render_show(const RenderRequest& r, const Settings& s) {
-  if (r.frames == 0 && pick(r.display, s.display_backend) != "window") {
+  if (r.frames == 0 && r.display.value_or(s.display_backend) != DisplayBackend::window) {
     log()->error("--frames 0 (until the window closes) needs --display window; give a number of frames");
     return 2;
   }
@@ -320,7 +302,7 @@ int render_show(const RenderRequest& r, const Settings& s) {
 }  // namespace
 
 void add_display_options(CLI::App& command, DisplayChoice& choice) {
-  command.add_option("--display", choice.backend, "kms, window or headless (default: display.backend)");
+  add_enum_option(command, "--display", choice.backend, "where frames go (default: display.backend)");
   command.add_option("--frames-out", choice.frames_pattern, "headless: PNG pattern with %d (default: display.frames)");
   command.add_option("--video", choice.video, "headless: .mp4, .mkv or .avi to write (default: display.video)");
 }
@@ -330,25 +312,28 @@ nlohmann::json video_path_json(const render::VideoPathStats& path) {
 }
 
 Result<OpenedDisplay> open_display(const DisplayChoice& c, ImageSize size, const Settings& s) {
-  const std::string backend = pick(c.backend, s.display_backend);
   // A window or KMS output makes its own GL context current; files use a headless one.
   OpenedDisplay opened;
   Result<std::unique_ptr<display::Display>> out = fail(Errc::invalid_argument, "");
-  if (backend == "headless") {
-    auto gl = render::HeadlessGl::create();
-    if (!gl) return tl::unexpected(gl.error());
-    opened.headless = std::move(*gl);
-    out = display::open_headless({size, pick(c.frames_pattern, s.display_frames), pick(c.video, s.display_video),
-                                  s.display_fps});
-  } else if (backend == "window") {
-    display::WindowOptions w;
-    w.size = size;
-    out = display::open_window(w);
-  } else if (backend == "kms") {
-    out = display::open_kms({pick(c.device, s.display_device), pick(c.connector, s.display_connector),
-                             pick(c.mode, s.display_mode), 1000});
-  } else {
-    return fail(Errc::invalid_argument, "--display must be kms, window or headless, not '" + backend + "'");
+  switch (c.backend.value_or(s.display_backend)) {
+    case DisplayBackend::headless: {
+      auto gl = render::HeadlessGl::create();
+      if (!gl) return tl::unexpected(gl.error());
+      opened.headless = std::move(*gl);
+      out = display::open_headless({size, pick(c.frames_pattern, s.display_frames), pick(c.video, s.display_video),
+                                    s.display_fps});
+      break;
+    }
+    case DisplayBackend::window: {
+      display::WindowOptions w;
+      w.size = size;
+      out = display::open_window(w);
+      break;
+    }
+    case DisplayBackend::kms:
+      out = display::open_kms({pick(c.device, s.display_device), pick(c.connector, s.display_connector),
+                               pick(c.mode, s.display_mode), 1000});
+      break;
   }
   if (!out) return tl::unexpected(out.error());
   opened.display = std::move(*out);
@@ -361,7 +346,7 @@ Result<nlohmann::json> show_over_camera(const std::string& scene, const std::str
   r.scene = scene;
   r.camera = camera;
   r.frames = frames;
-  r.display = "headless";
+  r.display = DisplayBackend::headless;
   r.frames_pattern = frames_pattern;
   return show(r, s);
 }
@@ -384,7 +369,7 @@ void add_render_commands(CLI::App& render, const std::function<void(CLI::App*, A
   auto* sh = render.add_subcommand("show", "render a scene on a display (KMS, window or files) and report timing");
   sh->add_option("--scene", show->scene, "the scene file (JSON), or table, doorway or wall")->required();
   add_frame_options(*sh, *show);
-  sh->add_option("--display", show->display, "kms, window or headless (default: display.backend)");
+  add_enum_option(*sh, "--display", show->display, "where frames go (default: display.backend)");
   sh->add_option("--camera", show->camera,
                  "the background from a camera: libcamera[:ID], file:PATH, shm:NAME or emulated (default: the "
                  "scene's own image)");

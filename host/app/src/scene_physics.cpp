@@ -56,14 +56,6 @@ Result<const render::SceneObject*> find_virtual(const render::Scene& scene, std:
   return fail(Errc::invalid_argument, "no virtual object '" + std::string(name) + "' in the scene; it has " + names);
 }
 
-Result<physics::PointSet::Kind> point_set_kind(std::string_view name) {
-  if (name == "bbox") return physics::PointSet::Kind::bounding_box;
-  if (name == "vertices") return physics::PointSet::Kind::vertices;
-  if (name == "hierarchy") return physics::PointSet::Kind::hierarchy;
-  return fail(Errc::invalid_argument,
-              "the point set must be bbox, vertices or hierarchy, not '" + std::string(name) + "'");
-}
-
 Result<physics::PointSet> point_set_of(const render::Mesh& mesh, physics::PointSet::Kind kind) {
   const auto v = vertices_of(mesh);
   switch (kind) {

@@ -15,13 +15,17 @@
 namespace arkiosk {
 
 struct ConfigSchema::Entry {
-  enum class Type { boolean, integer, real, string };
+  enum class Type { boolean, integer, real, string, named };
   std::string key;
   Type type;
   void* target;
   double min = 0, max = 0;
-  std::vector<std::string> allowed;
+  std::vector<std::string> allowed;  // string: empty for any; named: the names offered
   std::string help;
+  // named (a mode, add_enum): every spelling read, aliases included, and the target's setter and getter.
+  std::vector<std::string> accepted = {};
+  std::function<void(const std::string&)> set = {};
+  std::function<std::string()> get = {};
 };
 
 namespace {
@@ -71,6 +75,7 @@ std::string allowed_text(const Entry& e) {
     case Entry::Type::real:
       return "a number from " + format_real(e.min) + " to " + format_real(e.max);
     case Entry::Type::string:
+    case Entry::Type::named:
       if (e.allowed.empty()) return "any string";
       {
         std::vector<std::string> q;
@@ -232,6 +237,13 @@ class Loader {
           return accept(e, Value::of(*v));
         }
         return error(node, head + " is " + type_name(node) + want);
+      case Entry::Type::named:
+        if (auto v = node.value_exact<std::string>()) {
+          if (std::find(e.accepted.begin(), e.accepted.end(), *v) == e.accepted.end())
+            return error(node, head + " is not allowed" + want);
+          return accept(e, Value::of(*v));
+        }
+        return error(node, head + " is " + type_name(node) + want);
     }
   }
 
@@ -248,6 +260,7 @@ void apply(const Entry& e, const Value& v) {
     case Entry::Type::integer: *static_cast<int*>(e.target) = static_cast<int>(v.integer); break;
     case Entry::Type::real: *static_cast<double*>(e.target) = v.real; break;
     case Entry::Type::string: *static_cast<std::string*>(e.target) = v.string; break;
+    case Entry::Type::named: e.set(v.string); break;
   }
 }
 
@@ -257,6 +270,7 @@ std::string default_text(const Entry& e) {
     case Entry::Type::integer: return std::to_string(*static_cast<int*>(e.target));
     case Entry::Type::real: return format_real(*static_cast<double*>(e.target));
     case Entry::Type::string: return quote(*static_cast<std::string*>(e.target));
+    case Entry::Type::named: return quote(e.get());
   }
   return {};
 }
@@ -290,6 +304,13 @@ ConfigSchema& ConfigSchema::add_string(std::string key, std::string* target,
                                        std::vector<std::string> allowed, std::string help) {
   return add({std::move(key), Entry::Type::string, target, 0, 0, std::move(allowed),
               std::move(help)});
+}
+
+ConfigSchema& ConfigSchema::add_named(std::string key, std::vector<std::string> offered,
+                                      std::vector<std::string> accepted, std::function<void(const std::string&)> set,
+                                      std::function<std::string()> get, std::string help) {
+  return add({std::move(key), Entry::Type::named, nullptr, 0, 0, std::move(offered), std::move(help),
+              std::move(accepted), std::move(set), std::move(get)});
 }
 
 Status ConfigSchema::load_string(std::string_view text, std::string_view source) const {

@@ -71,7 +71,8 @@ std::string DepthWorld::describe() const {
   const ImageSize s = collider_->size();
   return "depth map " + std::to_string(s.width) + "x" + std::to_string(s.height) + ", " +
          std::to_string(points_->size()) + " test points (" + to_string(points_->kind()) + "), tolerance " +
-         std::to_string(options_.tolerance_m) + " m, vote " + std::to_string(options_.vote_fraction);
+         std::to_string(options_.tolerance_m) + " m, vote " + std::to_string(options_.vote_fraction) +
+         ", out of view " + std::string(name_of(options_.out_of_view));
 }
 
 }  // namespace arkiosk::physics

@@ -171,13 +171,6 @@ Result<PointSet> PointSet::hierarchy(std::span<const Vec3f> vertices, std::size_
   return set;
 }
 
-const char* to_string(PointSet::Kind kind) {
-  switch (kind) {
-    case PointSet::Kind::bounding_box: return "bounding box";
-    case PointSet::Kind::vertices: return "vertices";
-    case PointSet::Kind::hierarchy: return "hierarchy";
-  }
-  return "?";
-}
+const char* to_string(PointSet::Kind kind) { return label_of(kind).data(); }  // the table's literals end in '\0'
 
 }  // namespace arkiosk::physics

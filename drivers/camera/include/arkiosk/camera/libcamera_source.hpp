@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "arkiosk/camera/frame_source.hpp"
+#include "arkiosk/core/enum_names.hpp"
 
 namespace arkiosk::camera {
 
@@ -46,8 +47,19 @@ struct CameraFormat {
   CameraWire wire = CameraWire::direct;
 };
 
-// A camera format by its libcamera (DRM fourcc) name: NV12, YUV420, BGR888, YUYV or
-// MJPEG. Fails naming the format and listing the supported ones.
+// The formats one may ask a camera for, by their libcamera (DRM fourcc) names: the
+// configuration's camera.format. libcamera and DRM name packed RGB by the bits of a
+// little-endian word, so BGR888 is R,G,B in memory (our rgb24).
+enum class CaptureFormat { nv12, yuv420, bgr888, yuyv, mjpeg };
+inline constexpr EnumName<CaptureFormat> kCaptureFormatNames[] = {
+    {CaptureFormat::nv12, "NV12"},   {CaptureFormat::yuv420, "YUV420"}, {CaptureFormat::bgr888, "BGR888"},
+    {CaptureFormat::yuyv, "YUYV"},   {CaptureFormat::mjpeg, "MJPEG"},   {CaptureFormat::yuv420, "I420", {}, true},
+};
+constexpr std::span<const EnumName<CaptureFormat>> enum_names(CaptureFormat) { return kCaptureFormatNames; }
+CameraFormat camera_format_of(CaptureFormat format);
+
+// A camera format by its name in any case (NV12, YUV420, BGR888, YUYV or MJPEG). Fails
+// naming the format and listing the supported ones.
 Result<CameraFormat> parse_camera_format(const std::string& name);
 
 // Which of the cameras present (their ids, in libcamera's order) `wanted` names: its id,

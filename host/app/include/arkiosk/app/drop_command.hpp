@@ -23,7 +23,13 @@ namespace arkiosk::app {
 
 struct Settings;
 
+// What a falling object collides with: the depth map, or the registered real models (FCL).
 enum class DropWorld { depth, model };
+inline constexpr EnumName<DropWorld> kDropWorldNames[] = {
+    {DropWorld::depth, "depth", "Depth map"},
+    {DropWorld::model, "model", "Models"},
+};
+constexpr std::span<const EnumName<DropWorld>> enum_names(DropWorld) { return kDropWorldNames; }
 
 struct DropRequest {
   std::string object;

@@ -58,9 +58,11 @@
 #include <variant>
 #include <vector>
 
+#include "arkiosk/core/enum_names.hpp"
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/time.hpp"
 #include "arkiosk/gpio/buttons.hpp"
+#include "arkiosk/render/modes.hpp"
 
 namespace arkiosk::app {
 
@@ -72,12 +74,32 @@ std::string_view to_string(Flow flow);  // "camera", "pointer", "registration"
 enum class Verdict : std::uint8_t { good, poor, failed };
 std::string_view to_string(Verdict verdict);
 
-// The menu's own choices (the app maps them onto render::Occlusion and render::OutputMode,
-// so that this header needs nothing of the renderer).
-enum class OcclusionChoice : std::uint8_t { model, depth, off };
-enum class OutputChoice : std::uint8_t { composite, luma_key, alpha_key };
-std::string_view to_string(OcclusionChoice choice);  // "model", "depth", "off"
-std::string_view to_string(OutputChoice choice);     // "composite", "luma_key", "alpha_key"
+// The occlusion and output screens offer the renderer's modes (render/modes.hpp), in
+// their table's order, by their labels.
+
+// The top menu's items, in the order it shows them (the table's). A script or a test
+// reaches one by its place (place_of), never by a count of its own.
+enum class TopItem : std::uint8_t { camera, pointer, registration, drop, occlusion, output, status, data, close };
+inline constexpr EnumName<TopItem> kTopItemNames[] = {
+    {TopItem::camera, "camera", "Calibrate camera"},
+    {TopItem::pointer, "pointer", "Calibrate pointer"},
+    {TopItem::registration, "registration", "Register object"},
+    {TopItem::drop, "drop", "Drop objects"},
+    {TopItem::occlusion, "occlusion", "Occlusion"},
+    {TopItem::output, "output", "Output"},
+    {TopItem::status, "status", "Status"},
+    {TopItem::data, "data", "Calibration data"},
+    {TopItem::close, "close", "Close menu"},
+};
+constexpr std::span<const EnumName<TopItem>> enum_names(TopItem) { return kTopItemNames; }
+// Where the item is in its screen's list: Down presses from the first.
+template <NamedEnum E>
+int place_of(E item) {
+  const auto values = enum_values<E>();
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (values[i] == item) return static_cast<int>(i);
+  return -1;
+}
 
 // The commands, one small struct each.
 namespace menu {
@@ -90,8 +112,8 @@ struct RecordLandmark { int index; bool operator==(const RecordLandmark&) const 
 struct Accept { Flow flow; bool operator==(const Accept&) const = default; };  // save it, atomically
 struct Reject { Flow flow; bool operator==(const Reject&) const = default; };  // drop it; change nothing
 struct DropObjects { bool operator==(const DropObjects&) const = default; };   // let go under gravity
-struct SetOcclusion { OcclusionChoice mode; bool operator==(const SetOcclusion&) const = default; };
-struct SetOutput { OutputChoice mode; bool operator==(const SetOutput&) const = default; };
+struct SetOcclusion { render::Occlusion mode; bool operator==(const SetOcclusion&) const = default; };
+struct SetOutput { render::OutputMode mode; bool operator==(const SetOutput&) const = default; };
 struct SaveCalibration { bool operator==(const SaveCalibration&) const = default; };
 struct RestoreLastGood { bool operator==(const RestoreLastGood&) const = default; };
 struct FactoryReset { bool operator==(const FactoryReset&) const = default; };  // confirmed
@@ -102,7 +124,7 @@ using MenuCommand =
     std::variant<menu::Start, menu::Stop, menu::CaptureView, menu::Solve, menu::StartCollection,
                  menu::RecordLandmark, menu::Accept, menu::Reject, menu::DropObjects, menu::SetOcclusion,
                  menu::SetOutput, menu::SaveCalibration, menu::RestoreLastGood, menu::FactoryReset, menu::ExitMenu>;
-// For logs and test messages: "start camera", "record landmark 2", "set output luma_key".
+// For logs and test messages: "start camera", "record landmark 2", "set output luma".
 std::string to_string(const MenuCommand& command);
 
 enum class Screen : std::uint8_t {
@@ -157,8 +179,8 @@ struct MenuStatus {
 struct MenuOptions {
   int min_camera_views = 3;   // views before "Solve" is offered, >= 1
   double countdown_s = 3.0;   // before the pointer's collection, 0..60 (0: none)
-  OcclusionChoice occlusion = OcclusionChoice::model;  // what the app runs at start
-  OutputChoice output = OutputChoice::composite;
+  render::Occlusion occlusion = render::Occlusion::model;  // what the app runs at start
+  render::OutputMode output = render::OutputMode::composite;
 };
 
 class Menu {
@@ -197,8 +219,8 @@ class Menu {
   // was given, in the clock the app ticks it with.
   TimeNs now() const { return now_; }
   std::optional<Flow> running() const { return flow_; }  // started and not yet ended
-  OcclusionChoice occlusion() const { return occlusion_; }
-  OutputChoice output() const { return output_; }
+  render::Occlusion occlusion() const { return occlusion_; }
+  render::OutputMode output() const { return output_; }
 
  private:
   explicit Menu(const MenuOptions& options);
@@ -220,8 +242,8 @@ class Menu {
   std::optional<Flow> flow_;
   std::vector<MenuCommand> commands_;
   std::string notice_;
-  OcclusionChoice occlusion_;
-  OutputChoice output_;
+  render::Occlusion occlusion_;
+  render::OutputMode output_;
   std::optional<MenuStatus> status_;
   TimeNs now_ = 0;                // the newest time seen, from buttons and ticks
   TimeNs verdict_shown_at_ = 0;

@@ -3,6 +3,7 @@
 // depth map, rendered headless from a scene file (render/scene.hpp); or the scene shown
 // on a display (drivers/display: KMS, window or files) with its frame timing.
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -13,6 +14,7 @@
 #include "arkiosk/render/video_frame.hpp"
 
 #include "arkiosk/app/calibration_commands.hpp"  // Action
+#include "arkiosk/app/settings.hpp"              // DisplayBackend
 
 namespace arkiosk::app {
 
@@ -21,7 +23,8 @@ struct Settings;
 // Where frames go, as `render show` and `calibrate field` take it: empty fields fall back
 // to the configured display.* keys.
 struct DisplayChoice {
-  std::string backend, device, connector, mode, frames_pattern, video;
+  std::optional<DisplayBackend> backend;
+  std::string device, connector, mode, frames_pattern, video;
 };
 struct OpenedDisplay {
   std::unique_ptr<render::HeadlessGl> headless;  // the GL context of a headless display

@@ -27,8 +27,6 @@ Vec3 centroid_of(const render::Mesh& mesh);
 // The virtual object by name; the error lists the names there are.
 Result<const render::SceneObject*> find_virtual(const render::Scene& scene, std::string_view name);
 
-// "bbox" | "vertices" | "hierarchy" (the tree of boxes over the mesh vertices).
-Result<physics::PointSet::Kind> point_set_kind(std::string_view name);
 Result<physics::PointSet> point_set_of(const render::Mesh& mesh, physics::PointSet::Kind kind);
 
 // The depth map from the scene's camera: `file` when given, else the scene's

@@ -3,10 +3,44 @@
 // the schema that validates it. Initial values are the defaults.
 #include <string>
 
+#include "arkiosk/camera/libcamera_source.hpp"
 #include "arkiosk/core/config.hpp"
+#include "arkiosk/core/enum_names.hpp"
 #include "arkiosk/gpio/buttons.hpp"
+#include "arkiosk/physics/depth_collision.hpp"
+#include "arkiosk/physics/gravity.hpp"
+#include "arkiosk/render/modes.hpp"
 
 namespace arkiosk::app {
+
+// The appliance's own modes, named as the configuration names them (core/enum_names.hpp);
+// the others are the rooms' (render::Occlusion, physics::OutOfView, ...).
+//
+// Where frames come from: a libcamera camera, a file replayed as a camera, a shared-memory
+// camera, or the emulated world (the shared camera arkiosk-emulate names; test builds).
+enum class CameraSource { libcamera, file, shm, emulated };
+inline constexpr EnumName<CameraSource> kCameraSourceNames[] = {
+    {CameraSource::libcamera, "libcamera", "libcamera"},
+    {CameraSource::file, "file", "File"},
+    {CameraSource::shm, "shm", "Shared memory"},
+    {CameraSource::emulated, "emulated", "Emulated"},
+};
+constexpr std::span<const EnumName<CameraSource>> enum_names(CameraSource) { return kCameraSourceNames; }
+// The libcamera frames' memory: the camera's own, or the KMS display card's dumb buffers.
+enum class CameraBuffers { camera, display };
+inline constexpr EnumName<CameraBuffers> kCameraBuffersNames[] = {
+    {CameraBuffers::camera, "camera", "Camera's"},
+    {CameraBuffers::display, "display", "Display's"},
+};
+constexpr std::span<const EnumName<CameraBuffers>> enum_names(CameraBuffers) { return kCameraBuffersNames; }
+// Where frames go.
+enum class DisplayBackend { kms, window, headless };
+inline constexpr EnumName<DisplayBackend> kDisplayBackendNames[] = {
+    {DisplayBackend::kms, "kms", "KMS"},
+    {DisplayBackend::window, "window", "Window"},
+    {DisplayBackend::headless, "headless", "Headless"},
+};
+constexpr std::span<const EnumName<DisplayBackend>> enum_names(DisplayBackend) { return kDisplayBackendNames; }
 
 struct Settings {
   std::string log_level = "info";
@@ -16,11 +50,11 @@ struct Settings {
   int camera_width = 640;
   int camera_height = 480;
   double camera_hfov_deg = 60.0;
-  std::string camera_source = "libcamera";  // libcamera, file (camera.file), shm (camera.shm), or emulated (hil)
+  CameraSource camera_source = CameraSource::libcamera;  // file: camera.file; shm: camera.shm
   std::string camera_id = "0";              // libcamera: the camera's id, or its index
-  std::string camera_format = "NV12";       // libcamera: NV12, YUV420, BGR888, YUYV or MJPEG
+  camera::CaptureFormat camera_format = camera::CaptureFormat::nv12;  // libcamera
   double camera_fps = 30.0;
-  std::string camera_buffers = "camera";    // libcamera: the frames' memory: the camera's, or the display's
+  CameraBuffers camera_buffers = CameraBuffers::camera;  // libcamera
   std::string camera_file;                  // file: a video, an image, a %d pattern or a folder
   bool camera_loop = true;                  // file: play it again at the end
   std::string camera_shm;                   // shm: the shared camera's name, "/arkiosk-cam-1234"
@@ -28,15 +62,15 @@ struct Settings {
   double render_near_m = 0.05;
   double render_far_m = 20.0;
   int render_depth_bits = 24;
-  std::string render_occlusion = "model";  // model, depth, none
-  std::string render_edges = "hard";       // hard, soft
-  std::string render_output = "composite"; // composite, luma, alpha, depth
+  render::Occlusion render_occlusion = render::Occlusion::model;
+  render::OcclusionEdge render_edges = render::OcclusionEdge::hard;
+  render::OutputMode render_output = render::OutputMode::composite;
   double render_depth_bias_per_m = 0.0;
   double render_soft_ramp = 0.015;
   bool render_wireframe_real = false;
   bool render_show_bounds = false;
 
-  std::string display_backend = "kms";     // kms, window, headless
+  DisplayBackend display_backend = DisplayBackend::kms;
   std::string display_device;              // KMS: empty = the first card with a connected output
   std::string display_connector = "auto";  // KMS: e.g. "HDMI-A-1"
   std::string display_mode = "auto";       // KMS: "auto", "1280x720" or "1280x720@60"
@@ -48,9 +82,9 @@ struct Settings {
   // (the appliance's loops take them with issue #9).
   double physics_tolerance_m = 0.002;       // a point is behind when Z > depth + this
   double physics_vote_fraction = 0.0;       // collides when this share of points is behind (0: any)
-  std::string physics_out_of_view = "free"; // free, collides
-  std::string physics_points = "hierarchy"; // bbox, vertices, hierarchy
-  std::string gravity_frame = "screen";     // screen (the paper's), world (the scene's frame)
+  physics::OutOfView physics_out_of_view = physics::OutOfView::free;
+  physics::PointSet::Kind physics_points = physics::PointSet::Kind::hierarchy;
+  physics::GravityFrame gravity_frame = physics::GravityFrame::screen;
   double gravity_x = 0.0, gravity_y = 1.0, gravity_z = 0.0;
 
   // The menu's four buttons (drivers/gpio): one chip, each line by name or offset.

@@ -11,10 +11,12 @@
 // file, the line, the key, the value and what is allowed; all errors are reported
 // at once, one per line. Unknown keys are errors (a typo must not pass silently).
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "arkiosk/core/enum_names.hpp"
 #include "arkiosk/core/error.hpp"
 
 namespace arkiosk {
@@ -34,6 +36,15 @@ class ConfigSchema {
   // An empty `allowed` accepts any string.
   ConfigSchema& add_string(std::string key, std::string* target,
                            std::vector<std::string> allowed, std::string help);
+  // A mode: one of the enum's names (core/enum_names.hpp), its aliases read too.
+  template <NamedEnum E>
+  ConfigSchema& add_enum(std::string key, E* target, std::string help) {
+    std::vector<std::string> accepted;
+    for (const auto& n : enum_table<E>()) accepted.emplace_back(n.name);
+    return add_named(std::move(key), enum_choices<E>(), std::move(accepted),
+                     [target](const std::string& name) { *target = *enum_named<E>(name); },
+                     [target] { return std::string(name_of(*target)); }, std::move(help));
+  }
 
   Status load_file(const std::filesystem::path& path) const;
   // source_name stands in for the file name in messages.
@@ -46,6 +57,9 @@ class ConfigSchema {
 
  private:
   ConfigSchema& add(Entry entry);
+  ConfigSchema& add_named(std::string key, std::vector<std::string> offered, std::vector<std::string> accepted,
+                          std::function<void(const std::string&)> set, std::function<std::string()> get,
+                          std::string help);
   std::vector<Entry> entries_;
 };
 

@@ -49,6 +49,11 @@ enum class OutOfView {
   free,      // points outside the image or behind the camera never collide (default)
   collides,  // they count as tested and behind: the object must stay in view
 };
+inline constexpr EnumName<OutOfView> kOutOfViewNames[] = {
+    {OutOfView::free, "free", "Free"},
+    {OutOfView::collides, "collides", "Collides"},
+};
+constexpr std::span<const EnumName<OutOfView>> enum_names(OutOfView) { return kOutOfViewNames; }
 
 struct DepthCollisionOptions {
   double tolerance_m = 0.0;    // a point is behind when Z > depth + tolerance (>= 0)

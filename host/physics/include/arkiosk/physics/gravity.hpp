@@ -41,12 +41,26 @@
 #include <cstdint>
 
 #include "arkiosk/core/camera.hpp"
+#include "arkiosk/core/enum_names.hpp"
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/transform.hpp"
 #include "arkiosk/physics/collision_world.hpp"
 #include "arkiosk/physics/point_set.hpp"
 
 namespace arkiosk::physics {
+
+// The frame a configured gravity direction is given in: the screen's (x right, y down,
+// z into the screen; the paper's) or the world's, carried into the screen's by the camera.
+enum class GravityFrame { screen, world };
+inline constexpr EnumName<GravityFrame> kGravityFrameNames[] = {
+    {GravityFrame::screen, "screen", "Screen"},
+    {GravityFrame::world, "world", "World"},
+};
+constexpr std::span<const EnumName<GravityFrame>> enum_names(GravityFrame) { return kGravityFrameNames; }
+// `g` given in `frame`, on the screen of a camera at `R_world_camera`.
+inline Vec3 gravity_on_screen(GravityFrame frame, const Vec3& g, const Mat3& R_world_camera) {
+  return frame == GravityFrame::world ? Vec3(R_world_camera.transpose() * g) : g;
+}
 
 struct GravityOptions {
   Vec3 gravity_screen = Vec3(0.0, 1.0, 0.0);  // x right, y down, z into the screen

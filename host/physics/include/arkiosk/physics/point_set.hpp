@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "arkiosk/core/enum_names.hpp"
 #include "arkiosk/core/error.hpp"
 
 namespace arkiosk::physics {
@@ -85,6 +86,14 @@ class PointSet {
   Bounds bounds_;
   int depth_ = 0;
 };
+
+// The configuration's and the command line's names (physics.points, drop --points).
+inline constexpr EnumName<PointSet::Kind> kPointSetKindNames[] = {
+    {PointSet::Kind::bounding_box, "bbox", "bounding box"},
+    {PointSet::Kind::vertices, "vertices", "vertices"},
+    {PointSet::Kind::hierarchy, "hierarchy", "hierarchy"},
+};
+constexpr std::span<const EnumName<PointSet::Kind>> enum_names(PointSet::Kind) { return kPointSetKindNames; }
 
 const char* to_string(PointSet::Kind kind);
 

@@ -18,20 +18,10 @@
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/gl_projection.hpp"
 #include "arkiosk/render/mesh.hpp"
+#include "arkiosk/render/modes.hpp"
 #include "arkiosk/render/video_frame.hpp"
 
 namespace arkiosk::render {
-
-enum class Occlusion { none, model, depth };
-// Hard: the paper's per-pixel depth test. Soft: a blend over a depth ramp, averaged over
-// the pixel and four taps around it (field-references.md), against jagged, flickering edges.
-enum class OcclusionEdge { hard, soft };
-enum class OutputMode {
-  composite,   // video with the virtual objects over it
-  luma_key,    // virtual objects on exact black, for an external keyer (the paper's setup)
-  alpha_key,   // virtual objects, premultiplied RGBA, alpha 0 elsewhere
-  depth_view,  // debug: the frame's depth buffer as grey, near bright, black without data
-};
 
 using arkiosk::DepthMap;  // core/depth.hpp
 
