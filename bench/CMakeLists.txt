@@ -42,14 +42,14 @@ target_include_directories(physics_bench PRIVATE "${PROJECT_SOURCE_DIR}/tests/ph
 # One pointer sample of manipulation on the wall scene (Fig. 6.1), free and blocked,
 # beside the paper's single test of the new pose.
 add_executable(manipulation_bench manipulation_bench.cpp bench_main.cpp)
-target_link_libraries(manipulation_bench PRIVATE arkiosk::app benchmark::benchmark arkiosk_project_options)
+target_link_libraries(manipulation_bench PRIVATE arkiosk::control benchmark::benchmark arkiosk_project_options)
 target_compile_definitions(manipulation_bench PRIVATE ARKIOSK_BENCH_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 
 # End to end: an emulated tracker report to the first frame that shows its object pose
 # (the real hidapi, the reader thread, the real-time loop, the compositor), p50/p99.
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_executable(end_to_end_latency_bench end_to_end_latency_bench.cpp)
-  target_link_libraries(end_to_end_latency_bench PRIVATE arkiosk::hil arkiosk::app arkiosk::render arkiosk::tracker
+  target_link_libraries(end_to_end_latency_bench PRIVATE arkiosk::hil arkiosk::control arkiosk::render arkiosk::tracker
                         arkiosk_project_options)
   target_compile_definitions(end_to_end_latency_bench PRIVATE ARKIOSK_BENCH_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 endif()

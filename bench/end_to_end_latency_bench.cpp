@@ -26,9 +26,7 @@
 #include <thread>
 #include <vector>
 
-#include "arkiosk/app/manipulation.hpp"
-#include "arkiosk/app/realtime_loop.hpp"
-#include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/control/control.hpp"
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/physics/collision_world.hpp"
@@ -40,7 +38,7 @@
 namespace {
 
 using namespace arkiosk;
-using namespace arkiosk::app;
+using namespace arkiosk::control;
 
 double quantile(std::vector<double> v, double f) {
   if (v.empty()) return NAN;

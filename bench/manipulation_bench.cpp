@@ -16,10 +16,9 @@
 #include <memory>
 #include <optional>
 
-#include "arkiosk/app/manipulation.hpp"
-#include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/control/control.hpp"
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 namespace {
 
 struct Wall {
@@ -131,4 +130,4 @@ BENCHMARK_CAPTURE(Blocked, hierarchy, K::hierarchy, false)->Name("hierarchy_bloc
 BENCHMARK_CAPTURE(Blocked, hierarchy, K::hierarchy, true)->Name("hierarchy_blocked/baseline");
 
 }  // namespace
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control

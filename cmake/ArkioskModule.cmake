@@ -19,9 +19,11 @@ set(_arkiosk_may_use_calib    "core")
 set(_arkiosk_may_use_world    "core")
 set(_arkiosk_may_use_render   "core;world")
 set(_arkiosk_may_use_physics  "core;world")
-set(_arkiosk_may_use_app      "core;driver;calib;world;render;physics")
+# The rooms made from the appliance (docs/architecture.md), then the command line.
+set(_arkiosk_may_use_control  "core;driver;world;render;physics")
+set(_arkiosk_may_use_app      "core;driver;calib;world;render;physics;control")
 # hil: everything, other hil modules included (the emulators share hil_umockdev's testbed).
-set(_arkiosk_may_use_hil      "protocol;firmware;core;driver;calib;world;render;physics;app;hil")
+set(_arkiosk_may_use_hil      "protocol;firmware;core;driver;calib;world;render;physics;control;app;hil")
 
 set_property(GLOBAL PROPERTY ARKIOSK_MODULES "")
 set_property(GLOBAL PROPERTY ARKIOSK_MODULE_EDGES "")

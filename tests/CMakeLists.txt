@@ -182,13 +182,13 @@ endforeach()
 endif()
 
 # The arkiosk command, run as a user would.
-# host/app's physics: Fig. 6.1 (manipulation, the real-time loop) and Fig. 6.2 (drops)
-# on the paper's scenes, their depth maps rendered with llvmpipe.
-arkiosk_unit_test(app_manipulation_test SERIAL SOURCES app/manipulation_test.cpp physics/allocation_counter.cpp
-  LIBS arkiosk::app TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
-arkiosk_unit_test(app_drop_test SINGLE_THREADED SOURCES app/drop_test.cpp LIBS arkiosk::app TIMEOUT 300
+# host/control: Fig. 6.1 (manipulation, the real-time loop) and Fig. 6.2 (drops) on the
+# paper's scenes, their depth maps rendered with llvmpipe.
+arkiosk_unit_test(control_manipulation_test SERIAL SOURCES control/manipulation_test.cpp physics/allocation_counter.cpp
+  LIBS arkiosk::control TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+arkiosk_unit_test(control_drop_test SINGLE_THREADED SOURCES control/drop_test.cpp LIBS arkiosk::control TIMEOUT 300
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}" DEFINES ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
-target_compile_definitions(app_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
+target_compile_definitions(control_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 
 # The self-check draws (the composite, the drops' depth map) with llvmpipe, and
 # `arkiosk run` comes up twice (its reader and render threads: TSan keeps this one).
@@ -328,9 +328,9 @@ endif()
 # the real-time loop, against the wall scene's rendered depth map.
 if(ARKIOSK_WITH_UMOCKDEV AND ARKIOSK_WITH_HIDAPI)
   add_executable(hil_manipulation_test hil/manipulation_hil_test.cpp)
-  target_link_libraries(hil_manipulation_test PRIVATE arkiosk::hil arkiosk::app arkiosk::tracker
+  target_link_libraries(hil_manipulation_test PRIVATE arkiosk::hil arkiosk::control arkiosk::tracker
                         GTest::gtest_main arkiosk_project_options)
-  target_include_directories(hil_manipulation_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/app")
+  target_include_directories(hil_manipulation_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/control")
   target_compile_definitions(hil_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
   arkiosk_hil_gtest(hil_manipulation hil_manipulation_test 180)
 endif()
@@ -441,6 +441,7 @@ arkiosk_unit_test(physics_model_world_test SINGLE_THREADED SOURCES physics/model
 # The appliance's device watch (retries, the missing-device lines) and its calibration
 # restored from the state store, with the scene standing in for what is missing.
 arkiosk_unit_test(app_device_watch_test SINGLE_THREADED SOURCES app/device_watch_test.cpp LIBS arkiosk::app)
+arkiosk_unit_test(app_modes_test SINGLE_THREADED SOURCES app/modes_test.cpp LIBS arkiosk::app)
 arkiosk_unit_test(app_snapshots_test SINGLE_THREADED SOURCES app/snapshots_test.cpp LIBS arkiosk::app)
 arkiosk_unit_test(app_calibration_state_test SINGLE_THREADED SOURCES app/calibration_state_test.cpp LIBS arkiosk::app arkiosk::calib
   DEFINES ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")

@@ -21,7 +21,7 @@ write_run_config "$dir/arkiosk.toml" "$dir" table 640 480 </dev/null
 # a heavy neighbour). Solve is pressed at 38.6 s, and the verdict accepted 3.4 s later.
 captures=()
 for i in $(seq 0 9); do captures+=("ok $(( 3 * i + 9 )).5"); done
-CLOCK=emulator write_presses "$dir/presses.json" "ok 6.0" "ok 6.6" "${captures[@]}" "down 38.0" "ok 38.6" "ok 42.0" \
+CLOCK=emulator write_presses "$dir/presses.json" "ok 6.0" "select:camera 6.6" "${captures[@]}" "down 38.0" "ok 38.6" "ok 42.0" \
   "back 42.7"
 run 0 "the appliance calibrates the camera from its menu against the emulated target camera" -- \
   "$emulate" --target-camera "$views" -- umockdev-wrapper "$arkiosk" --config "$dir/arkiosk.toml" --events "$dir/events.jsonl" \

@@ -73,7 +73,7 @@ write_run_config() {
 # from the menu model, app/menu.hpp) and presses OK, EVERY seconds apart (0.5).
 # usage: [CLOCK=emulator] write_presses FILE "ok 1.0" "select:pointer 1.6 0.6" ...
 write_presses() {
-  local file=$1 sep="" press button at
+  local file=$1 sep="" press button at every
   shift
   {
     echo "{\"clock\": \"${CLOCK:-open}\", \"presses\": ["

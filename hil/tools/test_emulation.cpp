@@ -44,6 +44,7 @@ struct Emulation {
 
 struct PressScript {
   std::vector<hil::ScriptedPress> presses;
+  std::vector<std::size_t> entry;  // which of the script's entries each press came from (a select gives several)
   bool on_emulator_clock = false;  // "clock": "emulator"; else from the buttons' open
 };
 
@@ -104,7 +105,9 @@ Result<PressScript> load_presses(const std::filesystem::path& path) {
     hil::ScriptedPress press;
     double at_s = 0, every_s = 0.5;
     if (!number("at_s", -1, 3600, at_s)) return fail(Errc::parse, where + ".at_s: seconds, from 0 to 3600");
-    if (!number("every_s", 0.5, 60, every_s)) return fail(Errc::parse, where + ".every_s: seconds, from 0 to 60");
+    if (!number("every_s", 0.5, 60, every_s) || every_s < 0.1) {
+      return fail(Errc::parse, where + ".every_s: seconds, from 0.1 to 60");
+    }
     if (!number("hold_ms", 80, 60e3, press.hold_ms) || press.hold_ms <= 0) {
       return fail(Errc::parse, where + ".hold_ms: milliseconds, more than 0 and at most 60000");
     }
@@ -122,6 +125,7 @@ Result<PressScript> load_presses(const std::filesystem::path& path) {
         }
       }
       presses.push_back(press);
+      script.entry.push_back(i);
     }
   }
   return script;
@@ -138,7 +142,7 @@ Result<std::vector<hil::ScriptedPress>> from_buttons_open(PressScript script, st
     if (script.presses[i].at_ms < opened_ms) {
       return fail(Errc::timeout, fmt::format("button script: presses[{}] at {:.1f} s on the emulator's clock was "
                                              "due before the buttons opened at {:.1f} s; none is played",
-                                             i, 1e-3 * script.presses[i].at_ms, 1e-3 * opened_ms));
+                                             script.entry[i], 1e-3 * script.presses[i].at_ms, 1e-3 * opened_ms));
     }
   }
   for (hil::ScriptedPress& press : script.presses) press.at_ms -= opened_ms;

@@ -9,13 +9,10 @@ arkiosk_module(app KIND app
     src/drop_command.cpp
     src/field_calibration.cpp
     src/field_command.cpp
-    src/manipulation.cpp
     src/menu.cpp
     src/menu_drawing.cpp
     src/menu_events.cpp
-    src/realtime_loop.cpp
     src/render_commands.cpp
-    src/scene_physics.cpp
     src/self_check.cpp
     src/service_notify.cpp
     src/snapshots.cpp
@@ -23,7 +20,7 @@ arkiosk_module(app KIND app
     src/test_emulation_options.cpp
     src/test_emulation_unavailable.cpp
     src/tracker_commands.cpp
-  MODULES core calib world render physics tracker display camera gpio
+  MODULES core calib world render physics control tracker display camera gpio
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
 # Where a scene named without a path (world.scene = "table") is found: the source tree's
 # for development, the installed copy on the box (meta-layer's recipe sets it).

@@ -64,7 +64,7 @@ struct Bench {
       const Transform R(Eigen::AngleAxisd(i * 7.0 * kDeg, Vec3::UnitZ()) *
                         Eigen::AngleAxisd((20.0 + 10.0 * std::sin(i)) * kDeg, Vec3::UnitX()));
       const Transform T = Eigen::Translation3d(Vec3(0.2, 0.1, 0.9)) * R * Eigen::Translation3d(-tip);
-      field.on_pointer(app::pointer_sample(t, true, false, T), menu);
+      field.on_pointer(control::pointer_sample(t, true, false, T), menu);
       run();
     }
   }
@@ -148,7 +148,7 @@ TEST(FieldCalibration, HoldingThePointerStillAddsNoPoses) {
     b.t += 1'000'000;
     // Tremor of 1 degree: less than distinct_deg (3) from the one pose kept.
     const Transform shaken = still * Transform(Eigen::AngleAxisd(1.0 * kDeg * std::sin(i), Vec3::UnitY()));
-    b.field.on_pointer(app::pointer_sample(b.t, true, false, shaken), b.menu);
+    b.field.on_pointer(control::pointer_sample(b.t, true, false, shaken), b.menu);
     b.run();
   }
   EXPECT_EQ(b.menu.screen(), Screen::pointer_collecting);
@@ -206,7 +206,7 @@ TEST(FieldCalibration, ATouchTakesTheHeldPoseButRefusesOneMeasuredLongBefore) {
   const auto hold = [&](const Vec3& p, TimeNs age) {
     for (int i = 0; i < 50; ++i) {
       const TimeNs measured = monotonic_ns() - age - (49 - i) * 1'000'000;
-      b.field.on_pointer(app::pointer_sample(measured, true, false, Transform(Eigen::Translation3d(p - tip))), b.menu);
+      b.field.on_pointer(control::pointer_sample(measured, true, false, Transform(Eigen::Translation3d(p - tip))), b.menu);
     }
   };
   hold(Vec3(0, 0, 0), 0);

@@ -7,12 +7,16 @@
 #                     exact black, alpha makes the rest transparent, depth draws grey
 #                     levels only (the depth buffer) and many of them;
 #   render.occlusion  none shows more of the virtual chairs than model (the real table
-#                     hides their legs), depth the same as model within 1 % of pixels;
+#                     hides their legs), depth the same as model within 1 % of pixels
+#                     (both see the registered models), and the depth map's bias, which
+#                     only depth-based occlusion reads, pushes the table back behind the
+#                     chairs in depth and changes nothing in model;
 #   render.edges      soft differs from hard, and only along edges;
 #   physics.points, physics.out_of_view and gravity.frame: the real-time loop's own
 #                     objects (its manipulation_on event) carry them; gravity in the
 #                     world's frame is the scene camera's rotation applied to it (from
 #                     the scene file, computed here).
+# The menu's choices saved under their old names (off, alpha_key) still load as aliases.
 # Each mode's values come from `arkiosk config show` (the one table of names), so a value
 # added to a mode without a check here fails this test. The display, camera source, format
 # and buffers modes are the devices' own tests' (app_render_cli, app_camera_cli, hil_*,
@@ -42,13 +46,14 @@ cat >"$work/state/pointer.json" <<'JSON'
           "tip_in_receiver_m": [0.0, 0.0, 0.15]}}
 JSON
 
-# One run: NAME, then the modes as TOML dotted keys (before any table header).
+# One run: NAME, then the modes as TOML dotted keys (before any table header); STATE
+# the state folder (default $work/state).
 appliance() {
   local name=$1 line
   shift
   {
     for line in "$@"; do echo "$line"; done
-    printf '[state]\ndir = "%s"\n' "$work/state"
+    printf '[state]\ndir = "%s"\n' "${STATE:-$work/state}"
     printf '[camera]\nsource = "file"\nfile = "%s"\nwidth = 1280\nheight = 720\n' "$work/grey.png"
     printf '[display]\nbackend = "headless"\n[world]\nscene = "table"\n'
   } >"$work/$name.toml"
@@ -64,8 +69,17 @@ appliance alpha 'render.output = "alpha"' 'physics.points = "vertices"'
 appliance depth 'render.output = "depth"' 'physics.out_of_view = "collides"'
 appliance none 'render.output = "luma"' 'render.occlusion = "none"'
 appliance depth_occlusion 'render.output = "luma"' 'render.occlusion = "depth"'
+appliance depth_biased 'render.output = "luma"' 'render.occlusion = "depth"' 'render.depth_bias_per_m = 0.3'
+appliance model_biased 'render.output = "luma"' 'render.depth_bias_per_m = 0.3'
 appliance soft 'render.output = "luma"' 'render.edges = "soft"'
 appliance world 'render.output = "composite"' 'gravity.frame = "world"' 'gravity.y = 0.0' 'gravity.z = -1.0'
+mkdir -p "$work/old-state"
+cp "$work/state/pointer.json" "$work/old-state/"
+cat >"$work/old-state/preferences.json" <<'JSON'
+{"arkiosk_state": 1, "schema": 1, "kind": "appliance_preferences", "saved_unix_ns": 1797842065591902663,
+ "data": {"occlusion": "off", "output": "alpha_key"}}
+JSON
+STATE=$work/old-state appliance preferences 'render.output = "composite"'
 
 : >"$work/empty.toml"
 chmod 600 "$work/empty.toml"
@@ -123,6 +137,10 @@ model_px, none_px, depth_px = virtual(luma), virtual(region('none')), virtual(re
 print(f'virtual pixels: occlusion model {model_px}, none {none_px}, depth {depth_px}')
 check(none_px > 1.05 * model_px > 0, 'occlusion none shows more of the virtual objects than model (the table hides them)')
 check(abs(depth_px - model_px) <= 0.01 * n, 'occlusion depth hides what model hides, within 1 % of pixels')
+biased_px, model_biased_px = virtual(region('depth_biased')), virtual(region('model_biased'))
+print(f'with a depth bias of 0.3 per metre: depth {biased_px}, model {model_biased_px}')
+check(biased_px > 1.05 * depth_px and model_biased_px == model_px,
+      'the depth bias (depth-based only) shows more of the chairs in depth and nothing changes in model')
 soft = region('soft')
 differ = sum(1 for a, b in zip(luma, soft) if a != b)
 check(0 < differ < 0.05 * n, f'edges soft differ from hard in {differ} pixels, along the edges only')
@@ -144,6 +162,10 @@ want = [sum(R[r][c] * g for r, g in enumerate([0.0, 0.0, -1.0])) for c in range(
 got = manipulation('world')['gravity_screen']
 check(all(abs(a - b) < 1e-4 for a, b in zip(got, want)),
       f'gravity.frame world: the world\'s 0, 0, -1 on the camera\'s screen, {got} (want {want})')
+started = [json.loads(l) for l in open(f'{work}/preferences.jsonl') if '"started"' in l]
+check([(e['occlusion'], e['output']) for e in started] == [('none', 'alpha')],
+      'preferences saved as off and alpha_key load as none and alpha (aliases)')
+check(share(region('preferences', True), lambda p: p[3] == 0) > 0.3, 'and the alpha key is what is shown')
 sys.exit(1 if bad else 0)
 PY
 finish

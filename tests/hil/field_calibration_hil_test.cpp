@@ -24,7 +24,7 @@
 #include "arkiosk/app/field_calibration.hpp"
 #include "arkiosk/app/inbox.hpp"
 #include "arkiosk/app/menu.hpp"
-#include "arkiosk/app/realtime_loop.hpp"
+#include "arkiosk/control/control.hpp"
 #include "arkiosk/calib/stored.hpp"
 #include "arkiosk/gpio/buttons.hpp"
 #include "arkiosk/hil/motions.hpp"
@@ -152,7 +152,7 @@ class FieldRig : public ::testing::Test {
     tracker::StreamOptions stream_options;
     stream_ = std::make_unique<tracker::TrackerStream>(
         stream_options, [this](const tracker::PoseReport& r, TimeNs t, TimeNs) {
-          sample_inbox_.push(app::pointer_sample_of(r, t));
+          sample_inbox_.push(control::pointer_sample_of(r, t));
         });
   }
 

@@ -11,13 +11,13 @@
 
 #include <gtest/gtest.h>
 
-#include "arkiosk/app/realtime_loop.hpp"
+#include "arkiosk/control/control.hpp"
 #include "arkiosk/hil/motions.hpp"
 #include "arkiosk/hil/tracker_emulator.hpp"
 #include "arkiosk/tracker/stream.hpp"
 #include "wall_fixture.hpp"
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 namespace {
 
 using namespace std::chrono_literals;
@@ -46,7 +46,7 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
 
   // The bounding box (the paper's 8 points): this test is about the tracker path
   // delivering every report to the loop, so the per-sample check must keep up with
-  // 1 kHz even under ASan; the mesh-vertex set is tests/app's (app_manipulation_test).
+  // 1 kHz even under ASan; the mesh-vertex set is tests/control's (control_manipulation_test).
   auto points = point_set_of(w.lamp->mesh, physics::PointSet::Kind::bounding_box);
   ASSERT_TRUE(points);
   auto m = Manipulator::create(*w.collider, *points, s, T_world_lamp);
@@ -118,4 +118,4 @@ TEST(ManipulationHil, EveryTrackerReportIsCheckedAndTheLampStopsAtTheWallThenFal
 }
 
 }  // namespace
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control

@@ -23,13 +23,12 @@
 #include "arkiosk/app/inbox.hpp"
 #include "arkiosk/app/menu_drawing.hpp"
 #include "arkiosk/app/menu_events.hpp"
-#include "arkiosk/app/realtime_loop.hpp"
 #include "arkiosk/app/render_commands.hpp"
-#include "arkiosk/app/scene_physics.hpp"
 #include "arkiosk/app/service_notify.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/snapshots.hpp"
 #include "arkiosk/app/test_emulation.hpp"
+#include "arkiosk/control/control.hpp"
 #include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/test_hooks.hpp"
@@ -43,6 +42,13 @@
 
 namespace arkiosk::app {
 namespace {
+
+using control::DropJob;
+using control::Interaction;
+using control::LoopStats;
+using control::ObjectPose;
+using control::PointerSample;
+using control::RealtimeLoop;
 
 auto log() { return logger("run"); }
 
@@ -84,110 +90,20 @@ render::Scene registered_scene(const render::Scene& scene, const CalibrationStat
   return s;
 }
 
-// The pointer moving one virtual object: the real-time loop over the registered models'
-// depth map, seen from the scene's camera.
-struct Interaction {
-  std::unique_ptr<physics::DepthCollider> collider;
-  std::unique_ptr<physics::PointSet> points;
-  std::unique_ptr<physics::DepthWorld> world;
-  std::unique_ptr<RealtimeLoop> loop;
-  Vec3 gravity_screen = Vec3::Zero();  // what the loop lets the object fall along
-};
-
-Result<std::unique_ptr<Interaction>> start_interaction(const render::Scene& scene, const DepthMap& depth,
-                                                       const render::SceneObject& object, const CalibrationState& c,
-                                                       const Settings& s) {
-  auto out = std::make_unique<Interaction>();
-  auto collider = physics::DepthCollider::create(scene.intrinsics, depth);
-  if (!collider) return tl::unexpected(collider.error());
-  out->collider = std::make_unique<physics::DepthCollider>(std::move(*collider));
-  auto physics = drop_request(scene, s);  // the configured collision test and gravity, as a drop's
+// The pointer moving `object`: the real-time loop over the registered models' depth map,
+// seen from the scene's camera, with the configured collision test and gravity.
+Result<std::unique_ptr<Interaction>> start_pointer(const render::Scene& scene, const DepthMap& depth,
+                                                   const render::SceneObject& object, const CalibrationState& c,
+                                                   const Settings& s) {
+  auto physics = drop_request(scene, s);
   if (!physics) return tl::unexpected(physics.error());
-  auto points = point_set_of(object.mesh, physics->points);
-  if (!points) return tl::unexpected(points.error());
-  out->points = std::make_unique<physics::PointSet>(std::move(*points));
-  ManipulationSetup setup;
+  control::ManipulationSetup setup;
   setup.tip_in_receiver = *c.tip_in_receiver;
   setup.T_world_tracker = c.T_world_tracker;
   setup.T_world_camera = scene.T_world_camera;
   setup.collision = physics->collision;
-  auto m = Manipulator::create(*out->collider, *out->points, setup, object.T_world_object);
-  if (!m) return tl::unexpected(m.error());
-  auto world = physics::DepthWorld::create(*out->collider, *out->points, setup.collision);
-  if (!world) return tl::unexpected(world.error());
-  out->world = std::make_unique<physics::DepthWorld>(std::move(*world));
-  auto bounds = physics::bounds_of(vertices_of(object.mesh));
-  if (!bounds) return tl::unexpected(bounds.error());
-  LoopOptions options;
-  options.gravity.gravity_screen = out->gravity_screen = physics->gravity.gravity_screen;
-  auto loop = RealtimeLoop::start(*m, out->world.get(), {*bounds, centroid_of(object.mesh)}, options);
-  if (!loop) return tl::unexpected(loop.error());
-  out->loop = std::move(*loop);
-  return out;
+  return control::start_interaction(scene, depth, object, setup, physics->points, physics->gravity.gravity_screen);
 }
-
-// Drop objects (paper, 6.2): every virtual object but the pointer's let go where it is,
-// settled on a thread of its own against the depth map; the render loop shows them where
-// they come to rest. It looks at `cancel` between objects, so a stop waits for one at most.
-class DropJob {
- public:
-  // `depth`: the registered models' depth map, or none to render it here from `scene`
-  // (a tracked real object has moved since the one the appliance keeps).
-  DropJob(render::Scene scene, std::optional<DepthMap> depth, DropRequest request, std::vector<std::size_t> objects,
-          std::vector<Transform> starts)
-      : thread_([this, scene = std::move(scene), depth = std::move(depth), request, objects, starts]() mutable {
-          if (!depth) {
-            auto rendered = scene_depth_map(scene, std::nullopt);
-            if (!rendered) {
-              const std::lock_guard lock(mutex_);
-              lines_.push_back("no depth map of the world as it is now: " + rendered.error().message);
-              done_ = true;
-              return;
-            }
-            depth = std::move(*rendered);
-          }
-          for (std::size_t k = 0; k < objects.size() && !cancel_; ++k) {
-            request.object = scene.virtual_objects[objects[k]].name;
-            request.T_world_start = starts[k];
-            auto o = drop_object(scene, request, &*depth);
-            const std::lock_guard lock(mutex_);
-            if (o) {
-              rests_.emplace_back(objects[k], o->T_world_rest);
-              results_[request.object] = drop_json(*o, request);
-              lines_.push_back(fmt::format("{}: {} after {} steps", request.object, physics::to_string(o->result.stop),
-                                           o->result.steps));
-            } else {
-              lines_.push_back(fmt::format("{}: {}", request.object, o.error().message));
-            }
-          }
-          done_ = true;
-        }) {}
-  ~DropJob() {
-    cancel_ = true;
-    thread_.join();
-  }
-  bool done() const { return done_; }
-  std::vector<std::pair<std::size_t, Transform>> rests() const {
-    const std::lock_guard lock(mutex_);
-    return rests_;
-  }
-  std::vector<std::string> lines() const {
-    const std::lock_guard lock(mutex_);
-    return lines_;
-  }
-  nlohmann::json results() const {  // drop_json() by object
-    const std::lock_guard lock(mutex_);
-    return results_;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::vector<std::pair<std::size_t, Transform>> rests_;
-  std::vector<std::string> lines_;
-  nlohmann::json results_ = nlohmann::json::object();
-  std::atomic<bool> cancel_{false}, done_{false};
-  std::thread thread_;  // last: it starts once the members above exist
-};
 
 class Appliance {
  public:
@@ -361,7 +277,7 @@ Status Appliance::set_up() {
   // The tracker's reader thread: it finds the tracker when it comes and reconnects by itself.
   stream_ = std::make_unique<tracker::TrackerStream>(
       tracker::StreamOptions{}, [this](const tracker::PoseReport& report, TimeNs t, TimeNs) {
-        const PointerSample p = pointer_sample_of(report, t);
+        const PointerSample p = control::pointer_sample_of(report, t);
         samples_.push(p);
         const std::lock_guard lock(loop_mutex_);
         if (loop_ != nullptr) loop_->offer(p);
@@ -419,13 +335,13 @@ Status Appliance::reload_calibration() {
     loop_ = nullptr;
   }
   interaction_.reset();
-  auto depth = off_this_thread([this] { return scene_depth_map(registered_, std::nullopt); });
+  auto depth = off_this_thread([this] { return control::scene_depth_map(registered_, std::nullopt); });
   if (!depth) return tl::unexpected(depth.error());
   collision_depth_ = std::move(*depth);
   if (calibration_.tip_in_receiver) {
     render::SceneObject object = scene_.virtual_objects[manipulated_];
     object.T_world_object = T_world_virtual_[manipulated_];
-    auto interaction = start_interaction(registered_, collision_depth_, object, calibration_, s_);
+    auto interaction = start_pointer(registered_, collision_depth_, object, calibration_, s_);
     if (!interaction) {
       log()->warn("manipulation off: {}", interaction.error().message);
       emit_event("manipulation_off", {{"reason", interaction.error().message}});

@@ -9,7 +9,6 @@
 #include <fmt/format.h>
 
 #include "arkiosk/app/enum_option.hpp"
-#include "arkiosk/app/scene_physics.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/transform_json.hpp"
@@ -20,75 +19,7 @@ namespace {
 
 auto log() { return logger("drop"); }
 
-nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
-
 }  // namespace
-
-Result<DropOutcome> drop_object(const render::Scene& scene, const DropRequest& request, const DepthMap* depth) {
-  auto object = find_virtual(scene, request.object);
-  if (!object) return tl::unexpected(object.error());
-  const render::Mesh& mesh = (*object)->mesh;
-  auto bounds = physics::bounds_of(vertices_of(mesh));
-  if (!bounds) return tl::unexpected(Error{bounds.error().code, request.object + ": " + bounds.error().message});
-  const physics::Body body{*bounds, centroid_of(mesh)};
-
-  DropOutcome out;
-  out.T_world_start = request.T_world_start.value_or((*object)->T_world_object);
-  const Transform T_camera_world = scene.T_world_camera.inverse();
-  const Transform T_camera_start = T_camera_world * out.T_world_start;
-
-  Result<physics::SettleResult> settled = fail(Errc::invalid_argument, "");
-  if (request.world == DropWorld::depth) {
-    if (!depth) return fail(Errc::invalid_argument, "drop: the depth world needs a depth map");
-    auto collider = physics::DepthCollider::create(scene.intrinsics, *depth);
-    if (!collider) return tl::unexpected(collider.error());
-    auto points = point_set_of(mesh, request.points);
-    if (!points) return tl::unexpected(points.error());
-    auto world = physics::DepthWorld::create(*collider, *points, request.collision);
-    if (!world) return tl::unexpected(world.error());
-    out.points = points->size();
-    out.world = world->describe();
-    settled = physics::settle(*world, body, T_camera_start, scene.intrinsics, request.gravity);
-  } else {
-    const auto real = real_models_of(scene);
-    if (real.empty()) return fail(Errc::invalid_argument, "drop: the model world needs registered real objects");
-    auto world = physics::ModelCollisionWorld::create(real, triangle_mesh_of(mesh), scene.T_world_camera);
-    if (!world) return tl::unexpected(world.error());
-    out.points = mesh.triangles();
-    out.world = (*world)->describe();
-    settled = physics::settle(**world, body, T_camera_start, scene.intrinsics, request.gravity);
-  }
-  if (!settled) return tl::unexpected(settled.error());
-  out.result = *settled;
-  out.T_world_rest = scene.T_world_camera * settled->T_camera_object;
-  for (int i = 0; i < settled->contact_count; ++i) out.contacts_world[i] = scene.T_world_camera * settled->contacts_camera[i];
-  out.gravity_world = scene.T_world_camera.linear() * settled->gravity_camera;
-  return out;
-}
-
-nlohmann::json drop_json(const DropOutcome& o, const DropRequest& r) {
-  nlohmann::json contacts = nlohmann::json::array();
-  for (int i = 0; i < o.result.contact_count; ++i)
-    contacts.push_back({{"world", vec_json(o.contacts_world[i])}, {"object", vec_json(o.result.contacts_object[i])}});
-  return {{"object", r.object},
-          {"world", r.world == DropWorld::depth ? "depth" : "model"},
-          {"against", o.world},
-          {"points", r.world == DropWorld::depth ? physics::to_string(r.points) : "mesh"},
-          {"test_points", o.points},
-          {"tolerance_m", r.world == DropWorld::depth ? nlohmann::json(r.collision.tolerance_m) : nlohmann::json()},
-          {"stop", physics::to_string(o.result.stop)},
-          {"reason", physics::describe(o.result.stop)},
-          {"stable", o.result.stable},
-          {"steps", o.result.steps},
-          {"queries", o.result.queries},
-          {"releases", o.result.releases},
-          {"seconds", o.result.seconds},
-          {"gravity_screen", vec_json(r.gravity.gravity_screen)},
-          {"gravity_world", vec_json(o.gravity_world)},
-          {"start_pose_in_world", transform_json(o.T_world_start)},
-          {"pose_in_world", transform_json(o.T_world_rest)},
-          {"contacts", contacts}};
-}
 
 namespace {
 
@@ -128,7 +59,7 @@ Result<nlohmann::json> drop_all(const std::string& name, const Settings& setting
   if (gravity_world) r->gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *gravity_world;
   r->gravity.max_steps = 5000;
   std::string how;
-  auto depth = scene_depth_map(*scene, std::nullopt, &how);
+  auto depth = control::scene_depth_map(*scene, std::nullopt, &how);
   if (!depth) return tl::unexpected(depth.error());
   log()->info("depth: {}", how);
   nlohmann::json out = nlohmann::json::object();
@@ -212,7 +143,7 @@ int command_drop(const DropArgs& a, const Settings& settings) {
   }
   r.gravity.max_steps = a.max_steps;
   if (auto ok = physics::check_options(r.gravity); !ok) return failed(ok.error());
-  auto object = find_virtual(*scene, a.object);
+  auto object = control::find_virtual(*scene, a.object);
   if (!object) return failed({object.error().code, a.scene + ": " + object.error().message});
   Transform start = (*object)->T_world_object;
   if (!a.at.empty()) {
@@ -230,7 +161,7 @@ int command_drop(const DropArgs& a, const Settings& settings) {
   std::optional<DepthMap> depth;
   if (r.world == DropWorld::depth) {
     std::string how;
-    auto d = scene_depth_map(*scene, a.depth_map.empty() ? std::nullopt : std::optional<std::filesystem::path>(a.depth_map), &how);
+    auto d = control::scene_depth_map(*scene, a.depth_map.empty() ? std::nullopt : std::optional<std::filesystem::path>(a.depth_map), &how);
     if (!d) return failed(d.error());
     log()->info("depth: {}", how);
     depth = std::move(*d);

@@ -16,7 +16,7 @@
 #include "arkiosk/app/inbox.hpp"
 #include "arkiosk/app/menu_drawing.hpp"
 #include "arkiosk/app/menu_events.hpp"
-#include "arkiosk/app/realtime_loop.hpp"
+#include "arkiosk/control/control.hpp"
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/settings.hpp"
 #include "arkiosk/app/test_emulation.hpp"
@@ -124,7 +124,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   if (!buttons) return failed({buttons.error().code, "buttons: " + buttons.error().message});
   Inbox<PointerSample> samples;
   tracker::TrackerStream stream({}, [&samples](const tracker::PoseReport& report, TimeNs t, TimeNs) {
-    samples.push(pointer_sample_of(report, t));
+    samples.push(control::pointer_sample_of(report, t));
   });
   auto camera = open_camera_source(r.camera, s);
   if (!camera) return failed(camera.error());
@@ -134,7 +134,7 @@ int field_calibration(const FieldRequest& r, const Settings& s) {
   // The landmark to touch and the registered wireframe are drawn from the scene's camera
   // (as `render show` draws): right for the scene's own emulated camera. Following the
   // tracked camera is the real-time loop's (issue #9).
-  const bool emulated = r.camera.empty() ? s.camera_source == CameraSource::emulated : r.camera == "emulated";
+  const bool emulated = r.camera.empty() ? s.camera_source == CameraSource::emulated : r.camera == name_of(CameraSource::emulated);
   const bool scene_camera = emulated && size.width == scene->size.width && size.height == scene->size.height;
   if (!scene_camera) {
     log()->warn("the camera ({}, {}x{}) is not scene {}'s emulated camera: no landmark or wireframe over the video",

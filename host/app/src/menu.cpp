@@ -16,14 +16,17 @@ constexpr int save = 0, restore = 1, reset = 2;
 
 constexpr const char* kChoose = "Up/Down: choose  OK: select  Back: return";
 
-std::string_view title_of(Flow flow) {
+TopItem top_item_of(Flow flow) {
   switch (flow) {
-    case Flow::camera: return "Calibrate camera";
-    case Flow::pointer: return "Calibrate pointer";
-    case Flow::registration: return "Register object";
+    case Flow::camera: return TopItem::camera;
+    case Flow::pointer: return TopItem::pointer;
+    case Flow::registration: return TopItem::registration;
   }
-  return "";
+  return TopItem::camera;
 }
+
+// A flow's screens are titled as its top item.
+std::string_view title_of(Flow flow) { return label_of(top_item_of(flow)); }
 
 // For notices: "Camera rejected: nothing changed".
 std::string_view name_of(Flow flow) {
@@ -44,14 +47,7 @@ std::string_view saving_text(Flow flow) {
   return "";
 }
 
-int top_item_of(Flow flow) {
-  switch (flow) {
-    case Flow::camera: return place_of(TopItem::camera);
-    case Flow::pointer: return place_of(TopItem::pointer);
-    case Flow::registration: return place_of(TopItem::registration);
-  }
-  return 0;
-}
+
 
 // The item shown at `place` of a mode's screen (in its table's order).
 template <NamedEnum E>
@@ -359,7 +355,7 @@ void Menu::cancel_flow() {
 
 void Menu::end_flow(MenuCommand command, std::string notice) {
   emit(command);
-  top_selected_ = top_item_of(*flow_);
+  top_selected_ = place_of(top_item_of(*flow_));
   flow_.reset();
   notice_ = std::move(notice);
   screen_ = Screen::top;
@@ -369,7 +365,7 @@ void Menu::end_flow(MenuCommand command, std::string notice) {
 void Menu::start(Flow flow, TimeNs t_ns) {
   flow_ = flow;
   shown_flow_ = flow;
-  top_selected_ = top_item_of(flow);
+  top_selected_ = place_of(top_item_of(flow));
   emit(menu::Start{flow});
   selected_ = 0;
   switch (flow) {

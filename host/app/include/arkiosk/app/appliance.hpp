@@ -8,7 +8,7 @@
 //   calibration   restored from the state store (app/calibration_state.hpp) at start,
 //                 and again after every accepted field calibration, restore or reset.
 //   real-time     the pointer moves one virtual object (world.manipulate) through the
-//   loop          real-time loop (app/realtime_loop.hpp), collision-checked against the
+//   loop          real-time loop (control/control.hpp), collision-checked against the
 //                 registered models' depth map, falling when let go; off until the
 //                 pointer is calibrated.
 //   render loop   each camera frame: the camera's pose from the tracker's camera

@@ -34,7 +34,7 @@
 #include <string>
 #include <vector>
 
-#include "arkiosk/app/manipulation.hpp"
+#include "arkiosk/control/control.hpp"
 #include "arkiosk/app/menu.hpp"
 #include "arkiosk/calib/camera_calibration.hpp"
 #include "arkiosk/calib/pivot.hpp"
@@ -43,6 +43,8 @@
 #include "arkiosk/core/video_frame.hpp"
 
 namespace arkiosk::app {
+
+using control::PointerSample;  // the pointer receiver's sample (control/control.hpp)
 
 struct ModelLandmark {
   std::string name;

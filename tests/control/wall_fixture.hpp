@@ -15,10 +15,9 @@
 
 #include <gtest/gtest.h>
 
-#include "arkiosk/app/manipulation.hpp"
-#include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/control/control.hpp"
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 
 constexpr double kTolerance = 0.002;     // the collision tolerance, metres of camera Z
 constexpr double kDepthSlack = 0.0005;   // the rendered depth map's own error (24-bit depth, a pixel's slope)
@@ -168,4 +167,4 @@ inline std::vector<PointerSample> carry_script(const ManipulationSetup& s, const
   return out;
 }
 
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control

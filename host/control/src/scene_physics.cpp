@@ -1,4 +1,4 @@
-#include "arkiosk/app/scene_physics.hpp"
+#include "arkiosk/control/control.hpp"
 
 #include <string>
 
@@ -6,7 +6,7 @@
 #include "arkiosk/render/model_depth_source.hpp"
 #include "arkiosk/world/depth_map_io.hpp"
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 
 std::vector<physics::Vec3f> vertices_of(const render::Mesh& mesh) {
   return {mesh.positions.begin(), mesh.positions.end()};
@@ -93,4 +93,4 @@ Result<DepthMap> scene_depth_map(const render::Scene& scene, const std::optional
   return d;
 }
 
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control

@@ -7,7 +7,7 @@
 // check against a one-sample jump that the end pose alone would let through; the paper's
 // restore-the-previous-pose constraint; and the real-time loop doing it at 1 kHz on its
 // own thread, then letting the lamp fall to the floor.
-#include "arkiosk/app/manipulation.hpp"
+#include "arkiosk/control/control.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -20,12 +20,11 @@
 
 #include <gtest/gtest.h>
 
-#include "arkiosk/app/realtime_loop.hpp"
 #include "wall_fixture.hpp"
 
 long allocations();  // tests/physics/allocation_counter.cpp
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 namespace {
 
 class WallCarry : public ::testing::TestWithParam<physics::PointSet::Kind> {};
@@ -360,4 +359,4 @@ TEST(RealtimeLoop, TakesThePointerReceiverOfATrackerReportAndRefusesBadOptions) 
 }
 
 }  // namespace
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control

@@ -1,11 +1,11 @@
-#include "arkiosk/app/realtime_loop.hpp"
+#include "arkiosk/control/control.hpp"
 
 #include <chrono>
 #include <thread>
 
 #include "arkiosk/core/test_hooks.hpp"
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 
 PointerSample pointer_sample_of(const tracker::PoseReport& report, TimeNs t_ns) {
   const auto& p = report.receivers[static_cast<std::size_t>(tracker::Receiver::pointer)];
@@ -129,4 +129,4 @@ LoopStats RealtimeLoop::stats() const {
   return s;
 }
 
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control

@@ -4,7 +4,7 @@
 // models and against the registered table model itself (FCL), with the same result. The
 // tabletop plane comes from the scene's table mesh, not from the depth map; gravity is
 // the world's down, given in screen space as the paper does.
-#include "arkiosk/app/drop_command.hpp"
+#include "arkiosk/control/control.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,9 +14,8 @@
 
 #include <gtest/gtest.h>
 
-#include "arkiosk/app/scene_physics.hpp"
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 namespace {
 
 struct Table {
@@ -140,4 +139,4 @@ TEST(Drop, AnUnknownObjectIsNamedWithThoseThereAre) {
 }
 
 }  // namespace
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control

@@ -1,8 +1,8 @@
-#include "arkiosk/app/manipulation.hpp"
+#include "arkiosk/control/control.hpp"
 
 #include <cmath>
 
-namespace arkiosk::app {
+namespace arkiosk::control {
 
 PackedPose PackedPose::of(const Transform& T) {
   const Quat q(T.linear());
@@ -89,4 +89,4 @@ ManipulationStep Manipulator::update(const PointerSample& sample) {
   return out;
 }
 
-}  // namespace arkiosk::app
+}  // namespace arkiosk::control
