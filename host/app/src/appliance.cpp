@@ -95,14 +95,13 @@ render::Scene registered_scene(const render::Scene& scene, const CalibrationStat
 Result<std::unique_ptr<Interaction>> start_pointer(const render::Scene& scene, const DepthMap& depth,
                                                    const render::SceneObject& object, const CalibrationState& c,
                                                    const Settings& s) {
-  auto physics = drop_request(scene, s);
-  if (!physics) return tl::unexpected(physics.error());
+  const DropRequest physics = drop_request(scene, s);
   control::ManipulationSetup setup;
   setup.tip_in_receiver = *c.tip_in_receiver;
   setup.T_world_tracker = c.T_world_tracker;
   setup.T_world_camera = scene.T_world_camera;
-  setup.collision = physics->collision;
-  return control::start_interaction(scene, depth, object, setup, physics->points, physics->gravity.gravity_screen);
+  setup.collision = physics.collision;
+  return control::start_interaction(scene, depth, object, setup, physics.points, physics.gravity.gravity_screen);
 }
 
 class Appliance {
@@ -493,12 +492,8 @@ void Appliance::carry_out(std::vector<MenuCommand> commands) {
         menu_->on_notice("Already dropping");
         continue;
       }
-      auto request = drop_request(registered_, s_);
-      if (!request) {
-        menu_->on_notice("Cannot drop: " + request.error().message);
-        continue;
-      }
-      request->gravity.max_steps = 5000;
+      DropRequest request = drop_request(registered_, s_);
+      request.gravity.max_steps = 5000;
       std::vector<std::size_t> objects;
       std::vector<Transform> starts;
       for (std::size_t i = 0; i < scene_.virtual_objects.size(); ++i) {
@@ -516,7 +511,7 @@ void Appliance::carry_out(std::vector<MenuCommand> commands) {
       }
       if (moved) world.depth_map.reset();  // a depth-map file shows the world as it was
       drop_ = std::make_unique<DropJob>(std::move(world), moved ? std::nullopt : std::optional<DepthMap>(collision_depth_),
-                                        *request, objects, starts);
+                                        request, objects, starts);
       menu_->on_notice("Dropping...");
     }
   }

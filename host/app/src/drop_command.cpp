@@ -39,7 +39,7 @@ void log_outcome(const std::string& object, const DropOutcome& o) {
 }  // namespace
 
 // The configured collision test and gravity (settings' [physics] and [gravity]).
-Result<DropRequest> drop_request(const render::Scene& scene, const Settings& settings) {
+DropRequest drop_request(const render::Scene& scene, const Settings& settings) {
   DropRequest r;
   r.points = settings.physics_points;
   r.collision.tolerance_m = settings.physics_tolerance_m;
@@ -54,19 +54,21 @@ Result<nlohmann::json> drop_all(const std::string& name, const Settings& setting
                                 const std::optional<Vec3>& gravity_world) {
   auto scene = render::load_named_scene(name, scenes_dir());
   if (!scene) return tl::unexpected(scene.error());
-  auto r = drop_request(*scene, settings);
-  if (!r) return tl::unexpected(r.error());
-  if (gravity_world) r->gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *gravity_world;
-  r->gravity.max_steps = 5000;
+  DropRequest r = drop_request(*scene, settings);
+  if (gravity_world) {
+    r.gravity.gravity_screen =
+        physics::gravity_on_screen(physics::GravityFrame::world, *gravity_world, scene->T_world_camera.linear());
+  }
+  r.gravity.max_steps = 5000;
   std::string how;
   auto depth = control::scene_depth_map(*scene, std::nullopt, &how);
   if (!depth) return tl::unexpected(depth.error());
   log()->info("depth: {}", how);
   nlohmann::json out = nlohmann::json::object();
   for (const auto& object : scene->virtual_objects) {
-    r->object = object.name;
-    r->T_world_start.reset();
-    auto o = drop_object(*scene, *r, &*depth);
+    r.object = object.name;
+    r.T_world_start.reset();
+    auto o = drop_object(*scene, r, &*depth);
     if (!o) return tl::unexpected(Error{o.error().code, name + ": " + object.name + ": " + o.error().message});
     if (o->result.stop == physics::SettleStop::starts_in_collision) {
       log()->info("{}: not dropped: where it stands, the depth map already has a real surface in front of it (the "
@@ -75,7 +77,7 @@ Result<nlohmann::json> drop_all(const std::string& name, const Settings& setting
     } else {
       log_outcome(object.name, *o);
     }
-    out[object.name] = drop_json(*o, *r);
+    out[object.name] = drop_json(*o, r);
   }
   return out;
 }
@@ -113,9 +115,7 @@ int command_drop(const DropArgs& a, const Settings& settings) {
   };
   auto scene = render::load_named_scene(a.scene, scenes_dir());
   if (!scene) return failed(scene.error());
-  auto configured = drop_request(*scene, settings);
-  if (!configured) return failed(configured.error());
-  DropRequest r = *configured;
+  DropRequest r = drop_request(*scene, settings);
   r.object = a.object;
   r.world = a.world;
   if (r.world == DropWorld::model) {  // options of the depth test mean nothing to the models
@@ -139,7 +139,7 @@ int command_drop(const DropArgs& a, const Settings& settings) {
   if (!a.gravity_world.empty()) {  // the world's down carried into screen space
     auto g = direction(a.gravity_world, "--gravity-world");
     if (!g) return failed(g.error());
-    r.gravity.gravity_screen = scene->T_world_camera.linear().transpose() * *g;
+    r.gravity.gravity_screen = physics::gravity_on_screen(physics::GravityFrame::world, *g, scene->T_world_camera.linear());
   }
   r.gravity.max_steps = a.max_steps;
   if (auto ok = physics::check_options(r.gravity); !ok) return failed(ok.error());

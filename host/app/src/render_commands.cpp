@@ -108,7 +108,7 @@ std::string pick(const std::string& asked, const std::string& configured) {
 }
 
 // The frame's options from the request, the rest from the configuration.
-Status choose_options(const RenderRequest& r, const Settings& s, render::Frame& f) {
+void choose_options(const RenderRequest& r, const Settings& s, render::Frame& f) {
   f.occlusion = r.occlusion.value_or(s.render_occlusion);
   f.mode = r.output.value_or(s.render_output);
   f.edges = r.edges.value_or(s.render_edges);
@@ -117,7 +117,6 @@ Status choose_options(const RenderRequest& r, const Settings& s, render::Frame& 
   f.wireframe_real = r.wireframe || s.render_wireframe_real;
   const bool bounds = r.bounds || s.render_show_bounds;
   for (auto& v : f.virtual_objects) v.show_bounds = bounds;
-  return {};
 }
 
 // A frame of the scene with everything it points to, kept at stable addresses.
@@ -132,7 +131,7 @@ Result<std::unique_ptr<PreparedFrame>> prepare_frame(Loaded& l, const RenderRequ
   render::Frame& f = p->frame;
   f.real = l.real;
   f.virtual_objects = l.virtual_objects;
-  if (auto ok = choose_options(r, s, f); !ok) return tl::unexpected(ok.error());
+  choose_options(r, s, f);
   if (!r.camera.empty()) {
     // The camera gives every frame's background (render show --camera): no still image.
   } else if (l.scene.video) {

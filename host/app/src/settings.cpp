@@ -20,15 +20,18 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
                      "camera image height in pixels");
   schema.add_real("camera.hfov_deg", &s.camera_hfov_deg, 1.0, 170.0,
                   "nominal horizontal field of view before calibration, degrees");
-  schema.add_enum("camera.source", &s.camera_source, "where frames come from: the libcamera camera, a file replayed as a camera, a shared-memory "
-                    "camera (camera.shm), or the emulated world (the shared camera arkiosk-emulate names)");
+  schema.add_enum("camera.source", &s.camera_source,
+                  "where frames come from: the libcamera camera, a file replayed as a camera, a shared-memory "
+                  "camera (camera.shm), or the emulated world (the shared camera arkiosk-emulate names)");
   schema.add_string("camera.id", &s.camera_id, {}, "libcamera: the camera's id, or its index in 'arkiosk camera list'");
-  schema.add_enum("camera.format", &s.camera_format, "libcamera: the viewfinder's pixel format (BGR888 is R,G,B in memory; the renderer samples YUV, a USB "
-                    "webcam's YUYV included, itself; a webcam's MJPEG is decoded on the CPU)");
+  schema.add_enum("camera.format", &s.camera_format,
+                  "libcamera: the viewfinder's pixel format (BGR888 is R,G,B in memory; the renderer samples YUV, a USB "
+                  "webcam's YUYV included, itself; a webcam's MJPEG is decoded on the CPU)");
   schema.add_real("camera.fps", &s.camera_fps, 1.0, 240.0, "frames per second asked of the camera, or a file's pace");
-  schema.add_enum("camera.buffers", &s.camera_buffers, "libcamera: where frames live: the camera's own memory, or dumb buffers of the KMS display's card "
-                    "that the camera fills (zero-copy on a GPU that cannot import the camera's memory, such as "
-                    "virtio-gpu; arkiosk run and render show only)");
+  schema.add_enum("camera.buffers", &s.camera_buffers,
+                  "libcamera: where frames live: the camera's own memory, or dumb buffers of the KMS display's card "
+                  "that the camera fills (zero-copy on a GPU that cannot import the camera's memory, such as "
+                  "virtio-gpu; arkiosk run and render show only)");
   schema.add_string("camera.file", &s.camera_file, {},
                     "file: a video, an image, a printf pattern with %d, or a folder of images");
   schema.add_bool("camera.loop", &s.camera_loop, "file: start again at the end");
@@ -38,9 +41,12 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
   schema.add_real("render.far_m", &s.render_far_m, 0.01, 10000.0, "far clip plane, metres");
   schema.add_integer("render.depth_bits", &s.render_depth_bits, 16, 32,
                      "depth-buffer precision in bits: 16, 24 or 32");
-  schema.add_enum("render.occlusion", &s.render_occlusion, "how real objects hide virtual ones: registered models, a depth map, or not at all");
-  schema.add_enum("render.edges", &s.render_edges, "occlusion edges: the paper's per-pixel test, or blended over a depth ramp");
-  schema.add_enum("render.output", &s.render_output, "video plus virtual, luma key or premultiplied alpha key for a mixer, or the depth view");
+  schema.add_enum("render.occlusion", &s.render_occlusion,
+                  "how real objects hide virtual ones: registered models, a depth map, or not at all");
+  schema.add_enum("render.edges", &s.render_edges,
+                  "occlusion edges: the paper's per-pixel test, or blended over a depth ramp");
+  schema.add_enum("render.output", &s.render_output,
+                  "video plus virtual, luma key or premultiplied alpha key for a mixer, or the depth view");
   schema.add_real("render.depth_bias_per_m", &s.render_depth_bias_per_m, 0.0, 0.5,
                   "depth-based: the real surface pushed back by this fraction of its distance");
   schema.add_real("render.soft_ramp", &s.render_soft_ramp, 0.001, 0.2,
@@ -48,7 +54,8 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
   schema.add_bool("render.wireframe_real", &s.render_wireframe_real,
                   "draw the registered real models as a wireframe (checks registration, Fig. 4.1)");
   schema.add_bool("render.show_bounds", &s.render_show_bounds, "draw the virtual objects' bounding boxes");
-  schema.add_enum("display.backend", &s.display_backend, "where frames go: the display by DRM/KMS, a desktop window, or files");
+  schema.add_enum("display.backend", &s.display_backend,
+                  "where frames go: the display by DRM/KMS, a desktop window, or files");
   schema.add_string("display.device", &s.display_device, {},
                     "KMS: the DRM device; empty takes the first /dev/dri/card* with a connected output");
   schema.add_string("display.connector", &s.display_connector, {},
@@ -64,11 +71,14 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
                   "depth collision: a point collides when its Z lies more than this behind the depth map, metres");
   schema.add_real("physics.vote_fraction", &s.physics_vote_fraction, 0.0, 0.99,
                   "depth collision: the object collides when more than this share of its points does (0: any one)");
-  schema.add_enum("physics.out_of_view", &s.physics_out_of_view, "depth collision: points outside the image never collide, or count as colliding (keeps "
-                    "objects in view)");
-  schema.add_enum("physics.points", &s.physics_points, "depth collision: test the bounding box's corners (the paper), every mesh vertex, or the "
-                    "vertices through a hierarchy of boxes");
-  schema.add_enum("gravity.frame", &s.gravity_frame, "gravity's frame: screen (x right, y down, z into the screen; the paper's) or the world's");
+  schema.add_enum("physics.out_of_view", &s.physics_out_of_view,
+                  "depth collision: points outside the image never collide, or count as colliding (keeps "
+                  "objects in view)");
+  schema.add_enum("physics.points", &s.physics_points,
+                  "depth collision: test the bounding box's corners (the paper), every mesh vertex, or the "
+                  "vertices through a hierarchy of boxes");
+  schema.add_enum("gravity.frame", &s.gravity_frame,
+                  "gravity's frame: screen (x right, y down, z into the screen; the paper's) or the world's");
   schema.add_real("gravity.x", &s.gravity_x, -1e3, 1e3, "gravity's direction, x (any length but zero)");
   schema.add_real("gravity.y", &s.gravity_y, -1e3, 1e3, "gravity's direction, y");
   schema.add_real("gravity.z", &s.gravity_z, -1e3, 1e3, "gravity's direction, z");

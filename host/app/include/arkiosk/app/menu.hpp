@@ -92,14 +92,7 @@ inline constexpr EnumName<TopItem> kTopItemNames[] = {
     {TopItem::close, "close", "Close menu"},
 };
 constexpr std::span<const EnumName<TopItem>> enum_names(TopItem) { return kTopItemNames; }
-// Where the item is in its screen's list: Down presses from the first.
-template <NamedEnum E>
-int place_of(E item) {
-  const auto values = enum_values<E>();
-  for (std::size_t i = 0; i < values.size(); ++i)
-    if (values[i] == item) return static_cast<int>(i);
-  return -1;
-}
+using arkiosk::place_of;  // an item's place in its screen's list: Down presses from the first
 
 // The commands, one small struct each.
 namespace menu {

@@ -86,6 +86,19 @@ std::string choices_text() {
   return out;
 }
 
+// Where the value is among enum_values(): a menu's Down presses from its first item; -1
+// for a value the table lacks.
+template <NamedEnum E>
+int place_of(E value) {
+  int place = 0;
+  for (const auto& n : enum_table<E>()) {
+    if (n.alias) continue;
+    if (n.value == value) return place;
+    ++place;
+  }
+  return -1;
+}
+
 // By name or alias, exactly as written.
 template <NamedEnum E>
 std::optional<E> enum_named(std::string_view name) {
