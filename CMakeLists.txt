@@ -51,6 +51,8 @@ add_subdirectory(host/physics)
 add_subdirectory(drivers)
 include(ArkioskCompat)  # the drivers against other releases' headers (ci preset)
 add_subdirectory(host/control)
+add_subdirectory(host/field)
+add_subdirectory(host/runtime)
 add_subdirectory(host/app)
 # The emulated devices: for the tests, the benches and the demo, never on the box.
 if(ARKIOSK_BUILD_TESTS OR ARKIOSK_BUILD_BENCH OR ARKIOSK_TEST_HOOKS)

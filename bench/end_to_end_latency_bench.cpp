@@ -7,14 +7,20 @@
 // machine's GL) -> glFinish.
 // The pointer holds the lamp and sways it along the wall, so every report moves it.
 //
-// For each frame: latency = (frame finished) - (the time of the newest report the loop
-// had published when the frame began, as the tracker's clock mapping gives it): the age
-// of the pose on screen as the frame leaves, counted once per report shown. Reports come
-// every millisecond, so the newest is always fresh when a frame begins; the reports
-// between two frames are never shown. Two render paces: back to back, and at 30 Hz as a
-// camera paces the appliance. Beside
-// them, in the same runs, the baseline: the tracker path alone (report to pose history,
-// the reader thread's own figure) and the frame's own render time.
+// For each frame, as the appliance's frame builder draws it (runtime's frame_builder.cpp):
+// the pose is sampled again just before the virtual pass (Frame::before_virtual, once the
+// camera image and the real world are rendered) and predicted to when the frame will
+// be finished (control::predict_object_pose, from the pointer's 1 kHz history, to the
+// median of the last frames' sample-to-finish time, control::PresentationEstimate).
+// latency = (frame finished) - (the time of the newest report the loop had published at
+// the late sample, as the tracker's clock mapping gives it): the age of the pose on
+// screen as the frame leaves, counted once per report shown; beside it, the age the pose
+// sampled as the frame began would have had. Reports come every millisecond, so the
+// newest is always fresh. Two render paces: back to back, and at 30 Hz as a camera paces
+// the appliance. The prediction's error: the drawn pose against the trajectory's truth
+// at the frame's finish (mm and degrees), beside the error of the unpredicted pose.
+// Baselines in the same runs: the tracker path alone (report to pose history, the reader
+// thread's own figure) and the frame's own render time.
 //
 // Run under umockdev's preload: umockdev-wrapper build/default/bench/end_to_end_latency_bench [runs]
 #include <algorithm>
@@ -23,6 +29,7 @@
 #include <cmath>
 #include <cstdio>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -52,9 +59,17 @@ double median(std::vector<double> v) { return quantile(std::move(v), 0.5); }
   std::exit(1);
 }
 
+// How far apart two poses are: millimetres and degrees.
+std::pair<double, double> pose_error(const Transform& a, const Transform& b) {
+  const double mm = 1e3 * (a.translation() - b.translation()).norm();
+  const double deg = Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / M_PI;
+  return {mm, deg};
+}
+
+// One run's figures, per frame that showed a new pose.
 struct RunFigures {
-  double p50 = 0, p99 = 0, render_ms = 0, history_p50 = 0, history_p99 = 0;
-  std::size_t frames = 0;
+  std::vector<double> latency_ms, early_latency_ms, render_ms, predicted_mm, predicted_deg, held_mm, held_deg;
+  std::size_t blocked = 0;  // frames whose pose the wall or the floor stopped (none expected)
 };
 
 const Vec3 kTip(0.0, 0.0, 0.12);  // the pointer's tip in its receiver
@@ -85,12 +100,19 @@ int main(int argc, char** argv) {
   setup.T_world_camera = scene.T_world_camera;
   const Transform T_world_lamp = lamp.T_world_object;
   const Vec3 grab = T_world_lamp * Vec3(0, 0, 0.8);
-  // Held from the start, swayed 10 cm along the wall (x) at 0.5 Hz: never blocked.
-  const auto motion = [setup, grab](double t) {
+  // Held from the start, lifted 5 cm off the floor within the first half second, then
+  // swayed 10 cm along the wall (x) and turned 10 degrees either way about the vertical
+  // through the tip, at 0.5 Hz: never blocked.
+  const auto pointer_in_world = [setup, grab](double t) {
+    const double phase = 2 * M_PI * 0.5 * t;
+    const Mat3 R = Eigen::AngleAxisd(10.0 * M_PI / 180.0 * std::sin(phase), Vec3::UnitZ()).toRotationMatrix();
+    const Vec3 tip = grab + Vec3(0.1 * std::sin(phase), 0, 0.05 * (1.0 - std::exp(-t / 0.1)));
+    return make_transform(R, tip - R * setup.tip_in_receiver);
+  };
+  const auto motion = [setup, pointer_in_world](double t) {
     hil::ReceiverPoses p;
     p.camera = p.object = Transform::Identity();
-    const Vec3 tip = grab + Vec3(0.1 * std::sin(2 * M_PI * 0.5 * t), 0, 0);
-    p.pointer = setup.T_world_tracker.inverse() * make_transform(Mat3::Identity(), tip - setup.tip_in_receiver);
+    p.pointer = setup.T_world_tracker.inverse() * pointer_in_world(t);
     p.pointer_button = true;
     return p;
   };
@@ -118,7 +140,7 @@ int main(int argc, char** argv) {
               (*gl)->renderer().c_str(), scene.size.width, scene.size.height, runs, seconds);
 
   for (const double pace_hz : {0.0, 30.0}) {
-    std::vector<double> p50s, p99s, renders, hist50, hist99;
+    std::vector<double> p50s, p99s, early99s, renders, hist50, hist99, pred_mm, pred_deg, held_mm, held_deg;
     for (int run = 0; run < runs; ++run) {
       hil::EmulatorOptions options;
       options.queue_reports = 1000;
@@ -146,10 +168,26 @@ int main(int argc, char** argv) {
           history_ms.push_back(1e-6 * static_cast<double>(read - (origin + r.device_time_us * 1000LL)));
         }
       });
-      while (stream.stats().reports < 200) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      while (stream.stats().reports < 600) std::this_thread::sleep_for(std::chrono::milliseconds(5));  // lifted
       counting = true;
-      std::vector<double> latency_ms, render_ms;
-      ObjectPose pose;
+      // The truth: the lamp carried rigidly by the pointer as the trajectory has it, from
+      // where the loop held it at its first sample (the grab's offset).
+      std::optional<Transform> grabbed;
+      const auto pointer_at = [&](TimeNs host_ns) {
+        return pointer_in_world(1e-9 * static_cast<double>(host_ns - origin));
+      };
+      const tracker::PoseHistory& pointer = stream.history(tracker::Receiver::pointer);
+      PresentationEstimate from_late;
+      RunFigures fig;
+      ObjectPose early, late;
+      Transform drawn = T_world_lamp;
+      TimeNs late_ns = 0;
+      frame.before_virtual = [&](std::vector<render::Instance>& v) {
+        late_ns = monotonic_ns();
+        rt.latest(late);
+        drawn = predict_object_pose(late, pointer, setup.T_world_tracker, from_late.at(late_ns));
+        v[0].T_camera_object = T_camera_world * drawn;
+      };
       std::uint64_t shown_samples = 0;
       const TimeNs start = monotonic_ns(), period = pace_hz > 0 ? TimeNs(1e9 / pace_hz) : 0;
       TimeNs next = start;
@@ -159,37 +197,59 @@ int main(int argc, char** argv) {
           std::this_thread::sleep_for(std::chrono::nanoseconds(std::max<TimeNs>(0, next - monotonic_ns())));
         }
         const TimeNs begin = monotonic_ns();
-        rt.latest(pose);
-        frame.virtual_objects[0].T_camera_object = T_camera_world * pose.T_world_object.transform();
+        rt.latest(early);
+        frame.virtual_objects[0].T_camera_object = T_camera_world * early.T_world_object.transform();
         if (auto ok = c.render(frame); !ok) die(ok.error().message);
         c.finish();
         const TimeNs done = monotonic_ns();
-        render_ms.push_back(1e-6 * static_cast<double>(done - begin));
+        from_late.presented(late_ns, done);
+        fig.render_ms.push_back(1e-6 * static_cast<double>(done - begin));
         // Only a pose no frame has shown yet: this frame is the first to show it.
-        if (pose.held && pose.samples > shown_samples && pose.sample_t_ns > 0) {
-          latency_ms.push_back(1e-6 * static_cast<double>(done - pose.sample_t_ns));
-          shown_samples = pose.samples;
+        fig.blocked += late.blocked;
+        if (late.held && !late.blocked && late.samples > shown_samples && late.sample_t_ns > 0) {
+          fig.latency_ms.push_back(1e-6 * static_cast<double>(done - late.sample_t_ns));
+          if (early.sample_t_ns > 0) fig.early_latency_ms.push_back(1e-6 * static_cast<double>(done - early.sample_t_ns));
+          if (!grabbed) grabbed = pointer_at(late.sample_t_ns).inverse() * late.T_world_object.transform();
+          const Transform truth = pointer_at(done) * *grabbed;
+          const auto [pmm, pdeg] = pose_error(drawn, truth);
+          const auto [hmm, hdeg] = pose_error(late.T_world_object.transform(), truth);
+          fig.predicted_mm.push_back(pmm);
+          fig.predicted_deg.push_back(pdeg);
+          fig.held_mm.push_back(hmm);
+          fig.held_deg.push_back(hdeg);
+          shown_samples = late.samples;
         }
       }
+      frame.before_virtual = nullptr;
       counting = false;
       stream.stop();
       rt.stop();
       const std::lock_guard lock(mutex);
-      p50s.push_back(quantile(latency_ms, 0.5));
-      p99s.push_back(quantile(latency_ms, 0.99));
-      renders.push_back(median(render_ms));
+      p50s.push_back(quantile(fig.latency_ms, 0.5));
+      p99s.push_back(quantile(fig.latency_ms, 0.99));
+      early99s.push_back(quantile(fig.early_latency_ms, 0.99));
+      renders.push_back(median(fig.render_ms));
       hist50.push_back(quantile(history_ms, 0.5));
       hist99.push_back(quantile(history_ms, 0.99));
-      std::printf("  %s run %d: %zu frames, report to frame p50 %.2f ms, p99 %.2f ms; render %.2f ms; "
-                  "report to history p50 %.3f ms, p99 %.3f ms\n",
-                  pace_hz > 0 ? "30 Hz" : "free ", run + 1, latency_ms.size(), p50s.back(), p99s.back(),
-                  renders.back(), hist50.back(), hist99.back());
+      pred_mm.push_back(quantile(fig.predicted_mm, 0.99));
+      pred_deg.push_back(quantile(fig.predicted_deg, 0.99));
+      held_mm.push_back(quantile(fig.held_mm, 0.99));
+      held_deg.push_back(quantile(fig.held_deg, 0.99));
+      std::printf("  %s run %d: %zu frames (%zu blocked), report to frame p50 %.2f ms, p99 %.2f ms (sampled at the frame's start: "
+                  "p99 %.2f ms); render %.2f ms; report to history p50 %.3f ms, p99 %.3f ms; error at the frame's "
+                  "finish p99 %.2f mm, %.3f deg predicted, %.2f mm, %.3f deg unpredicted\n",
+                  pace_hz > 0 ? "30 Hz" : "free ", run + 1, fig.latency_ms.size(), fig.blocked, p50s.back(), p99s.back(),
+                  early99s.back(), renders.back(), hist50.back(), hist99.back(), pred_mm.back(), pred_deg.back(),
+                  held_mm.back(), held_deg.back());
     }
     const double e2e = median(p50s), render = median(renders), history = median(hist50);
-    std::printf("%s: report to frame p50 %.2f ms, p99 %.2f ms (medians of %d runs); baseline in the same runs: "
-                "report to history p50 %.3f ms (x%.0f), p99 %.3f ms; render alone %.2f ms (x%.2f)\n",
+    std::printf("%s: report to frame p50 %.2f ms, p99 %.2f ms (medians of %d runs; sampled at the frame's start "
+                "p99 %.2f ms); baseline in the same runs: report to history p50 %.3f ms (x%.0f), p99 %.3f ms; "
+                "render alone %.2f ms (x%.2f); prediction error at the frame's finish p99 %.2f mm, %.3f deg "
+                "(unpredicted %.2f mm, %.3f deg)\n",
                 pace_hz > 0 ? "paced at 30 Hz like a camera" : "frames back to back", e2e, median(p99s), runs,
-                history, e2e / history, median(hist99), render, e2e / render);
+                median(early99s), history, e2e / history, median(hist99), render, e2e / render, median(pred_mm),
+                median(pred_deg), median(held_mm), median(held_deg));
   }
   return 0;
 }

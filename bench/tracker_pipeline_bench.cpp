@@ -24,18 +24,24 @@
 namespace {
 using namespace arkiosk;
 
+// The emulated tracker pivoting its pointer; the bench ends if it does not start.
+std::unique_ptr<hil::TrackerEmulator> pivoting_tracker(const hil::EmulatorOptions& options) {
+  auto emulator = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo), options);
+  if (!emulator) {
+    std::fprintf(stderr, "%s\n", emulator.error().message.c_str());
+    std::exit(1);
+  }
+  return std::move(*emulator);
+}
+
 // The median error of the mapped host time in the 2nd and the 4th second of a stream
 // from a device whose crystal runs 500 ppm fast.
 int drift_run(std::size_t queue) {
   hil::EmulatorOptions options;
   options.drift_ppm = 500;
   options.queue_reports = queue;
-  auto emulator = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo), options);
-  if (!emulator) {
-    std::fprintf(stderr, "%s\n", emulator.error().message.c_str());
-    return 1;
-  }
-  const std::int64_t origin = (*emulator)->clock_origin_ns();
+  const auto emulator = pivoting_tracker(options);
+  const std::int64_t origin = emulator->clock_origin_ns();
   std::mutex mutex;
   std::vector<std::pair<std::uint32_t, double>> error_ms;  // (device time us, mapped-time error)
   tracker::StreamOptions stream_options;
@@ -85,12 +91,8 @@ int main(int argc, char** argv) {
   for (int run = 0; run < runs; ++run) {
     hil::EmulatorOptions options;
     options.queue_reports = queue;
-    auto emulator = hil::TrackerEmulator::start(hil::motion_from(hil::pivot_demo), options);
-    if (!emulator) {
-      std::fprintf(stderr, "%s\n", emulator.error().message.c_str());
-      return 1;
-    }
-    const std::int64_t origin = (*emulator)->clock_origin_ns();
+    const auto emulator = pivoting_tracker(options);
+    const std::int64_t origin = emulator->clock_origin_ns();
     std::mutex mutex;
     std::vector<double> latency_ms;
     latency_ms.reserve(10000);

@@ -21,9 +21,11 @@ set(_arkiosk_may_use_render   "core;world")
 set(_arkiosk_may_use_physics  "core;world")
 # The rooms made from the appliance (docs/architecture.md), then the command line.
 set(_arkiosk_may_use_control  "core;driver;world;render;physics")
-set(_arkiosk_may_use_app      "core;driver;calib;world;render;physics;control")
+set(_arkiosk_may_use_field    "core;driver;calib;world;render;control")
+set(_arkiosk_may_use_runtime  "core;driver;calib;world;render;physics;control;field")
+set(_arkiosk_may_use_app      "core;driver;calib;world;render;physics;control;field;runtime")
 # hil: everything, other hil modules included (the emulators share hil_umockdev's testbed).
-set(_arkiosk_may_use_hil      "protocol;firmware;core;driver;calib;world;render;physics;control;app;hil")
+set(_arkiosk_may_use_hil      "protocol;firmware;core;driver;calib;world;render;physics;control;field;runtime;app;hil")
 
 set_property(GLOBAL PROPERTY ARKIOSK_MODULES "")
 set_property(GLOBAL PROPERTY ARKIOSK_MODULE_EDGES "")

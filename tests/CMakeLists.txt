@@ -186,6 +186,8 @@ endif()
 # paper's scenes, their depth maps rendered with llvmpipe.
 arkiosk_unit_test(control_manipulation_test SERIAL SOURCES control/manipulation_test.cpp physics/allocation_counter.cpp
   LIBS arkiosk::control TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+# Motion to photon: the pointer's object predicted to its frame's presentation.
+arkiosk_unit_test(control_prediction_test SINGLE_THREADED SOURCES control/prediction_test.cpp LIBS arkiosk::control)
 arkiosk_unit_test(control_drop_test SINGLE_THREADED SOURCES control/drop_test.cpp LIBS arkiosk::control TIMEOUT 300
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}" DEFINES ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 target_compile_definitions(control_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
@@ -440,22 +442,22 @@ arkiosk_unit_test(physics_model_world_test SINGLE_THREADED SOURCES physics/model
 
 # The appliance's device watch (retries, the missing-device lines) and its calibration
 # restored from the state store, with the scene standing in for what is missing.
-arkiosk_unit_test(app_device_watch_test SINGLE_THREADED SOURCES app/device_watch_test.cpp LIBS arkiosk::app)
-arkiosk_unit_test(app_modes_test SINGLE_THREADED SOURCES app/modes_test.cpp LIBS arkiosk::app)
-arkiosk_unit_test(app_snapshots_test SINGLE_THREADED SOURCES app/snapshots_test.cpp LIBS arkiosk::app)
-arkiosk_unit_test(app_calibration_state_test SINGLE_THREADED SOURCES app/calibration_state_test.cpp LIBS arkiosk::app arkiosk::calib
+arkiosk_unit_test(runtime_device_watch_test SINGLE_THREADED SOURCES runtime/device_watch_test.cpp LIBS arkiosk::runtime)
+arkiosk_unit_test(runtime_modes_test SINGLE_THREADED SOURCES runtime/modes_test.cpp LIBS arkiosk::runtime)
+arkiosk_unit_test(runtime_snapshots_test SINGLE_THREADED SOURCES runtime/snapshots_test.cpp LIBS arkiosk::runtime)
+arkiosk_unit_test(field_calibration_state_test SINGLE_THREADED SOURCES field/calibration_state_test.cpp LIBS arkiosk::field arkiosk::calib
   DEFINES ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 # The field menu's state machine (issue 8), without drawing or devices.
-arkiosk_unit_test(app_menu_test SINGLE_THREADED SOURCES app/menu_test.cpp LIBS arkiosk::app)
-arkiosk_unit_test(app_menu_events_test SINGLE_THREADED SOURCES app/menu_events_test.cpp LIBS arkiosk::app)
+arkiosk_unit_test(field_menu_test SINGLE_THREADED SOURCES field/menu_test.cpp LIBS arkiosk::field)
+arkiosk_unit_test(field_menu_events_test SINGLE_THREADED SOURCES field/menu_events_test.cpp LIBS arkiosk::field)
 # systemd's notify protocol and the watchdog's rule (issue 10), against a socket of the test's own.
-arkiosk_unit_test(app_service_notify_test SINGLE_THREADED SOURCES app/service_notify_test.cpp LIBS arkiosk::app)
-# The app's side of the field flows (issue 8) without devices, SIGKILL during saves included.
-arkiosk_unit_test(app_field_calibration_test SERIAL SOURCES app/field_calibration_test.cpp LIBS arkiosk::app arkiosk::calib)
+arkiosk_unit_test(runtime_service_notify_test SINGLE_THREADED SOURCES runtime/service_notify_test.cpp LIBS arkiosk::runtime)
+# The field flows (issue 8) without devices, SIGKILL during saves included.
+arkiosk_unit_test(field_flows_test SERIAL SOURCES field/field_calibration_test.cpp LIBS arkiosk::field arkiosk::calib)
 # The menu drawn over the table scene at 1080p (llvmpipe): a screenshot of every screen in
 # build/<preset>/artifacts/menu/, read back by tesseract and measured (cap height, contrast).
-arkiosk_unit_test(app_menu_drawing_test SINGLE_THREADED SOURCES app/menu_drawing_test.cpp
-  LIBS arkiosk::app arkiosk::render opencv_core opencv_imgcodecs opencv_imgproc TIMEOUT 600
+arkiosk_unit_test(field_menu_drawing_test SINGLE_THREADED SOURCES field/menu_drawing_test.cpp
+  LIBS arkiosk::field arkiosk::render opencv_core opencv_imgcodecs opencv_imgproc TIMEOUT 600
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}"
   DEFINES ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes" ARKIOSK_MENU_ARTIFACTS="${CMAKE_BINARY_DIR}/artifacts/menu")
 

@@ -70,7 +70,7 @@ write_run_config() {
 # trajectory's and camera script's: app/test_emulation.hpp), for presses that must land
 # in a pose or a view of those scripts.
 # "select:ITEM AT [EVERY]" goes Down from the top menu's first item to ITEM (its place
-# from the menu model, app/menu.hpp) and presses OK, EVERY seconds apart (0.5).
+# from the menu model, field/field.hpp) and presses OK, EVERY seconds apart (0.5).
 # usage: [CLOCK=emulator] write_presses FILE "ok 1.0" "select:pointer 1.6 0.6" ...
 write_presses() {
   local file=$1 sep="" press button at every

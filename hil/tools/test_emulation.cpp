@@ -16,7 +16,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "arkiosk/app/menu.hpp"
+#include "arkiosk/field/field.hpp"
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/log.hpp"
@@ -76,12 +76,12 @@ Result<PressScript> load_presses(const std::filesystem::path& path) {
       return p.is_object() && p.contains(key) && p[key].is_string() ? p[key].get<std::string>() : std::string();
     };
     // {"select": ITEM}: Down from the top menu's first item to ITEM, then OK, `every_s`
-    // apart: the place comes from the menu model (app/menu.hpp), so no script copies it.
+    // apart: the place comes from the menu model (field/field.hpp), so no script copies it.
     const bool select = p.is_object() && p.contains("select");
     std::vector<unsigned> lines;
     if (select) {
-      const auto item = enum_named<TopItem>(string_at("select"));
-      if (!item) return fail(Errc::parse, where + ".select: one of " + choices_text<TopItem>());
+      const auto item = enum_named<field::TopItem>(string_at("select"));
+      if (!item) return fail(Errc::parse, where + ".select: one of " + choices_text<field::TopItem>());
       lines.assign(static_cast<std::size_t>(place_of(*item)), 1);  // down
       lines.push_back(2);                                           // ok
     } else {

@@ -1,37 +1,25 @@
 arkiosk_module(app KIND app
   SOURCES
-    src/appliance.cpp
+    src/calib_output.cpp
     src/calibration_commands.cpp
-    src/calibration_state.cpp
+    src/registration_commands.cpp
+    src/run_command.cpp
     src/camera_commands.cpp
     src/cli.cpp
-    src/device_watch.cpp
     src/drop_command.cpp
-    src/field_calibration.cpp
     src/field_command.cpp
-    src/menu.cpp
-    src/menu_drawing.cpp
-    src/menu_events.cpp
     src/render_commands.cpp
     src/self_check.cpp
-    src/service_notify.cpp
-    src/snapshots.cpp
-    src/settings.cpp
     src/test_emulation_options.cpp
     src/test_emulation_unavailable.cpp
     src/tracker_commands.cpp
-  MODULES core calib world render physics control tracker display camera gpio
+  MODULES core calib world render physics control field runtime tracker display camera gpio
   PRIVATE_LIBS CLI11::CLI11 opencv_core opencv_imgcodecs opencv_imgproc)
-# Where a scene named without a path (world.scene = "table") is found: the source tree's
-# for development, the installed copy on the box (meta-layer's recipe sets it).
-set(ARKIOSK_SCENES_DIR "${PROJECT_SOURCE_DIR}/hil/scenes" CACHE PATH
-    "where arkiosk looks for a scene named without a path (the box: /usr/share/arkiosk/scenes)")
 # The demo drives the emulators: test builds only (core/test_hooks.hpp).
 if(ARKIOSK_TEST_HOOKS)
   target_sources(arkiosk_app PRIVATE src/demo_command.cpp)
 endif()
 target_compile_definitions(arkiosk_app PRIVATE ARKIOSK_VERSION="${PROJECT_VERSION}")
-set_property(SOURCE src/settings.cpp APPEND PROPERTY COMPILE_DEFINITIONS ARKIOSK_SCENES_DIR="${ARKIOSK_SCENES_DIR}")
 
 add_executable(arkiosk src/main.cpp)
 target_link_libraries(arkiosk PRIVATE arkiosk::app arkiosk_project_options)

@@ -7,4 +7,5 @@ arkiosk_module(control KIND control
     src/scene_physics.cpp
     src/drop.cpp
     src/interaction.cpp
+    src/prediction.cpp
   MODULES core world render physics tracker)

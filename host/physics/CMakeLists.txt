@@ -5,6 +5,7 @@ arkiosk_module(physics KIND physics
   SOURCES
     src/point_set.cpp
     src/depth_collision.cpp
+    src/depth_motion.cpp
     src/collision_world.cpp
     src/gravity.cpp
     src/model_world.cpp

@@ -50,6 +50,7 @@ arkiosk_module(render KIND render
   SOURCES
     ${_stb_sources}
     src/compositor.cpp
+    src/compositor_passes.cpp
     src/gl_context.cpp
     src/gl_program.cpp
     src/gl_util.cpp

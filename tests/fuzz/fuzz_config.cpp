@@ -7,14 +7,14 @@
 
 #include "fuzz_require.hpp"
 
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  arkiosk::app::Settings settings;
-  const arkiosk::app::Settings defaults;
+  arkiosk::runtime::Settings settings;
+  const arkiosk::runtime::Settings defaults;
   arkiosk::ConfigSchema schema;
-  arkiosk::app::bind_settings(schema, settings);
+  arkiosk::runtime::bind_settings(schema, settings);
   const auto loaded = schema.load_string(text, "fuzz.toml");
   if (!loaded) {
     fuzz_require(loaded.error().message.rfind("fuzz.toml:", 0) == 0, "error names the input");

@@ -21,9 +21,8 @@
 #include <sstream>
 #include <thread>
 
-#include "arkiosk/app/field_calibration.hpp"
-#include "arkiosk/app/inbox.hpp"
-#include "arkiosk/app/menu.hpp"
+#include "arkiosk/field/field.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 #include "arkiosk/control/control.hpp"
 #include "arkiosk/calib/stored.hpp"
 #include "arkiosk/gpio/buttons.hpp"
@@ -38,10 +37,10 @@ namespace arkiosk {
 namespace {
 
 using namespace std::chrono_literals;
-using app::Flow;
-using app::Screen;
-using app::TopItem;
-using app::place_of;
+using field::Flow;
+using field::Screen;
+using field::TopItem;
+using field::place_of;
 using gpio::Button;
 namespace fs = std::filesystem;
 
@@ -128,18 +127,18 @@ class FieldRig : public ::testing::Test {
     for (const auto& o : scene_.real)
       if (o.name == "table") T_world_table_ = o.T_world_object;
 
-    app::FieldCalibrationSetup setup;
+    field::FieldCalibrationSetup setup;
     setup.state_dir = state_dir_;
     setup.object = "table";
     setup.T_world_tracker = scene_.rig->T_world_tracker;
     for (const auto& l : scene_.landmarks) setup.landmarks.push_back({l.name, T_world_table_.inverse() * l.p_world});
     ASSERT_EQ(setup.landmarks.size(), 4u);
-    auto field = app::FieldCalibration::create(setup);
+    auto field = field::FieldCalibration::create(setup);
     ASSERT_TRUE(field) << field.error().message;
     field_.emplace(std::move(*field));
-    app::MenuOptions menu_options;
+    field::MenuOptions menu_options;
     menu_options.countdown_s = 1.0;
-    auto menu = app::Menu::create(menu_options);
+    auto menu = field::Menu::create(menu_options);
     ASSERT_TRUE(menu);
     menu_.emplace(std::move(*menu));
 
@@ -169,13 +168,13 @@ class FieldRig : public ::testing::Test {
   // One turn of the app's menu thread: buttons, time, pointer samples, a camera frame
   // while the camera flow looks for the target, then the commands that came of them.
   void pump_once() {
-    app::Menu& menu = *menu_;
+    field::Menu& menu = *menu_;
     for (const gpio::ButtonEvent& e : button_inbox_.take()) {
       menu.on_button(e);
       if (e.action == gpio::Action::press) ++presses_[static_cast<std::size_t>(e.button)];
     }
     menu.on_tick(monotonic_ns());
-    for (const app::PointerSample& s : sample_inbox_.take()) {
+    for (const field::PointerSample& s : sample_inbox_.take()) {
       field_->on_pointer(s, menu);
       run_commands();
     }
@@ -191,7 +190,7 @@ class FieldRig : public ::testing::Test {
   }
   void run_commands() {
     for (auto c = menu_->take_commands(); !c.empty(); c = menu_->take_commands()) {
-      for (const auto& command : c) log_.push_back(app::to_string(command));
+      for (const auto& command : c) log_.push_back(field::to_string(command));
       field_->carry_out(c, *menu_);
     }
   }
@@ -226,7 +225,7 @@ class FieldRig : public ::testing::Test {
   // On a verdict screen: waits past its guard, then says what it shows.
   std::string verdict_text() {
     EXPECT_TRUE(pump_until([&] { return menu_->screen() == Screen::verdict; }, 120s))
-        << "no verdict; screen " << app::to_string(menu_->screen());
+        << "no verdict; screen " << field::to_string(menu_->screen());
     pump_for(400ms);
     std::string text;
     for (const auto& line : menu_->view().body) text += line + "\n";
@@ -250,10 +249,10 @@ class FieldRig : public ::testing::Test {
   std::unique_ptr<tracker::TrackerStream> stream_;
   render::Scene scene_;
   Transform T_world_table_ = Transform::Identity();
-  std::optional<app::FieldCalibration> field_;
-  std::optional<app::Menu> menu_;
-  app::Inbox<gpio::ButtonEvent> button_inbox_;
-  app::Inbox<app::PointerSample> sample_inbox_;
+  std::optional<field::FieldCalibration> field_;
+  std::optional<field::Menu> menu_;
+  runtime::Inbox<gpio::ButtonEvent> button_inbox_;
+  runtime::Inbox<field::PointerSample> sample_inbox_;
   std::array<int, gpio::kButtonCount> presses_{};
   int frames_ = 0, last_seen_frame_ = -1;
   std::vector<std::string> log_;
@@ -401,7 +400,7 @@ TEST_F(FieldRig, RegistrationFlowTouchesTheTablesLandmarksAndStoresItsPoseWithin
   }
   const std::string verdict = verdict_text();
   EXPECT_NE(verdict.find("good"), std::string::npos) << verdict;
-  EXPECT_EQ(menu_->view().overlay, app::Overlay::wireframe);
+  EXPECT_EQ(menu_->view().overlay, field::Overlay::wireframe);
   ASSERT_TRUE(field_->proposed_object());
   EXPECT_FALSE(fs::exists(state_dir_ / "object.json"));
   press(Button::ok);

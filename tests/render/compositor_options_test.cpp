@@ -2,7 +2,8 @@
 // (the ramp formula of field-references.md, tap by tap), the depth view, the wireframe
 // of real models and the bounds of virtual ones (Fig. 4.1: lines on the projected
 // edges), back-face culling of closed meshes only, and that writing the real world's
-// depth only under the virtual objects changes no pixel of the picture.
+// depth only under the virtual objects changes no pixel of the picture; a pose moved
+// just before the virtual pass is drawn as if it had been given from the start.
 #include <array>
 #include <cmath>
 
@@ -382,6 +383,59 @@ TEST_F(Render, TheFootprintChangesNoPixelWithSoftEdgesOrAnObjectAtTheNearPlane) 
                                               << (mode == Occlusion::depth ? "depth" : "model")
                                               << (close ? " with a box at the near plane" : "");
       }
+}
+
+// Motion to photon: a pose moved just before the virtual pass (Frame::before_virtual) is
+// drawn exactly as a frame rendered at that pose from the start, occlusion included, as
+// long as it stays within the late margin of the pose the footprint was computed from.
+TEST_F(Render, ALatePoseIsDrawnAsAFrameRenderedAtItFromTheStart) {
+  const Intrinsics k = camera(kSize);
+  const DepthMap depth = ray_cast_depth(k, kSize, kReal);
+  // 12 mm to the left at 2.35 m: 3 px on screen, within the 16 px margin.
+  const Transform T_late = make_transform(Quat(kVirtual.T_camera_box.linear()),
+                                          kVirtual.T_camera_box.translation() + Vec3(-0.012, 0.004, 0.0));
+  for (const OcclusionEdge edges : {OcclusionEdge::hard, OcclusionEdge::soft})
+    for (const Occlusion mode : {Occlusion::depth, Occlusion::model}) {
+      auto c = compositor(kSize);
+      ASSERT_TRUE(c);
+      Frame f;
+      f.mode = OutputMode::luma_key;
+      f.occlusion = mode;
+      f.edges = edges;
+      f.depth = &depth;
+      f.real = {{c->add_mesh(make_box(kReal.size)), kReal.T_camera_box}};
+      f.virtual_objects = {{c->add_mesh(make_box(kVirtual.size)), T_late, Vec3(0.9, 0.6, 0.3)}};
+      f.real_depth_everywhere = true;
+      ASSERT_TRUE(c->render(f));
+      const auto at_late_pose = c->read_rgba();
+      f.real_depth_everywhere = false;
+      f.virtual_objects[0].T_camera_object = kVirtual.T_camera_box;
+      int calls = 0;
+      f.before_virtual = [&](std::vector<Instance>& v) {
+        ++calls;
+        ASSERT_EQ(v.size(), 1u);
+        v[0].T_camera_object = T_late;
+      };
+      ASSERT_TRUE(c->render(f));
+      EXPECT_EQ(calls, 1);
+      const auto moved_late = c->read_rgba();
+      EXPECT_EQ(at_late_pose, moved_late) << (edges == OcclusionEdge::soft ? "soft " : "hard ")
+                                          << (mode == Occlusion::depth ? "depth" : "model");
+      f.before_virtual = nullptr;
+      ASSERT_TRUE(c->render(f));
+      EXPECT_NE(at_late_pose, c->read_rgba()) << "the early pose is drawn elsewhere";
+    }
+}
+
+TEST_F(Render, ALateUpdateNamingAMeshThatIsNotThereIsRefused) {
+  auto c = compositor(kSize);
+  ASSERT_TRUE(c);
+  Frame f;
+  f.virtual_objects = {{c->add_mesh(make_box(kVirtual.size)), kVirtual.T_camera_box, Vec3(0.9, 0.6, 0.3)}};
+  f.before_virtual = [](std::vector<Instance>& v) { v[0].mesh = 7; };
+  const auto r = c->render(f);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().message, "before_virtual named mesh 7 of 1");
 }
 
 }  // namespace

@@ -1,9 +1,10 @@
 #include "arkiosk/app/calibration_commands.hpp"
 
+#include "calib_output.hpp"
+
 #include <glob.h>
 
 #include <chrono>
-#include <cmath>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -27,15 +28,15 @@
 namespace arkiosk::app {
 namespace {
 
-constexpr int kOk = 0;
-constexpr int kFailed = 1;
-
-// What every verb shares: the output and where results are saved.
-struct Output {
-  bool json = false;
-  bool save = false;
-  std::string state_dir;  // overrides the configuration's state_dir
-};
+using calib_verbs::add_output_options;
+using calib_verbs::failed;
+using calib_verbs::finish;
+using calib_verbs::kFailed;
+using calib_verbs::kOk;
+using calib_verbs::log;
+using calib_verbs::open_store;
+using calib_verbs::Output;
+using calib_verbs::print;
 
 struct CameraRequest {
   Output out;
@@ -53,64 +54,6 @@ struct PointerRequest {
   double live_s = 0;   // > 0: record the pointer from the tracker for this long instead
   std::string serial;  // which tracker, for --live
 };
-
-struct RegisterPointsRequest {
-  Output out;
-  std::string model, world, targets, units = "m";
-  double robust_loss_mm = 0;
-};
-
-struct RegisterImageRequest {
-  Output out;
-  std::string model, pixels, intrinsics, units = "m";
-};
-
-struct RegisterTrackerRequest {
-  Output out;
-  std::string poses, world, units = "mm", world_units = "m";
-};
-
-auto log() { return logger("calib"); }
-
-int failed(const Error& e) {
-  log()->error("{}", e.message);
-  return kFailed;
-}
-
-void print(const Output& out, const nlohmann::json& j) {
-  // A file name that is not UTF-8 must not throw: replace what JSON cannot hold.
-  if (out.json) std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-}
-
-Result<StateStore> open_store(const Output& out, const Settings& settings) {
-  return StateStore::open(out.state_dir.empty() ? settings.state_dir : out.state_dir);
-}
-
-// Saves `doc` as `name` when asked and the result passed; says what it did.
-int finish(const Output& out, const Settings& settings, bool passed, std::string_view name,
-           const StateDocument& doc, nlohmann::json& j) {
-  j["saved"] = false;
-  if (out.save && passed) {
-    auto store = open_store(out, settings);
-    if (!store) return failed(store.error());
-    if (auto ok = store->save(name, doc); !ok) {
-      log()->error("not saved: the stored {} calibration is left as it was", name);
-      return failed(ok.error());
-    }
-    j["saved"] = true;
-    log()->info("saved to {}", store->path_of(name).string());
-  } else if (out.save) {
-    log()->error("not saved: the stored {} calibration is left as it was", name);
-  }
-  print(out, j);
-  return passed ? kOk : kFailed;
-}
-
-void add_output_options(CLI::App* cmd, Output& out) {
-  cmd->add_flag("--json", out.json, "print the result as JSON on stdout");
-  cmd->add_flag("--save", out.save, "store the result in the state store if it passes its quality gate");
-  cmd->add_option("--state-dir", out.state_dir, "the state store's directory (default: the configuration's state_dir)");
-}
 
 Result<std::vector<std::string>> expand_glob(const std::string& pattern) {
   glob_t g{};
@@ -334,154 +277,6 @@ int calibrate_pointer(const PointerRequest& r, const Settings& settings) {
   return finish(r.out, settings, passed, calib::kPointerState, calib::pointer_document(*p), j);
 }
 
-nlohmann::json registration_json(const calib::PointRegistration& reg) {
-  nlohmann::json targets = nlohmann::json::array();
-  for (const auto& t : reg.targets)
-    targets.push_back({{"model_m", {t.target_model.x(), t.target_model.y(), t.target_model.z()}},
-                       {"world_m", {t.target_world.x(), t.target_world.y(), t.target_world.z()}},
-                       {"tre_m", t.tre_m}});
-  return {{"transform", transform_json(reg.T_world_model)},
-          {"fre_m", reg.fre_m},
-          {"fle_m", reg.fle_m},
-          {"residuals_m", reg.residual_m},
-          {"targets", targets},
-          {"verdict", calib::to_string(reg.verdict)},
-          {"message", reg.message}};
-}
-
-void log_registration(const calib::PointRegistration& reg) {
-  for (std::size_t i = 0; i < reg.residual_m.size(); ++i)
-    log()->info("  landmark {}: {:.3f} mm", i + 1, 1e3 * reg.residual_m[i]);
-  for (const auto& t : reg.targets)
-    log()->info("  target ({:.4f}, {:.4f}, {:.4f}) m: expected TRE {:.3f} mm", t.target_model.x(),
-                t.target_model.y(), t.target_model.z(), 1e3 * t.tre_m);
-  (reg.verdict == calib::RegistrationVerdict::ok ? log()->info("{}", reg.message)
-                                                 : log()->error("{}", reg.message));
-}
-
-int register_points(const RegisterPointsRequest& r, const Settings& settings) {
-  auto scale = calib::metres_per_unit(r.units);
-  if (!scale) return failed(scale.error());
-  auto model = calib::load_points(r.model, *scale);
-  if (!model) return failed(model.error());
-  auto world = calib::load_points(r.world, *scale);
-  if (!world) return failed(world.error());
-  std::vector<Vec3> targets;
-  if (!r.targets.empty()) {
-    auto t = calib::load_points(r.targets, *scale);
-    if (!t) return failed(t.error());
-    targets = *t;
-  }
-  calib::PointRegistrationOptions options;
-  options.robust_loss_m = r.robust_loss_mm * 1e-3;
-  auto reg = calib::register_points(*model, *world, targets, options);
-  if (!reg) return failed(reg.error());
-  log_registration(*reg);
-  nlohmann::json j = registration_json(*reg);
-  const bool passed = reg->verdict == calib::RegistrationVerdict::ok;
-  return finish(r.out, settings, passed, calib::kObjectState,
-                calib::transform_document("object_registration", reg->T_world_model,
-                                          {{"method", "points"}, {"fre_m", reg->fre_m}}),
-                j);
-}
-
-int register_image(const RegisterImageRequest& r, const Settings& settings) {
-  auto scale = calib::metres_per_unit(r.units);
-  if (!scale) return failed(scale.error());
-  auto intrinsics = calib::load_intrinsics(r.intrinsics);
-  if (!intrinsics) return failed(intrinsics.error());
-  auto camera = CameraModel::create(intrinsics->intrinsics, intrinsics->size);
-  if (!camera) return failed(camera.error());
-  auto model = calib::load_points(r.model, *scale);
-  if (!model) return failed(model.error());
-  auto pixels = calib::load_pixels(r.pixels);
-  if (!pixels) return failed(pixels.error());
-  if (model->size() != pixels->size()) {
-    return failed({Errc::invalid_argument,
-                   fmt::format("mismatched landmarks: {} has {} points but {} has {} pixels", r.model,
-                               model->size(), r.pixels, pixels->size())});
-  }
-  std::vector<calib::PointPixel> landmarks;
-  for (std::size_t i = 0; i < model->size(); ++i) landmarks.push_back({(*model)[i], (*pixels)[i]});
-  auto reg = calib::register_image(landmarks, *camera);
-  if (!reg) return failed(reg.error());
-  nlohmann::json candidates = nlohmann::json::array();
-  for (std::size_t i = 0; i < reg->candidates.size(); ++i) {
-    const auto& c = reg->candidates[i];
-    candidates.push_back({{"transform", transform_json(c.T_camera_model)},
-                          {"rms_px", c.rms_px}, {"max_px", c.max_px}});
-    log()->info("pose {}: RMS {:.3f} px, max {:.3f} px, model at ({:.4f}, {:.4f}, {:.4f}) m in the camera",
-                i + 1, c.rms_px, c.max_px, c.T_camera_model.translation().x(),
-                c.T_camera_model.translation().y(), c.T_camera_model.translation().z());
-  }
-  const bool passed = reg->verdict == calib::RegistrationVerdict::ok;
-  (passed ? log()->info("{}", reg->message) : log()->error("{}", reg->message));
-  nlohmann::json j = {{"planar", reg->planar}, {"ambiguous", reg->ambiguous},
-                      {"candidates", candidates}, {"verdict", calib::to_string(reg->verdict)},
-                      {"message", reg->message}};
-  // The object in the world needs the camera's world pose (the single-view calibration's).
-  StateDocument doc;
-  if (r.out.save && passed && reg->ambiguous) {
-    log()->error("not saved: the planar landmarks leave two poses that fit about as well; add a "
-                 "landmark off their plane");
-    print(r.out, j);
-    return kFailed;
-  }
-  if (r.out.save && passed) {
-    auto store = open_store(r.out, settings);
-    if (!store) return failed(store.error());
-    auto cam = store->load(calib::kCameraState, "camera_calibration");
-    if (!cam || !cam->data.contains("camera_pose_in_world")) {
-      return failed({Errc::not_found, "saving the object needs the camera's pose in the world: "
-                                      "calibrate the camera with --points ... --save first"});
-    }
-    // The world pose belongs to the stored calibration: the clicks must use its intrinsics.
-    auto stored = calib::load_camera(*store);
-    if (!stored) return failed(stored.error());
-    const Intrinsics& a = stored->intrinsics;
-    const Intrinsics& b = intrinsics->intrinsics;
-    if (std::abs(a.fx - b.fx) > 1e-6 || std::abs(a.fy - b.fy) > 1e-6 ||
-        std::abs(a.cx - b.cx) > 1e-6 || std::abs(a.cy - b.cy) > 1e-6) {
-      return failed({Errc::invalid_argument,
-                     r.intrinsics + " is not the stored camera calibration (" +
-                         store->path_of(calib::kCameraState).string() +
-                         ") whose world pose the object would take; pass that file as --intrinsics"});
-    }
-    auto T_world_camera = transform_from_json(cam->data["camera_pose_in_world"], "camera_pose_in_world");
-    if (!T_world_camera) return failed(T_world_camera.error());
-    const Transform T_world_model = *T_world_camera * reg->candidates.front().T_camera_model;
-    j["object_in_world"] = transform_json(T_world_model);
-    doc = calib::transform_document("object_registration", T_world_model,
-                                    {{"method", "image"}, {"rms_px", reg->candidates.front().rms_px}});
-  }
-  return finish(r.out, settings, passed, calib::kObjectState, doc, j);
-}
-
-int register_tracker(const RegisterTrackerRequest& r, const Settings& settings) {
-  auto pose_scale = calib::metres_per_unit(r.units);
-  if (!pose_scale) return failed(pose_scale.error());
-  auto world_scale = calib::metres_per_unit(r.world_units);
-  if (!world_scale) return failed(world_scale.error());
-  auto store = open_store(r.out, settings);
-  if (!store) return failed(store.error());
-  auto tip = calib::load_pointer_tip(*store);
-  if (!tip) {
-    return failed({Errc::not_found, "registering the tracker needs the pointer's tip: run 'arkiosk "
-                                    "calibrate pointer ... --save' first (" + tip.error().message + ")"});
-  }
-  auto poses = calib::load_poses(r.poses, *pose_scale);
-  if (!poses) return failed(poses.error());
-  auto world = calib::load_points(r.world, *world_scale);
-  if (!world) return failed(world.error());
-  auto reg = calib::register_tracker_to_world(*poses, *tip, *world);
-  if (!reg) return failed(reg.error());
-  log_registration(*reg);
-  nlohmann::json j = registration_json(*reg);
-  return finish(r.out, settings, reg->verdict == calib::RegistrationVerdict::ok,
-                calib::kTrackerToWorldState,
-                calib::transform_document("tracker_to_world", reg->T_world_model, {{"fre_m", reg->fre_m}}), j);
-}
-
 }  // namespace
 
 void add_calibration_commands(CLI::App& calibrate, CLI::App& register_,
@@ -517,34 +312,7 @@ void add_calibration_commands(CLI::App& calibrate, CLI::App& register_,
   ptr->add_flag("--robust", pointer->robust, "drop poses beyond 3 sigma, repeatedly");
   add_output_options(ptr, pointer->out);
   set_action(ptr, [pointer](const Settings& s) { return calibrate_pointer(*pointer, s); });
-
-  auto points = std::make_shared<RegisterPointsRequest>();
-  auto* pts = register_.add_subcommand("points", "register a real object from landmark pairs (Eq. 3)");
-  pts->add_option("--model", points->model, "the landmarks in the model's frame, 'x y z' lines")->required();
-  pts->add_option("--world", points->world, "the same landmarks measured in the world, same order")->required();
-  pts->add_option("--targets", points->targets, "points of interest in the model's frame: their expected TRE");
-  pts->add_option("--units", points->units, "units of every file: m or mm")->capture_default_str();
-  pts->add_option("--robust-loss", points->robust_loss_mm, "a Huber loss of this scale, mm (0: least squares)");
-  add_output_options(pts, points->out);
-  set_action(pts, [points](const Settings& s) { return register_points(*points, s); });
-
-  auto image = std::make_shared<RegisterImageRequest>();
-  auto* img = register_.add_subcommand("image", "register a real object from landmarks clicked in the image (PnP)");
-  img->add_option("--model", image->model, "the landmarks in the model's frame, 'x y z' lines")->required();
-  img->add_option("--pixels", image->pixels, "where they were clicked, 'row col' lines, same order")->required();
-  img->add_option("--intrinsics", image->intrinsics, "the camera: JSON from 'calibrate camera --json' or the state store")->required();
-  img->add_option("--units", image->units, "units of the model file: m or mm")->capture_default_str();
-  add_output_options(img, image->out);
-  set_action(img, [image](const Settings& s) { return register_image(*image, s); });
-
-  auto tracker = std::make_shared<RegisterTrackerRequest>();
-  auto* trk = register_.add_subcommand("tracker", "register the tracker to the world: the pointer touches known world landmarks");
-  trk->add_option("--poses", tracker->poses, "the pointer's pose at each touch, 'x y z qx qy qz qw' lines")->required();
-  trk->add_option("--world", tracker->world, "the touched landmarks' world positions, 'x y z' lines, same order")->required();
-  trk->add_option("--units", tracker->units, "units of the poses: mm or m")->capture_default_str();
-  trk->add_option("--world-units", tracker->world_units, "units of the world file: m or mm")->capture_default_str();
-  add_output_options(trk, tracker->out);
-  set_action(trk, [tracker](const Settings& s) { return register_tracker(*tracker, s); });
+  calib_verbs::add_registration_commands(register_, set_action);
 }
 
 }  // namespace arkiosk::app

@@ -9,7 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 #include "arkiosk/camera/frame_source.hpp"
 #include "arkiosk/camera/libcamera_source.hpp"
 #include "arkiosk/camera/shared_frames.hpp"
@@ -100,62 +100,6 @@ int camera_grab(const GrabRequest& r, const Settings& s) {
 }
 
 }  // namespace
-
-Result<std::unique_ptr<camera::FrameSource>> open_camera_source(const std::string& name, const Settings& s,
-                                                               const display::Display* screen) {
-  // A named source is KIND or KIND:ARGUMENT, KIND one of camera.source's names.
-  const std::string chosen = name.empty() ? std::string(name_of(s.camera_source)) : name;
-  const std::size_t colon = chosen.find(':');
-  const std::optional<std::string> argument =
-      colon == std::string::npos ? std::nullopt : std::optional<std::string>(chosen.substr(colon + 1));
-  const auto kind = enum_named<CameraSource>(chosen.substr(0, colon));
-  if (!kind || (argument && *kind == CameraSource::emulated)) {
-    return fail(Errc::invalid_argument,
-                "camera source '" + chosen +
-                    "': give libcamera, libcamera:ID, file (camera.file), file:PATH, shm (camera.shm), shm:NAME "
-                    "or emulated");
-  }
-  switch (*kind) {
-    case CameraSource::file: return camera::open_file({argument.value_or(s.camera_file), s.camera_loop, s.camera_fps});
-    case CameraSource::shm:
-      if (!argument && s.camera_shm.empty()) {
-        return fail(Errc::invalid_argument, "camera source 'shm': camera.shm is empty; give the shared camera's name, "
-                                            "such as /arkiosk-cam-1234, or --source shm:NAME");
-      }
-      return camera::open_shared({argument.value_or(s.camera_shm)});
-    case CameraSource::emulated:
-      if constexpr (kTestHooks) {
-        // The emulator names its shared camera to the child it starts; arkiosk links no hil code.
-        const char* emulated = std::getenv(camera::kEmulatedCameraEnv);
-        if (emulated == nullptr || *emulated == '\0') {
-          return fail(Errc::not_found, std::string("camera source 'emulated': ") + camera::kEmulatedCameraEnv +
-                                           " is not set; run arkiosk under `arkiosk-emulate --camera SCENE`, "
-                                           "or give --source shm:NAME");
-        }
-        return camera::open_shared({emulated});
-      } else {
-        return fail(Errc::not_found, "camera source 'emulated': this arkiosk is a box build, without the emulated "
-                                     "devices; give libcamera[:ID], file:PATH or shm:NAME");
-      }
-    case CameraSource::libcamera: break;
-  }
-  quiet_libcamera();
-  camera::LibcameraOptions o;
-  o.camera = argument.value_or(s.camera_id);
-  o.size = {s.camera_width, s.camera_height};
-  o.format = std::string(name_of(s.camera_format));
-  o.fps = s.camera_fps;
-  if (s.camera_buffers == CameraBuffers::display && screen != nullptr) {
-    std::string why_not;
-    o.allocate = screen->buffer_allocator(&why_not);
-    if (!o.allocate) {
-      return fail(Errc::invalid_argument, "camera.buffers = \"display\": " + why_not +
-                                              "; set camera.buffers = \"camera\" for the camera's own memory");
-    }
-  }
-  return camera::open_libcamera(o);
-}
-
 
 void add_camera_commands(CLI::App& camera, const std::function<void(CLI::App*, Action)>& set_action) {
   set_action(camera.add_subcommand("list", "list the cameras libcamera finds (JSON)"),

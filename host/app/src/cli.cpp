@@ -9,7 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
-#include "arkiosk/app/appliance.hpp"
+#include "arkiosk/app/run_command.hpp"
 #include "arkiosk/app/calibration_commands.hpp"
 #include "arkiosk/app/camera_commands.hpp"
 #include "arkiosk/app/demo_command.hpp"
@@ -17,7 +17,7 @@
 #include "arkiosk/app/field_command.hpp"
 #include "arkiosk/app/render_commands.hpp"
 #include "arkiosk/app/self_check.hpp"
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 #include "arkiosk/app/tracker_commands.hpp"
 #include "arkiosk/camera/shared_frames.hpp"
 #include "arkiosk/core/event_log.hpp"
@@ -76,6 +76,54 @@ struct SelfCheckRequest {
   int frames = 90;
 };
 
+// The core checks' figures, one log line each.
+void log_checks(const nlohmann::json& checks) {
+  auto log = logger("app");
+  log->info("Eq. 1 vs GL projection: max {:.2e} px over {} points, row down: {}",
+            checks["projection"]["max_error_px"].get<double>(), checks["projection"]["points"].get<int>(),
+            checks["projection"]["row_down"].get<bool>());
+  log->info("depth buffer <-> camera Z: max relative error {:.2e}; one {}-bit step is {} "
+            "at 1 m and {} mid-range",
+            checks["depth"]["max_relative_error"].get<double>(), checks["depth"]["depth_bits"].get<int>(),
+            millimetres(checks["depth"]["step_mm_at_1m"]), millimetres(checks["depth"]["step_mm_at_mid"]));
+  log->info("state store round trip: {}", checks["state_store"]["ok"].get<bool>() ? "ok" : "FAILED");
+  const auto& tracker = checks["tracker"];
+  if (tracker.contains("skipped")) {
+    log->info("tracker: {}", tracker["skipped"].get<std::string>());
+  } else {
+    log->info("tracker {}: {} reports in {} s ({:.1f} Hz), {} lost, {} rejected", tracker.value("serial", "?"),
+              tracker["reports"].get<std::uint64_t>(), tracker["seconds"].get<double>(),
+              tracker["rate_hz"].get<double>(), tracker["lost"].get<std::uint64_t>(),
+              tracker["rejected"].get<std::uint64_t>());
+  }
+}
+
+// The camera half: the emulated camera's frames (served by arkiosk-emulate --camera) with
+// the scene's virtual objects, occluded by its registered real models. False when it failed.
+bool composite_over_camera(const Settings& settings, const SelfCheckRequest& demo, nlohmann::json& report) {
+  auto log = logger("app");
+  if constexpr (!kTestHooks) {
+    log->info("no emulated camera in a box build: skipping the composite");
+    return true;
+  }
+  if (std::getenv(camera::kEmulatedCameraEnv) == nullptr) {
+    log->info("no emulated camera ({} is not set; scripts/demo runs arkiosk-emulate --camera {}): skipping the "
+              "composite",
+              camera::kEmulatedCameraEnv, demo.scene);
+    return true;
+  }
+  auto shown = show_over_camera(demo.scene, "emulated", demo.frames, demo.frames_out, settings);
+  if (!shown) {
+    log->error("composite over the emulated camera failed: {}", shown.error().message);
+    return false;
+  }
+  report["composite"] = *shown;
+  log->info("{} frames of the {} scene over the emulated camera: render + present median {:.1f} ms{}",
+            (*shown)["frames"].get<std::uint64_t>(), demo.scene, (*shown)["frame_ms_median"].get<double>(),
+            demo.frames_out.empty() ? std::string() : ", written to " + demo.frames_out);
+  return true;
+}
+
 int command_self_check(const Settings& settings, const SelfCheckRequest& demo) {
   auto log = logger("app");
   log->info("running the core self-check and streaming the tracker; then the {} scene over the emulated "
@@ -94,63 +142,53 @@ int command_self_check(const Settings& settings, const SelfCheckRequest& demo) {
     log->error("self-check could not run: {}", report.error().message);
     return kFailed;
   }
-  const auto& checks = report->at("checks");
-  log->info("Eq. 1 vs GL projection: max {:.2e} px over {} points, row down: {}",
-            checks["projection"]["max_error_px"].get<double>(),
-            checks["projection"]["points"].get<int>(),
-            checks["projection"]["row_down"].get<bool>());
-  log->info("depth buffer <-> camera Z: max relative error {:.2e}; one {}-bit step is {} "
-            "at 1 m and {} mid-range",
-            checks["depth"]["max_relative_error"].get<double>(),
-            checks["depth"]["depth_bits"].get<int>(), millimetres(checks["depth"]["step_mm_at_1m"]),
-            millimetres(checks["depth"]["step_mm_at_mid"]));
-  log->info("state store round trip: {}", checks["state_store"]["ok"].get<bool>() ? "ok" : "FAILED");
-  const auto& tracker = checks["tracker"];
-  if (tracker.contains("skipped")) {
-    log->info("tracker: {}", tracker["skipped"].get<std::string>());
-  } else {
-    log->info("tracker {}: {} reports in {} s ({:.1f} Hz), {} lost, {} rejected",
-              tracker.value("serial", "?"), tracker["reports"].get<std::uint64_t>(),
-              tracker["seconds"].get<double>(), tracker["rate_hz"].get<double>(),
-              tracker["lost"].get<std::uint64_t>(), tracker["rejected"].get<std::uint64_t>());
-  }
+  log_checks(report->at("checks"));
   bool ok = report->at("ok").get<bool>();
   (ok ? log->info("self-check passed") : log->error("self-check FAILED"));
-
-  // The camera half: the emulated camera's frames (served by arkiosk-emulate --camera)
-  // with the scene's virtual objects, occluded by its registered real models.
-  if constexpr (!kTestHooks) {
-    log->info("no emulated camera in a box build: skipping the composite");
-  } else if (std::getenv(camera::kEmulatedCameraEnv) == nullptr) {
-    log->info("no emulated camera ({} is not set; scripts/demo runs arkiosk-emulate --camera {}): skipping the "
-              "composite",
-              camera::kEmulatedCameraEnv, demo.scene);
-  } else {
-    auto shown = show_over_camera(demo.scene, "emulated", demo.frames, demo.frames_out, settings);
-    if (!shown) {
-      log->error("composite over the emulated camera failed: {}", shown.error().message);
-      ok = false;
-      (*report)["ok"] = false;
-    } else {
-      (*report)["composite"] = *shown;
-      log->info("{} frames of the {} scene over the emulated camera: render + present median {:.1f} ms{}",
-                (*shown)["frames"].get<std::uint64_t>(), demo.scene, (*shown)["frame_ms_median"].get<double>(),
-                demo.frames_out.empty() ? std::string() : ", written to " + demo.frames_out);
-    }
-  }
+  if (!composite_over_camera(settings, demo, *report)) ok = false;
   // Gravity (paper, 6.2): each virtual object let go where the scene puts it, on the
   // registered models' depth map, as `arkiosk drop` does, with the scene's own down (its
   // camera looks down at the table, so the screen's down would be a slope).
-  auto dropped = drop_all(demo.scene, settings, Vec3(0, 0, -1));
-  if (!dropped) {
+  if (auto dropped = drop_all(demo.scene, settings, Vec3(0, 0, -1)); dropped) {
+    (*report)["gravity"] = *dropped;
+  } else {
     log->error("gravity: {}", dropped.error().message);
     ok = false;
-    (*report)["ok"] = false;
-  } else {
-    (*report)["gravity"] = *dropped;
   }
+  if (!ok) (*report)["ok"] = false;
   std::cout << report->dump(2) << "\n";
   return ok ? kOk : kFailed;
+}
+
+void add_self_check_command(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action) {
+  auto demo = std::make_shared<SelfCheckRequest>();
+  auto* demo_cmd = app.add_subcommand("self-check", "check the maths, the state store and the tracker, then composite "
+                                                    "and drop a scene over the emulated camera");
+  demo_cmd->add_option("--scene", demo->scene, "the scene composited over the emulated camera")
+      ->capture_default_str();
+  demo_cmd->add_option("--frames", demo->frames, "how many frames to composite")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  demo_cmd->add_option("--frames-out", demo->frames_out, "write the composited frames as PNGs (a pattern with %d)");
+  set_action(demo_cmd, [demo](const Settings& s) { return command_self_check(s, *demo); });
+}
+
+void add_config_commands(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action) {
+  auto* config = app.add_subcommand("config", "the configuration");
+  config->require_subcommand(1);
+  set_action(config->add_subcommand("check", "validate the configuration and exit"),
+             [](const Settings&) {
+               logger("app")->info("configuration is valid");
+               return kOk;
+             });
+  set_action(config->add_subcommand("show", "print every key with its effective value"),
+             [](const Settings& s) {
+               Settings copy = s;
+               ConfigSchema schema;
+               bind_settings(schema, copy);
+               std::cout << schema.describe();
+               return kOk;
+             });
 }
 
 }  // namespace
@@ -172,20 +210,11 @@ int run_cli(int argc, char** argv) {
 
   // The action to run once the configuration is loaded.
   std::function<int(const Settings&)> action;
-  const auto set_action = [&](CLI::App* cmd, std::function<int(const Settings&)> fn) {
+  const std::function<void(CLI::App*, Action)> set_action = [&](CLI::App* cmd, Action fn) {
     cmd->callback([&action, fn] { action = fn; });
   };
 
-  auto demo = std::make_shared<SelfCheckRequest>();
-  auto* demo_cmd = app.add_subcommand("self-check", "check the maths, the state store and the tracker, then composite "
-                                                    "and drop a scene over the emulated camera");
-  demo_cmd->add_option("--scene", demo->scene, "the scene composited over the emulated camera")
-      ->capture_default_str();
-  demo_cmd->add_option("--frames", demo->frames, "how many frames to composite")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  demo_cmd->add_option("--frames-out", demo->frames_out, "write the composited frames as PNGs (a pattern with %d)");
-  set_action(demo_cmd, [demo](const Settings& s) { return command_self_check(s, *demo); });
+  add_self_check_command(app, set_action);
   add_run_command(app, set_action);
   if constexpr (kTestHooks) add_demo_command(app, set_action);  // it drives the emulators: not on the box
 
@@ -198,28 +227,7 @@ int run_cli(int argc, char** argv) {
 
   auto* tracker = app.add_subcommand("tracker", "the 6D tracker: list, info, stream, record");
   tracker->require_subcommand(1);
-  std::string tracker_serial;
-  set_action(tracker->add_subcommand("list", "list attached trackers (JSON)"),
-             [](const Settings&) { return tracker_list(); });
-  auto* info = tracker->add_subcommand("info", "open a tracker, do the handshake, print INFO");
-  info->add_option("--serial", tracker_serial, "which tracker, when several are attached");
-  set_action(info, [&tracker_serial](const Settings&) { return tracker_info(tracker_serial); });
-  StreamRequest stream_request;
-  auto* stream = tracker->add_subcommand("stream", "stream poses and print statistics");
-  stream->add_option("--serial", stream_request.serial, "which tracker");
-  stream->add_option("--seconds", stream_request.seconds, "how long")->check(CLI::Range(0.1, 86400.0));
-  stream->add_option("--rate", stream_request.rate_hz, "report rate, Hz")->check(CLI::Range(1, 1000));
-  stream->add_flag("--json", stream_request.json_samples, "one JSON line per report, then the statistics");
-  stream->add_option("--replay", stream_request.replay, "play a recording instead of the device")
-      ->check(CLI::ExistingFile);
-  set_action(stream, [&stream_request](const Settings&) { return tracker_stream(stream_request); });
-  StreamRequest record_request;
-  auto* record = tracker->add_subcommand("record", "record the tracker's reports to a file");
-  record->add_option("file", record_request.record, "the recording to write")->required();
-  record->add_option("--serial", record_request.serial, "which tracker");
-  record->add_option("--seconds", record_request.seconds, "how long")->check(CLI::Range(0.1, 86400.0));
-  record->add_option("--rate", record_request.rate_hz, "report rate, Hz")->check(CLI::Range(1, 1000));
-  set_action(record, [&record_request](const Settings&) { return tracker_stream(record_request); });
+  add_tracker_commands(*tracker, set_action);
 
   auto* camera = app.add_subcommand("camera", "the camera: list, grab a frame");
   camera->require_subcommand(1);
@@ -231,21 +239,7 @@ int run_cli(int argc, char** argv) {
 
   add_drop_command(app, set_action);
 
-  auto* config = app.add_subcommand("config", "the configuration");
-  config->require_subcommand(1);
-  set_action(config->add_subcommand("check", "validate the configuration and exit"),
-             [](const Settings&) {
-               logger("app")->info("configuration is valid");
-               return kOk;
-             });
-  set_action(config->add_subcommand("show", "print every key with its effective value"),
-             [](const Settings& s) {
-               Settings copy = s;
-               ConfigSchema schema;
-               bind_settings(schema, copy);
-               std::cout << schema.describe();
-               return kOk;
-             });
+  add_config_commands(app, set_action);
 
   try {
     app.parse(argc, argv);

@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "arkiosk/app/enum_option.hpp"
-#include "arkiosk/app/menu.hpp"
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/field/field.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 #include "arkiosk/calib/stored.hpp"
 #include "arkiosk/core/event_log.hpp"
 #include "arkiosk/core/file.hpp"
@@ -35,7 +35,7 @@ struct Story {
   std::string scene;
   std::string trajectory;                   // in hil/trajectories
   render::Occlusion occlusion = render::Occlusion::model;
-  std::vector<std::string> snapshots;       // app/snapshots.hpp specs
+  std::vector<std::string> snapshots;       // runtime's SnapshotSpec specs
   std::vector<std::string> figures;         // what each snapshot is, for people
   nlohmann::json presses = nlohmann::json::array();
   bool pointer_calibrated = false;
@@ -58,7 +58,7 @@ std::vector<Story> stories() {
   // drops, Back closes it.
   table.presses = nlohmann::json::array({press("ok", 3.0)});
   double at_s = 3.5;
-  for (int i = 0; i < place_of(TopItem::drop); ++i, at_s += 0.5) table.presses.push_back(press("down", at_s));
+  for (int i = 0; i < place_of(field::TopItem::drop); ++i, at_s += 0.5) table.presses.push_back(press("down", at_s));
   table.presses.push_back(press("ok", at_s));
   table.presses.push_back(press("back", at_s + 0.5));
   Story doorway;
@@ -123,6 +123,131 @@ Status seed_pointer(const fs::path& state_dir) {
   return store->save(calib::kPointerState, calib::pointer_document(pivot));
 }
 
+// Where the demo runs: this program, the figures' folder, a scratch folder and the
+// emulator; whether it shows a window.
+struct DemoPlaces {
+  fs::path self, out, scratch, trajectories;
+  std::string emulator;
+  bool window = false;
+};
+
+Result<DemoPlaces> demo_places(const DemoRequest& r) {
+  DemoPlaces p;
+  std::error_code ec;
+  p.self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return fail(Errc::io, "cannot find this program (/proc/self/exe): " + ec.message());
+  p.out = fs::absolute(r.out);
+  fs::create_directories(p.out, ec);
+  if (ec) return fail(Errc::io, fmt::format("--out {}: {}", p.out.string(), ec.message()));
+  char scratch_template[] = "/tmp/arkiosk-demo-XXXXXX";
+  if (::mkdtemp(scratch_template) == nullptr) return fail(Errc::io, "cannot create a scratch folder under /tmp");
+  p.scratch = scratch_template;
+  p.window = !r.headless && (std::getenv("DISPLAY") != nullptr || std::getenv("WAYLAND_DISPLAY") != nullptr);
+  p.emulator = find_emulator(p.self);
+  p.trajectories = fs::path(scenes_dir()) / ".." / "trajectories";
+  return p;
+}
+
+// One story told by `arkiosk run` on the emulated devices; its figures, video and summary.
+class StoryTeller {
+ public:
+  StoryTeller(const DemoRequest& r, const Settings& s, DemoPlaces places) : r_(r), s_(s), p_(std::move(places)) {}
+  // Fails only when its files cannot be written (the demo stops); a story that went
+  // wrong is said and marked in ok().
+  Status tell(const Story& story);
+  nlohmann::json result() const {
+    return {{"figures", figures_}, {"videos", videos_}, {"runs", runs_}, {"out", p_.out.string()}, {"ok", ok_}};
+  }
+  bool ok() const { return ok_; }
+
+ private:
+  Status write_files(const Story& story, const fs::path& dir, const fs::path& video) const;
+  std::vector<std::string> argv_of(const Story& story, const fs::path& dir) const;
+  void collect(const Story& story, const nlohmann::json& summary, int rc);
+
+  const DemoRequest& r_;
+  const Settings& s_;
+  DemoPlaces p_;
+  nlohmann::json figures_ = nlohmann::json::object(), videos_ = nlohmann::json::object(),
+                 runs_ = nlohmann::json::object();
+  bool ok_ = true;
+};
+
+Status StoryTeller::write_files(const Story& story, const fs::path& dir, const fs::path& video) const {
+  const std::string config = fmt::format(
+      "[log]\nlevel = \"{}\"\n[state]\ndir = \"{}\"\n[camera]\nsource = \"{}\"\nwidth = 1280\nheight = 720\n"
+      "[render]\nocclusion = \"{}\"\noutput = \"{}\"\n[display]\nbackend = \"{}\"\nvideo = \"{}\"\n"
+      "[gravity]\nframe = \"world\"\nx = 0.0\ny = 0.0\nz = -1.0\n[world]\nscene = \"{}\"\nobject = \"\"\n"
+      "[appliance]\nstatus_interval_s = 5.0\n",
+      s_.log_level, (dir / "state").string(), name_of(CameraSource::emulated), name_of(story.occlusion),
+      name_of(r_.output), name_of(p_.window ? DisplayBackend::window : DisplayBackend::headless),
+      p_.window ? std::string() : video.string(), story.scene);
+  if (auto w = write_file_atomically(dir / "arkiosk.toml", config); !w) return w;
+  return write_file_atomically(dir / "presses.json", nlohmann::json{{"presses", story.presses}}.dump(1));
+}
+
+// The camera rides on the same trajectory as the tracker in the run, so the two agree.
+std::vector<std::string> StoryTeller::argv_of(const Story& story, const fs::path& dir) const {
+  const std::string trajectory = (p_.trajectories / story.trajectory).lexically_normal().string();
+  std::vector<std::string> argv = {p_.emulator, "--camera", story.scene, "--trajectory", trajectory, "--",
+                                   "umockdev-wrapper", p_.self.string()};
+  if (events_open()) argv.insert(argv.end(), {"--events", (dir / "events.jsonl").string()});
+  argv.insert(argv.end(), {"--config", (dir / "arkiosk.toml").string(), "run", "--snapshot-dir", p_.out.string(),
+                           "--exit-after-snapshots", "--max-s", fmt::format("{}", r_.max_s),
+                           "--test-emulate-buttons", (dir / "presses.json").string(), "--test-emulate-tracker",
+                           trajectory});
+  for (const auto& spec : story.snapshots) argv.insert(argv.end(), {"--snapshot", spec});
+  return argv;
+}
+
+void StoryTeller::collect(const Story& story, const nlohmann::json& summary, int rc) {
+  for (std::size_t i = 0; i < story.snapshots.size(); ++i) {
+    const std::string name = story.snapshots[i].substr(0, story.snapshots[i].find('='));
+    if (summary.is_object() && summary.contains("snapshots") && summary["snapshots"].contains(name)) {
+      figures_[name] = summary["snapshots"][name];
+      log()->info("{}: {}", story.figures[i], summary["snapshots"][name].get<std::string>());
+      emit_event("figure_written",
+                 {{"scene", story.scene}, {"name", name}, {"path", figures_[name]}, {"what", story.figures[i]}});
+    } else {
+      log()->error("{}: {} was not taken (the run exited {})", story.scene, name, rc);
+      ok_ = false;
+    }
+  }
+  runs_[story.scene] = summary.is_object() ? summary : nlohmann::json();
+  if (rc != 0) ok_ = false;
+}
+
+Status StoryTeller::tell(const Story& story) {
+  const fs::path dir = p_.scratch / story.scene;
+  std::error_code ec;
+  fs::create_directories(dir / "state", ec);
+  if (story.pointer_calibrated) {
+    if (auto seeded = seed_pointer(dir / "state"); !seeded) {
+      log()->error("{}: {}", story.scene, seeded.error().message);
+      ok_ = false;
+      return {};
+    }
+    log()->info("{}: the demo's state holds the emulated pointer's calibration (tip {:.0f} mm)", story.scene,
+                1e3 * kDemoTip.norm());
+    emit_event("pointer_seeded", {{"scene", story.scene}, {"tip_mm", 1e3 * kDemoTip.norm()}});
+  }
+  const fs::path video = p_.out / (story.scene + ".mp4");
+  if (auto ok = write_files(story, dir, video); !ok) return ok;
+  log()->info("{}: {} ...", story.scene, story.figures.front());
+  emit_event("scene_started", {{"scene", story.scene}, {"occlusion", name_of(story.occlusion)}});
+  const int rc = run_child(argv_of(story, dir), dir / "summary.json");
+  // The run's own events go into the demo's stream, each marked with its scene.
+  if (events_open())
+    if (auto forwarded = forward_events(dir / "events.jsonl", {{"scene", story.scene}}); !forwarded)
+      log()->error("{}: the run's events: {}", story.scene, forwarded.error().message);
+  auto text = read_file(dir / "summary.json");
+  collect(story, nlohmann::json::parse(text ? *text : std::string(), nullptr, false), rc);
+  if (!p_.window) videos_[story.scene] = video.string();
+  emit_event("scene_done", {{"scene", story.scene}, {"exit_code", rc}, {"summary", runs_[story.scene]},
+                            {"video", p_.window ? nlohmann::json() : nlohmann::json(video.string())}});
+  return {};
+}
+
 int command_demo(const DemoRequest& r, const Settings& settings) {
   std::vector<Story> chosen;
   for (const Story& s : stories())
@@ -131,115 +256,31 @@ int command_demo(const DemoRequest& r, const Settings& settings) {
     log()->error("--scene must be table, doorway, wall or all, not '{}'", r.scene);
     return 2;
   }
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) {
-    log()->error("cannot find this program (/proc/self/exe): {}", ec.message());
+  auto places = demo_places(r);
+  if (!places) {
+    log()->error("{}", places.error().message);
     return 1;
   }
-  const fs::path out = fs::absolute(r.out);
-  fs::create_directories(out, ec);
-  if (ec) {
-    log()->error("--out {}: {}", out.string(), ec.message());
-    return 1;
-  }
-  char scratch_template[] = "/tmp/arkiosk-demo-XXXXXX";
-  if (::mkdtemp(scratch_template) == nullptr) {
-    log()->error("cannot create a scratch folder under /tmp");
-    return 1;
-  }
-  const fs::path scratch = scratch_template;
-  const bool window = !r.headless && (std::getenv("DISPLAY") != nullptr || std::getenv("WAYLAND_DISPLAY") != nullptr);
-  const std::string emulator = find_emulator(self);
-  const fs::path trajectories = fs::path(scenes_dir()) / ".." / "trajectories";
-  log()->info("the paper's story on emulated devices, {}: {} scene(s), figures to {}", window ? "in a window" : "headless",
-              chosen.size(), out.string());
-  emit_event("started", {{"command", "demo"}, {"scenes", chosen.size()}, {"out", out.string()}, {"window", window}});
-
-  nlohmann::json figures = nlohmann::json::object(), videos = nlohmann::json::object(),
-                 runs = nlohmann::json::object();
-  bool ok = true;
+  const fs::path out = places->out, scratch = places->scratch;
+  log()->info("the paper's story on emulated devices, {}: {} scene(s), figures to {}",
+              places->window ? "in a window" : "headless", chosen.size(), out.string());
+  emit_event("started",
+             {{"command", "demo"}, {"scenes", chosen.size()}, {"out", out.string()}, {"window", places->window}});
+  StoryTeller teller(r, settings, std::move(*places));
   for (const Story& story : chosen) {
-    const fs::path dir = scratch / story.scene;
-    fs::create_directories(dir / "state", ec);
-    if (story.pointer_calibrated) {
-      if (auto seeded = seed_pointer(dir / "state"); !seeded) {
-        log()->error("{}: {}", story.scene, seeded.error().message);
-        ok = false;
-        continue;
-      }
-      log()->info("{}: the demo's state holds the emulated pointer's calibration (tip {:.0f} mm)", story.scene,
-                  1e3 * kDemoTip.norm());
-      emit_event("pointer_seeded", {{"scene", story.scene}, {"tip_mm", 1e3 * kDemoTip.norm()}});
-    }
-    const fs::path video = out / (story.scene + ".mp4");
-    const std::string config = fmt::format(
-        "[log]\nlevel = \"{}\"\n[state]\ndir = \"{}\"\n[camera]\nsource = \"{}\"\nwidth = 1280\nheight = 720\n"
-        "[render]\nocclusion = \"{}\"\noutput = \"{}\"\n[display]\nbackend = \"{}\"\nvideo = \"{}\"\n"
-        "[gravity]\nframe = \"world\"\nx = 0.0\ny = 0.0\nz = -1.0\n[world]\nscene = \"{}\"\nobject = \"\"\n"
-        "[appliance]\nstatus_interval_s = 5.0\n",
-        settings.log_level, (dir / "state").string(), name_of(CameraSource::emulated), name_of(story.occlusion), name_of(r.output),
-        name_of(window ? DisplayBackend::window : DisplayBackend::headless),
-        window ? std::string() : video.string(), story.scene);
-    if (auto w = write_file_atomically(dir / "arkiosk.toml", config); !w) {
-      log()->error("{}", w.error().message);
+    if (auto told = teller.tell(story); !told) {
+      log()->error("{}", told.error().message);
       return 1;
     }
-    if (auto w = write_file_atomically(dir / "presses.json", nlohmann::json{{"presses", story.presses}}.dump(1)); !w) {
-      log()->error("{}", w.error().message);
-      return 1;
-    }
-    // The camera rides on the same trajectory as the tracker in the run, so the two agree.
-    const std::string trajectory = (trajectories / story.trajectory).lexically_normal().string();
-    std::vector<std::string> argv = {emulator, "--camera", story.scene, "--trajectory", trajectory, "--",
-                                     "umockdev-wrapper", self.string(), "--config", (dir / "arkiosk.toml").string(),
-                                     "run", "--snapshot-dir", out.string(), "--exit-after-snapshots",
-                                     "--max-s", fmt::format("{}", r.max_s),
-                                     "--test-emulate-buttons", (dir / "presses.json").string(),
-                                     "--test-emulate-tracker", trajectory};
-    for (const auto& s : story.snapshots) {
-      argv.push_back("--snapshot");
-      argv.push_back(s);
-    }
-    // The run's own events go into the demo's stream, each marked with its scene.
-    const fs::path run_events = dir / "events.jsonl";
-    if (events_open()) {
-      const auto program = std::find(argv.begin(), argv.end(), self.string());
-      argv.insert(program + 1, {"--events", run_events.string()});
-    }
-    log()->info("{}: {} ...", story.scene, story.figures.front());
-    emit_event("scene_started", {{"scene", story.scene}, {"occlusion", name_of(story.occlusion)}});
-    const int rc = run_child(argv, dir / "summary.json");
-    if (events_open())
-      if (auto forwarded = forward_events(run_events, {{"scene", story.scene}}); !forwarded)
-        log()->error("{}: the run's events: {}", story.scene, forwarded.error().message);
-    auto text = read_file(dir / "summary.json");
-    const auto summary = nlohmann::json::parse(text ? *text : std::string(), nullptr, false);
-    for (std::size_t i = 0; i < story.snapshots.size(); ++i) {
-      const std::string name = story.snapshots[i].substr(0, story.snapshots[i].find('='));
-      if (summary.is_object() && summary.contains("snapshots") && summary["snapshots"].contains(name)) {
-        figures[name] = summary["snapshots"][name];
-        log()->info("{}: {}", story.figures[i], summary["snapshots"][name].get<std::string>());
-        emit_event("figure_written", {{"scene", story.scene}, {"name", name}, {"path", figures[name]},
-                                      {"what", story.figures[i]}});
-      } else {
-        log()->error("{}: {} was not taken (the run exited {})", story.scene, name, rc);
-        ok = false;
-      }
-    }
-    if (!window) videos[story.scene] = video.string();
-    runs[story.scene] = summary.is_object() ? summary : nlohmann::json();
-    emit_event("scene_done", {{"scene", story.scene}, {"exit_code", rc}, {"summary", runs[story.scene]},
-                              {"video", window ? nlohmann::json() : nlohmann::json(video.string())}});
-    if (rc != 0) ok = false;
   }
+  std::error_code ec;
   fs::remove_all(scratch, ec);
-  const nlohmann::json result = {{"figures", figures}, {"videos", videos}, {"runs", runs}, {"out", out.string()}, {"ok", ok}};
+  const nlohmann::json result = teller.result();
   emit_event("stopped", {{"command", "demo"}, {"summary", result}});
   std::cout << result.dump(2) << "\n";
-  (ok ? log()->info("demo done: the figures and videos are in {}", out.string())
-      : log()->error("demo FAILED: see above"));
-  return ok ? 0 : 1;
+  (teller.ok() ? log()->info("demo done: the figures and videos are in {}", out.string())
+               : log()->error("demo FAILED: see above"));
+  return teller.ok() ? 0 : 1;
 }
 
 }  // namespace

@@ -9,7 +9,7 @@
 #include <fmt/format.h>
 
 #include "arkiosk/app/enum_option.hpp"
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/core/transform_json.hpp"
 #include "arkiosk/physics/model_world.hpp"
@@ -38,23 +38,11 @@ void log_outcome(const std::string& object, const DropOutcome& o) {
 
 }  // namespace
 
-// The configured collision test and gravity (settings' [physics] and [gravity]).
-DropRequest drop_request(const render::Scene& scene, const Settings& settings) {
-  DropRequest r;
-  r.points = settings.physics_points;
-  r.collision.tolerance_m = settings.physics_tolerance_m;
-  r.collision.vote_fraction = settings.physics_vote_fraction;
-  r.collision.out_of_view = settings.physics_out_of_view;
-  const Vec3 g(settings.gravity_x, settings.gravity_y, settings.gravity_z);
-  r.gravity.gravity_screen = physics::gravity_on_screen(settings.gravity_frame, g, scene.T_world_camera.linear());
-  return r;
-}
-
 Result<nlohmann::json> drop_all(const std::string& name, const Settings& settings,
                                 const std::optional<Vec3>& gravity_world) {
   auto scene = render::load_named_scene(name, scenes_dir());
   if (!scene) return tl::unexpected(scene.error());
-  DropRequest r = drop_request(*scene, settings);
+  DropRequest r = runtime::drop_request(*scene, settings);
   if (gravity_world) {
     r.gravity.gravity_screen =
         physics::gravity_on_screen(physics::GravityFrame::world, *gravity_world, scene->T_world_camera.linear());
@@ -108,6 +96,55 @@ Result<Vec3> direction(const std::vector<double>& v, const char* option) {
   return d;
 }
 
+// The command line's collision test and gravity over the configured ones.
+Status apply_options(const DropArgs& a, const render::Scene& scene, DropRequest& r) {
+  r.object = a.object;
+  r.world = a.world;
+  if (r.world == DropWorld::model) {  // options of the depth test mean nothing to the models
+    for (const auto& [given, name] : {std::pair{a.points.has_value(), "--points"}, {a.tolerance_m.has_value(), "--tolerance"},
+                                      {!a.depth_map.empty(), "--depth-map"}}) {
+      if (given) return fail(Errc::invalid_argument, std::string(name) + " is for the depth world, not --world model");
+    }
+  }
+  r.points = a.points.value_or(r.points);
+  if (a.tolerance_m) {
+    if (!std::isfinite(*a.tolerance_m))
+      return fail(Errc::invalid_argument, "--tolerance must be a finite number of metres from 0 to 1");
+    r.collision.tolerance_m = *a.tolerance_m;
+  }
+  if (auto ok = physics::check_options(r.collision); !ok) return ok;
+  if (!a.gravity.empty()) {
+    auto g = direction(a.gravity, "--gravity");
+    if (!g) return tl::unexpected(g.error());
+    r.gravity.gravity_screen = *g;
+  }
+  if (!a.gravity_world.empty()) {  // the world's down carried into screen space
+    auto g = direction(a.gravity_world, "--gravity-world");
+    if (!g) return tl::unexpected(g.error());
+    r.gravity.gravity_screen = physics::gravity_on_screen(physics::GravityFrame::world, *g, scene.T_world_camera.linear());
+  }
+  r.gravity.max_steps = a.max_steps;
+  return physics::check_options(r.gravity);
+}
+
+// Where the object starts: the scene's pose, moved by --at and turned by --turn.
+Result<Transform> start_pose(const DropArgs& a, const render::Scene& scene) {
+  auto object = control::find_virtual(scene, a.object);
+  if (!object) return fail(object.error().code, a.scene + ": " + object.error().message);
+  Transform start = (*object)->T_world_object;
+  if (!a.at.empty()) {
+    auto at = three(a.at, "--at");
+    if (!at) return tl::unexpected(at.error());
+    start.translation() = *at;
+  }
+  if (!a.turn_deg.empty()) {
+    auto turn = three(a.turn_deg, "--turn");
+    if (!turn) return tl::unexpected(turn.error());
+    start.linear() = rotation_from_rotvec(*turn * (std::numbers::pi / 180.0)) * start.linear();
+  }
+  return start;
+}
+
 int command_drop(const DropArgs& a, const Settings& settings) {
   const auto failed = [](const Error& e) {
     log()->error("{}", e.message);
@@ -115,49 +152,11 @@ int command_drop(const DropArgs& a, const Settings& settings) {
   };
   auto scene = render::load_named_scene(a.scene, scenes_dir());
   if (!scene) return failed(scene.error());
-  DropRequest r = drop_request(*scene, settings);
-  r.object = a.object;
-  r.world = a.world;
-  if (r.world == DropWorld::model) {  // options of the depth test mean nothing to the models
-    for (const auto& [given, name] : {std::pair{a.points.has_value(), "--points"}, {a.tolerance_m.has_value(), "--tolerance"},
-                                      {!a.depth_map.empty(), "--depth-map"}}) {
-      if (given) return failed({Errc::invalid_argument, std::string(name) + " is for the depth world, not --world model"});
-    }
-  }
-  r.points = a.points.value_or(r.points);
-  if (a.tolerance_m) {
-    if (!std::isfinite(*a.tolerance_m))
-      return failed({Errc::invalid_argument, "--tolerance must be a finite number of metres from 0 to 1"});
-    r.collision.tolerance_m = *a.tolerance_m;
-  }
-  if (auto ok = physics::check_options(r.collision); !ok) return failed(ok.error());
-  if (!a.gravity.empty()) {
-    auto g = direction(a.gravity, "--gravity");
-    if (!g) return failed(g.error());
-    r.gravity.gravity_screen = *g;
-  }
-  if (!a.gravity_world.empty()) {  // the world's down carried into screen space
-    auto g = direction(a.gravity_world, "--gravity-world");
-    if (!g) return failed(g.error());
-    r.gravity.gravity_screen = physics::gravity_on_screen(physics::GravityFrame::world, *g, scene->T_world_camera.linear());
-  }
-  r.gravity.max_steps = a.max_steps;
-  if (auto ok = physics::check_options(r.gravity); !ok) return failed(ok.error());
-  auto object = control::find_virtual(*scene, a.object);
-  if (!object) return failed({object.error().code, a.scene + ": " + object.error().message});
-  Transform start = (*object)->T_world_object;
-  if (!a.at.empty()) {
-    auto at = three(a.at, "--at");
-    if (!at) return failed(at.error());
-    start.translation() = *at;
-  }
-  if (!a.turn_deg.empty()) {
-    auto turn = three(a.turn_deg, "--turn");
-    if (!turn) return failed(turn.error());
-    start.linear() = rotation_from_rotvec(*turn * (std::numbers::pi / 180.0)) * start.linear();
-  }
-  r.T_world_start = start;
-
+  DropRequest r = runtime::drop_request(*scene, settings);
+  if (auto ok = apply_options(a, *scene, r); !ok) return failed(ok.error());
+  auto start = start_pose(a, *scene);
+  if (!start) return failed(start.error());
+  r.T_world_start = *start;
   std::optional<DepthMap> depth;
   if (r.world == DropWorld::depth) {
     std::string how;

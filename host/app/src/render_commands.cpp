@@ -18,7 +18,7 @@
 
 #include "arkiosk/app/camera_commands.hpp"
 #include "arkiosk/app/enum_option.hpp"
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/display/display.hpp"
 #include "arkiosk/render/compositor.hpp"
@@ -101,10 +101,6 @@ Result<render::RgbImage> load_video(const std::filesystem::path& path, ImageSize
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   render::RgbImage out{size, std::vector<std::uint8_t>(rgb.datastart, rgb.dataend)};
   return out;
-}
-
-std::string pick(const std::string& asked, const std::string& configured) {
-  return asked.empty() ? configured : asked;
 }
 
 // The frame's options from the request, the rest from the configuration.
@@ -211,6 +207,38 @@ void add_frame_options(CLI::App& cmd, RenderRequest& r) {
 std::atomic<bool> stop_requested{false};
 extern "C" void request_stop(int) { stop_requested = true; }
 
+// A camera gives the background instead of the scene's still image: its frames go to
+// the compositor as they are (no copy), one new frame per displayed frame. Null without --camera.
+Result<std::unique_ptr<camera::FrameSource>> background_camera(const RenderRequest& r, const Settings& s,
+                                                               const display::Display& screen, ImageSize size) {
+  if (r.camera.empty()) return std::unique_ptr<camera::FrameSource>();
+  auto camera = open_camera_source(r.camera, s, &screen);
+  if (!camera) return tl::unexpected(camera.error());
+  const ImageSize got = (*camera)->size();
+  if (got.width != size.width || got.height != size.height)
+    return fail(Errc::invalid_argument, fmt::format("the camera ({}) gives {}x{} frames; scene {} is {}x{}",
+                                                    (*camera)->describe(), got.width, got.height, r.scene, size.width,
+                                                    size.height));
+  return camera;
+}
+
+// What `render show` prints: the display's timing, and how the camera's frames got in.
+nlohmann::json show_timing(const display::Display& screen, const camera::FrameSource* camera,
+                           std::vector<double> frame_ms, const render::Compositor& compositor) {
+  std::sort(frame_ms.begin(), frame_ms.end());
+  const double median = frame_ms.empty() ? 0.0 : frame_ms[frame_ms.size() / 2];
+  const display::PresentStats st = screen.stats();
+  nlohmann::json j = {{"display", screen.describe()},       {"frames", st.frames},
+                      {"camera", camera ? camera->describe() : std::string("none (the scene's own image)")},
+                      {"frame_ms_median", median},          {"interval_ms_mean", st.interval_ms_mean},
+                      {"interval_ms_max", st.interval_ms_max}, {"wait_ms_max", st.wait_ms_max},
+                      {"late", st.late}};
+  if (camera) j["camera_frames"] = video_path_json(compositor.video_path());
+  log()->info("{} frames on {}: render + present median {:.2f} ms, interval mean {:.2f} ms, max {:.2f} ms, {} late",
+              st.frames, screen.describe(), median, st.interval_ms_mean, st.interval_ms_max, st.late);
+  return j;
+}
+
 // Shows the scene for r.frames frames and returns the timing as JSON.
 Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
   auto scene = render::load_named_scene(r.scene, scenes_dir());
@@ -226,19 +254,8 @@ Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
   auto prepared = prepare_frame(l, r, s);
   if (!prepared) return tl::unexpected(prepared.error());
   render::Frame& f = (*prepared)->frame;
-  // A camera gives the background instead of the scene's still image: its frames go to
-  // the compositor as they are (no copy), one new frame per displayed frame.
-  std::unique_ptr<camera::FrameSource> camera;
-  if (!r.camera.empty()) {
-    auto opened = open_camera_source(r.camera, s, &screen);
-    if (!opened) return tl::unexpected(opened.error());
-    camera = std::move(*opened);
-    if (camera->size().width != size.width || camera->size().height != size.height) {
-      return tl::unexpected(Error{Errc::invalid_argument, fmt::format("the camera ({}) gives {}x{} frames; scene {} is {}x{}",
-                                                         camera->describe(), camera->size().width,
-                                                         camera->size().height, r.scene, size.width, size.height)});
-    }
-  }
+  auto camera = background_camera(r, s, screen, size);
+  if (!camera) return tl::unexpected(camera.error());
   log()->info("showing {} on {} for {} frame(s)", r.scene, screen.describe(),
               r.frames > 0 ? std::to_string(r.frames) : std::string("ever (until the window closes)"));
 
@@ -258,9 +275,9 @@ Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
     if (screen.close_requested() || stop_requested) break;
     turn(i);
     camera::CapturedFrame captured;  // held until the frame is presented
-    if (camera) {
-      auto next = camera->next(2'000'000'000);
-      if (!next) return tl::unexpected(Error{next.error().code, camera->describe() + ": " + next.error().message});
+    if (*camera) {
+      auto next = (*camera)->next(2'000'000'000);
+      if (!next) return tl::unexpected(Error{next.error().code, (*camera)->describe() + ": " + next.error().message});
       captured = std::move(*next);
       f.video = captured.image;
     }
@@ -272,19 +289,7 @@ Result<nlohmann::json> show(const RenderRequest& r, const Settings& s) {
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  std::vector<double> sorted = frame_ms;
-  std::sort(sorted.begin(), sorted.end());
-  const double median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
-  const display::PresentStats st = screen.stats();
-  nlohmann::json j = {{"display", screen.describe()},       {"frames", st.frames},
-                      {"camera", camera ? camera->describe() : std::string("none (the scene's own image)")},
-                      {"frame_ms_median", median},          {"interval_ms_mean", st.interval_ms_mean},
-                      {"interval_ms_max", st.interval_ms_max}, {"wait_ms_max", st.wait_ms_max},
-                      {"late", st.late}};
-  if (camera) j["camera_frames"] = video_path_json(l.compositor->video_path());
-  log()->info("{} frames on {}: render + present median {:.2f} ms, interval mean {:.2f} ms, max {:.2f} ms, {} late",
-              st.frames, screen.describe(), median, st.interval_ms_mean, st.interval_ms_max, st.late);
-  return j;
+  return show_timing(screen, camera->get(), frame_ms, *l.compositor);
 }
 
 int render_show(const RenderRequest& r, const Settings& s) {
@@ -304,39 +309,6 @@ void add_display_options(CLI::App& command, DisplayChoice& choice) {
   add_enum_option(command, "--display", choice.backend, "where frames go (default: display.backend)");
   command.add_option("--frames-out", choice.frames_pattern, "headless: PNG pattern with %d (default: display.frames)");
   command.add_option("--video", choice.video, "headless: .mp4, .mkv or .avi to write (default: display.video)");
-}
-
-nlohmann::json video_path_json(const render::VideoPathStats& path) {
-  return {{"imported", path.imported}, {"uploaded", path.uploaded}, {"refused", path.refused}, {"refusal", path.refusal}};
-}
-
-Result<OpenedDisplay> open_display(const DisplayChoice& c, ImageSize size, const Settings& s) {
-  // A window or KMS output makes its own GL context current; files use a headless one.
-  OpenedDisplay opened;
-  Result<std::unique_ptr<display::Display>> out = fail(Errc::invalid_argument, "");
-  switch (c.backend.value_or(s.display_backend)) {
-    case DisplayBackend::headless: {
-      auto gl = render::HeadlessGl::create();
-      if (!gl) return tl::unexpected(gl.error());
-      opened.headless = std::move(*gl);
-      out = display::open_headless({size, pick(c.frames_pattern, s.display_frames), pick(c.video, s.display_video),
-                                    s.display_fps});
-      break;
-    }
-    case DisplayBackend::window: {
-      display::WindowOptions w;
-      w.size = size;
-      out = display::open_window(w);
-      break;
-    }
-    case DisplayBackend::kms:
-      out = display::open_kms({pick(c.device, s.display_device), pick(c.connector, s.display_connector),
-                               pick(c.mode, s.display_mode), 1000});
-      break;
-  }
-  if (!out) return tl::unexpected(out.error());
-  opened.display = std::move(*out);
-  return opened;
 }
 
 Result<nlohmann::json> show_over_camera(const std::string& scene, const std::string& camera, int frames,

@@ -5,7 +5,7 @@
 #include <random>
 #include <thread>
 
-#include "arkiosk/app/calibration_state.hpp"
+#include "arkiosk/field/field.hpp"
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/depth.hpp"
 #include "arkiosk/core/gl_projection.hpp"
@@ -106,10 +106,10 @@ nlohmann::json check_tracker() {
 
 }  // namespace
 
-Result<nlohmann::json> run_self_check(const Settings& settings,
+Result<nlohmann::json> run_self_check(const runtime::Settings& settings,
                                       const std::filesystem::path& scratch_dir) {
   const ImageSize size{settings.camera_width, settings.camera_height};
-  auto camera = CameraModel::create(nominal_intrinsics(size, settings.camera_hfov_deg), size);
+  auto camera = CameraModel::create(field::nominal_intrinsics(size, settings.camera_hfov_deg), size);
   if (!camera) return tl::unexpected(camera.error());
   const ClipRange clip{settings.render_near_m, settings.render_far_m};
   auto projection = gl_projection(camera->intrinsics(), size, clip);

@@ -11,6 +11,7 @@
 #include "arkiosk/core/depth.hpp"
 #include "arkiosk_render_shaders.hpp"
 #include "gl_program.hpp"
+#include "compositor_gl.hpp"
 #include "gl_util.hpp"
 #include "video_textures.hpp"
 
@@ -19,110 +20,7 @@ namespace arkiosk::render {
 using detail::set_matrix;
 using detail::set_vec3;
 
-struct GpuMesh {
-  GLuint vao = 0, vbo = 0, ibo = 0;
-  GLsizei count = 0;
-  GLuint edge_vao = 0, edge_ibo = 0;  // feature edges, over the same vertices
-  GLsizei edge_count = 0;
-  GLuint bounds_vao = 0, bounds_vbo = 0, bounds_ibo = 0;  // the 12 edges of the bounds
-  Eigen::AlignedBox3f bounds;
-  bool closed = false;
-};
-
-struct Compositor::Gl {
-  GLuint framebuffer = 0, colour = 0, depth = 0;  // the frame; depth is a texture to read back
-  GLuint colour_only_framebuffer = 0;              // the frame's colour alone: draws that sample depth
-  GLuint readback_framebuffer = 0, readback = 0;   // R32F copy of the depth buffer
-  GLuint real_z_framebuffer = 0, real_z = 0, real_z_depth = 0;  // soft edges, model-based
-  GLuint depth_map = 0;
-  ImageSize depth_map_size;
-  std::unique_ptr<detail::VideoTextures> video;
-  std::array<GLuint, 4> lit{};  // [2 * soft + textured]
-  GLuint depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
-         real_z_program = 0, flat = 0, depth_view = 0;
-  std::array<GLuint, 4> background{};  // one per PixelFormat
-  GLuint empty_vao = 0;
-  std::vector<GpuMesh> meshes;
-
-  std::vector<GLuint*> programs() {
-    return {&lit[0], &lit[1], &lit[2], &lit[3], &depth_only, &background[0], &background[1], &background[2], &background[3], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
-            &depth_view};
-  }
-};
-
 namespace {
-
-struct Rect {
-  int x = 0, y = 0, width = 0, height = 0;  // GL window coordinates
-  bool empty() const { return width <= 0 || height <= 0; }
-};
-
-void draw_fullscreen(GLuint vao) {
-  glBindVertexArray(vao);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
-}
-
-// Back faces of a closed mesh are never visible from outside it: culling them halves the
-// triangles a software rasteriser sets up. From inside (a room around the camera) its
-// inner faces are what shows, so then nothing is culled.
-bool cull(const GpuMesh& m, const Transform& T_camera_object, double near_m) {
-  if (!m.closed) return false;
-  const Eigen::Vector3f eye = T_camera_object.inverse().translation().cast<float>();
-  const float margin = static_cast<float>(near_m);
-  const Eigen::AlignedBox3f around(m.bounds.min().array() - margin, m.bounds.max().array() + margin);
-  return !around.contains(eye);
-}
-
-void draw_instances(GLuint program, const std::vector<GpuMesh>& meshes, const std::vector<Instance>& instances,
-                    bool colour, double near_m) {
-  for (const Instance& instance : instances) {
-    const GpuMesh& m = meshes[instance.mesh];
-    set_matrix(program, "u_model_view", instance.T_camera_object.matrix());
-    if (colour) {
-      set_vec3(program, "u_colour", instance.colour);
-      glUniform1i(glGetUniformLocation(program, "u_material"), static_cast<GLint>(instance.material));
-    }
-    if (cull(m, instance.T_camera_object, near_m)) {
-      glEnable(GL_CULL_FACE);
-      glCullFace(GL_BACK);
-    } else {
-      glDisable(GL_CULL_FACE);
-    }
-    glBindVertexArray(m.vao);
-    glDrawElements(GL_TRIANGLES, m.count, GL_UNSIGNED_INT, nullptr);
-  }
-  glDisable(GL_CULL_FACE);
-}
-
-// The window rectangle that holds every virtual object: the union of their projected
-// bounding boxes (a box in front of the eye projects inside its corners' hull), grown by
-// `margin` pixels. The whole frame if a box reaches behind the near plane.
-Rect virtual_footprint(const Mat4& projection, ImageSize size, ClipRange clip, const std::vector<GpuMesh>& meshes,
-                       const std::vector<Instance>& instances, int margin) {
-  const Rect whole{0, 0, size.width, size.height};
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  for (const Instance& instance : instances) {
-    const Eigen::AlignedBox3f& b = meshes[instance.mesh].bounds;
-    if (b.isEmpty()) continue;
-    for (int corner = 0; corner < 8; ++corner) {
-      const Vec3 p = instance.T_camera_object *
-                     b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(corner)).cast<double>();
-      if (p.z() <= clip.near_m) return whole;
-      const auto w = clip_to_window(projection, p, size);
-      if (!w) return whole;
-      x0 = std::min(x0, w->x());
-      y0 = std::min(y0, w->y());
-      x1 = std::max(x1, w->x());
-      y1 = std::max(y1, w->y());
-    }
-  }
-  if (x1 < x0) return {};
-  // Clamped as doubles first: a corner just in front of the near plane projects far out.
-  const auto px = [&](double x, int limit) { return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(limit))); };
-  const int left = px(std::floor(x0) - margin, size.width), right = px(std::ceil(x1) + margin, size.width);
-  const int bottom = px(std::floor(y0) - margin, size.height), top = px(std::ceil(y1) + margin, size.height);
-  return {left, bottom, right - left, top - bottom};
-}
 
 Status check_frame(const Frame& frame, std::size_t meshes) {
   for (const auto* list : {&frame.real, &frame.virtual_objects})
@@ -343,174 +241,38 @@ Status Compositor::render(const Frame& frame) {
   if (composite && frame.video) {
     if (auto ok = gl.video->update(*frame.video); !ok) return ok;
   }
-
   while (glGetError() != GL_NO_ERROR) {
   }  // what earlier code left is not this frame's error
-  // Every state the passes rely on, set here: the context is shared with overlays.
-  glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
-  glViewport(0, 0, size_.width, size_.height);
-  glDepthRangef(0.0f, 1.0f);
-  glFrontFace(GL_CCW);
-  glBlendEquation(GL_FUNC_ADD);
-  for (GLenum off : {GL_STENCIL_TEST, GL_POLYGON_OFFSET_FILL, GL_SAMPLE_ALPHA_TO_COVERAGE, GL_SAMPLE_COVERAGE,
-                     GL_DITHER, GL_RASTERIZER_DISCARD})
-    glDisable(off);
-  glDisable(GL_BLEND);
-  glDisable(GL_CULL_FACE);
-  glDisable(GL_SCISSOR_TEST);
-  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  glDepthMask(GL_TRUE);
-  glClearColor(0.f, 0.f, 0.f, composite ? 1.f : 0.f);
-  glClearDepthf(1.0f);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  const GLfloat viewport[2] = {static_cast<GLfloat>(size_.width), static_cast<GLfloat>(size_.height)};
-
-  // 1. The camera image, behind everything (composite only: a keyer gets black).
-  if (composite && frame.video) {
-    glDisable(GL_DEPTH_TEST);
-    glDepthMask(GL_FALSE);
-    const VideoFrame& v = *frame.video;
-    const GLuint program =
-        gl.video->external() ? gl.background_external : gl.background[static_cast<std::size_t>(v.format)];
-    glUseProgram(program);
-    gl.video->bind();
-    if (gl.video->external()) {
-      glUniform1i(glGetUniformLocation(program, "u_video"), 0);
-      glUniform2fv(glGetUniformLocation(program, "u_viewport"), 1, viewport);
-    } else {
-      for (int i = 0; i < 3; ++i)
-        glUniform1i(glGetUniformLocation(program, ("u_plane" + std::to_string(i)).c_str()), i);
-      const YuvToRgb m = yuv_to_rgb(v.matrix, v.range);
-      glUniformMatrix3fv(glGetUniformLocation(program, "u_yuv_matrix"), 1, GL_TRUE, m.matrix.data());
-      glUniform3fv(glGetUniformLocation(program, "u_yuv_offset"), 1, m.offset.data());
-      glUniform2f(glGetUniformLocation(program, "u_scale"), static_cast<float>(v.size.width) / viewport[0],
-                  static_cast<float>(v.size.height) / viewport[1]);
-      glUniform1f(glGetUniformLocation(program, "u_top"), viewport[1]);
-    }
-    glUniform1f(glGetUniformLocation(program, "u_alpha"), 1.0f);
-    draw_fullscreen(gl.empty_vao);
-    glDepthMask(GL_TRUE);
-  }
-
-  // 2. The real world: into the depth buffer (hard edges), or as camera Z in a texture
-  // the virtual objects sample (soft edges). Only where a virtual object may be drawn.
-  const int margin = 2 + static_cast<int>(std::ceil(frame.soft.radius_px));
-  const Rect region = depth_view || frame.real_depth_everywhere
-                          ? Rect{0, 0, size_.width, size_.height}
-                          : virtual_footprint(projection_, size_, clip_, gl.meshes, frame.virtual_objects, margin);
+  std::vector<Instance> late;  // the virtual objects before_virtual moves, if it is set
+  if (frame.before_virtual) late = frame.virtual_objects;
+  const detail::Pass pass{gl, frame, frame.before_virtual ? late : frame.virtual_objects, size_, projection_, clip_,
+                          {static_cast<GLfloat>(size_.width), static_cast<GLfloat>(size_.height)}};
+  detail::reset_state(pass, composite);
+  if (composite && frame.video) detail::background_pass(pass);
+  // The real world is drawn only where a virtual object may be.
+  const int margin = 2 + static_cast<int>(std::ceil(frame.soft.radius_px)) +
+                     (frame.before_virtual ? std::max(0, frame.late_margin_px) : 0);
+  const detail::Rect region =
+      depth_view || frame.real_depth_everywhere
+          ? detail::Rect{0, 0, size_.width, size_.height}
+          : detail::virtual_footprint(projection_, size_, clip_, gl.meshes, frame.virtual_objects, margin);
   const bool model = frame.occlusion == Occlusion::model && !frame.real.empty() && !region.empty();
   const bool depth = frame.occlusion == Occlusion::depth && !region.empty();
-  if (depth) {
-    // Only the texels under the region travel: the map's rows run down, the window's up.
-    const ImageSize d = frame.depth->size;
-    const double sx = static_cast<double>(d.width) / size_.width, sy = static_cast<double>(d.height) / size_.height;
-    const int x0 = std::max(0, static_cast<int>(std::floor(region.x * sx)) - 1);
-    const int x1 = std::min(d.width, static_cast<int>(std::ceil((region.x + region.width) * sx)) + 1);
-    const int y0 = std::max(0, static_cast<int>(std::floor((size_.height - region.y - region.height) * sy)) - 1);
-    const int y1 = std::min(d.height, static_cast<int>(std::ceil((size_.height - region.y) * sy)) + 1);
-    detail::upload_region(gl.depth_map, gl.depth_map_size, d, x0, y0, x1, y1, GL_R32F, GL_RED, GL_FLOAT,
-                          frame.depth->z_m.data());
-  }
-  glEnable(GL_SCISSOR_TEST);
-  glScissor(region.x, region.y, region.width, region.height);
-  if (model && soft) {
-    glBindFramebuffer(GL_FRAMEBUFFER, gl.real_z_framebuffer);
-    glClearColor(0.f, 0.f, 0.f, 0.f);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glUseProgram(gl.real_z_program);
-    set_matrix(gl.real_z_program, "u_projection", projection_);
-    draw_instances(gl.real_z_program, gl.meshes, frame.real, false, clip_.near_m);
-    glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
-  } else if (model) {
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glUseProgram(gl.depth_only);
-    set_matrix(gl.depth_only, "u_projection", projection_);
-    draw_instances(gl.depth_only, gl.meshes, frame.real, false, clip_.near_m);
-  } else if (depth && !soft) {
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_ALWAYS);
-    glUseProgram(gl.depth_write);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, gl.depth_map);
-    glUniform1i(glGetUniformLocation(gl.depth_write, "u_depth"), 0);
-    glUniform2fv(glGetUniformLocation(gl.depth_write, "u_viewport"), 1, viewport);
-    const Mat4& p = projection_;
-    glUniform4f(glGetUniformLocation(gl.depth_write, "u_projection_zw"), static_cast<float>(p(2, 2)),
-                static_cast<float>(p(2, 3)), static_cast<float>(p(3, 2)), static_cast<float>(p(3, 3)));
-    glUniform1f(glGetUniformLocation(gl.depth_write, "u_bias_per_m"), static_cast<float>(frame.depth_bias_per_m));
-    draw_fullscreen(gl.empty_vao);
-  }
-  glDisable(GL_SCISSOR_TEST);
-  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-
-  // 3. The virtual objects, depth-tested against the real world (hard) or blended over
-  // the ramp (soft; premultiplied, so one blend serves composite and both keys).
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LESS);
-  const bool blend = soft && (model || depth);
-  const bool textured = std::any_of(frame.virtual_objects.begin(), frame.virtual_objects.end(),
-                                    [](const Instance& i) { return i.material != Material::plain; });
-  const GLuint lit = gl.lit[(blend ? 2 : 0) + (textured ? 1 : 0)];
-  glUseProgram(lit);
-  set_matrix(lit, "u_projection", projection_);
-  glUniform1i(glGetUniformLocation(lit, "u_unlit"), frame.unlit ? 1 : 0);
-  if (blend) {
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, model ? gl.real_z : gl.depth_map);
-    glUniform1i(glGetUniformLocation(lit, "u_real_z"), 0);
-    glUniform1i(glGetUniformLocation(lit, "u_real_z_bottom_up"), model ? 1 : 0);
-    glUniform2fv(glGetUniformLocation(lit, "u_viewport"), 1, viewport);
-    glUniform1f(glGetUniformLocation(lit, "u_real_scale"),
-                static_cast<float>(1.0 + (depth ? frame.depth_bias_per_m : 0.0)));
-    glUniform1f(glGetUniformLocation(lit, "u_ramp_fraction"), static_cast<float>(frame.soft.ramp_fraction));
-    glUniform1f(glGetUniformLocation(lit, "u_min_ramp_m"), static_cast<float>(frame.soft.min_ramp_m));
-    glUniform1f(glGetUniformLocation(lit, "u_radius_px"), static_cast<float>(frame.soft.radius_px));
-  }
-  draw_instances(lit, gl.meshes, frame.virtual_objects, true, clip_.near_m);
-  glDisable(GL_BLEND);
-
-  if (depth_view) {
-    // 4a. Debug: the depth buffer as grey. Sampling the depth texture while it is
-    // attached would be a feedback loop, so this draws into the colour alone.
-    glBindFramebuffer(GL_FRAMEBUFFER, gl.colour_only_framebuffer);
-    glDisable(GL_DEPTH_TEST);
-    glUseProgram(gl.depth_view);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, gl.depth);
-    glUniform1i(glGetUniformLocation(gl.depth_view, "u_depth_buffer"), 0);
-    glUniform2f(glGetUniformLocation(gl.depth_view, "u_clip"), static_cast<float>(clip_.near_m),
-                static_cast<float>(clip_.far_m));
-    glUniform1f(glGetUniformLocation(gl.depth_view, "u_far_view"), static_cast<float>(frame.depth_view_far_m));
-    draw_fullscreen(gl.empty_vao);
-  } else {
-    // 4b. Overlays on top of everything: real models' wireframes, virtual bounds.
-    glDisable(GL_DEPTH_TEST);
-    glUseProgram(gl.flat);
-    set_matrix(gl.flat, "u_projection", projection_);
-    if (frame.wireframe_real) {
-      set_vec3(gl.flat, "u_colour", frame.wireframe_colour);
-      for (const Instance& i : frame.real) {
-        const GpuMesh& m = gl.meshes[i.mesh];
-        set_matrix(gl.flat, "u_model_view", i.T_camera_object.matrix());
-        glBindVertexArray(m.edge_vao);
-        glDrawElements(GL_LINES, m.edge_count, GL_UNSIGNED_INT, nullptr);
+  if (depth) detail::upload_depth_region(pass, region);
+  detail::real_pass(pass, region, model, depth, soft);
+  if (frame.before_virtual) {
+    glFinish();  // what is drawn so far is done: the pose is sampled as late as it can be
+    frame.before_virtual(late);
+    for (const Instance& i : late)
+      if (i.mesh >= gl.meshes.size()) {
+        glBindVertexArray(0);
+        glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
+        return fail(Errc::invalid_argument, "before_virtual named mesh " + std::to_string(i.mesh) + " of " +
+                                                std::to_string(gl.meshes.size()));
       }
-    }
-    set_vec3(gl.flat, "u_colour", frame.bounds_colour);
-    for (const Instance& i : frame.virtual_objects) {
-      if (!i.show_bounds) continue;
-      set_matrix(gl.flat, "u_model_view", i.T_camera_object.matrix());
-      glBindVertexArray(gl.meshes[i.mesh].bounds_vao);
-      glDrawElements(GL_LINES, 24, GL_UNSIGNED_INT, nullptr);
-    }
   }
+  detail::virtual_pass(pass, model, depth, soft);
+  detail::overlay_pass(pass, depth_view);
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
   if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
@@ -543,7 +305,7 @@ std::vector<float> Compositor::read_camera_z() {
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, gl.depth);
   glUniform1i(glGetUniformLocation(gl.copy_depth, "u_depth_buffer"), 0);
-  draw_fullscreen(gl.empty_vao);
+  detail::draw_fullscreen(gl.empty_vao);
   const auto w = static_cast<std::size_t>(size_.width), h = static_cast<std::size_t>(size_.height);
   std::vector<float> rgba(w * h * 4);  // RGBA/FLOAT: the read every GLES 3 must accept
   glReadPixels(0, 0, size_.width, size_.height, GL_RGBA, GL_FLOAT, rgba.data());

@@ -75,7 +75,12 @@ class TrackerStream {
   StreamStats stats() const;
 
  private:
+  struct Reading;  // the reader thread's own state (stream.cpp)
   void run();
+  bool connect(Reading& r);
+  void on_quiet(Reading& r);
+  void on_bytes(Reading& r, std::span<const std::uint8_t> bytes, TimeNs read_ns);
+  void lose(const std::string& why);
   void set_status(bool connected, std::string status);
 
   StreamOptions options_;

@@ -7,10 +7,20 @@
 
 #include <CLI/CLI.hpp>
 
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 
 namespace arkiosk::app {
 
+// What the verbs take from the runtime by name (runtime/runtime.hpp).
+using runtime::CameraSource;
+using runtime::DisplayBackend;
+using runtime::DisplayChoice;
+using runtime::Settings;
+using runtime::kDefaultConfigPath;
+using runtime::open_camera_source;
+using runtime::open_display;
+using runtime::scenes_dir;
+using runtime::video_path_json;
 using Action = std::function<int(const Settings&)>;
 
 // Adds the verbs under `calibrate` and `register`; `set_action` is called with the chosen

@@ -12,7 +12,7 @@
 // emulated camera over shared memory, and the run loads the emulated GPIO chip and tracker
 // into itself (the GPIO chip's event fds cannot cross processes: docs/hil.md) with the
 // scene's button script and trajectory. The figures are the run's snapshots, taken when
-// their moment comes (app/snapshots.hpp). It opens a window when a display exists;
+// their moment comes (SnapshotSpec, runtime/runtime.hpp). It opens a window when a display exists;
 // headless (or with --headless) it writes DIR/fig-*.png and DIR/SCENE.mp4 and prints
 // where they are, as JSON on stdout.
 //

@@ -18,14 +18,10 @@
 
 namespace arkiosk::app {
 
-struct Settings;
 using control::DropOutcome;
 using control::DropRequest;
 using control::DropWorld;
 
-// The request the configuration makes ([physics], [gravity]: the world's down carried
-// into the scene camera's axes when gravity.frame is world); its object is for the caller.
-DropRequest drop_request(const render::Scene& scene, const Settings& settings);
 // Every virtual object of a scene (a file or a scene's name) dropped from where the
 // scene puts it, on its depth map, with the configured collision test and gravity (or
 // `gravity_world`, in the scene's world frame), at most 5000 steps each, each logged;

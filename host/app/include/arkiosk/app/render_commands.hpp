@@ -14,31 +14,11 @@
 #include "arkiosk/render/video_frame.hpp"
 
 #include "arkiosk/app/calibration_commands.hpp"  // Action
-#include "arkiosk/app/settings.hpp"              // DisplayBackend
 
 namespace arkiosk::app {
 
-struct Settings;
-
-// Where frames go, as `render show` and `calibrate field` take it: empty fields fall back
-// to the configured display.* keys.
-struct DisplayChoice {
-  std::optional<DisplayBackend> backend;
-  std::string device, connector, mode, frames_pattern, video;
-};
-struct OpenedDisplay {
-  std::unique_ptr<render::HeadlessGl> headless;  // the GL context of a headless display
-  std::unique_ptr<display::Display> display;     // destroy before `headless`
-};
 // A verb's --display, --frames-out and --video options into `choice`.
 void add_display_options(CLI::App& command, DisplayChoice& choice);
-// Opens the display for frames of `size`. A window or KMS output makes its own GL
-// context current; a headless one gets a surfaceless context, current on this thread.
-Result<OpenedDisplay> open_display(const DisplayChoice& choice, ImageSize size, const Settings& s);
-// How the camera's frames reached the GPU (imported, uploaded, refused and why), as the
-// status events and `render show`'s result report it.
-nlohmann::json video_path_json(const render::VideoPathStats& path);
-
 // The scene composited over `frames` frames of a camera source (as `render show
 // --camera`), written headless to the PNG pattern (empty: display.frames and
 // display.video, as configured): the demo's picture. The virtual objects are drawn from

@@ -7,14 +7,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "arkiosk/app/settings.hpp"
+#include "arkiosk/runtime/runtime.hpp"
 #include "arkiosk/core/error.hpp"
 
 namespace arkiosk::app {
 
 // Runs every check; the result holds the measured figures and "ok" per check.
 // The state store is exercised in scratch_dir, never in the real state directory.
-Result<nlohmann::json> run_self_check(const Settings& settings,
+Result<nlohmann::json> run_self_check(const runtime::Settings& settings,
                                       const std::filesystem::path& scratch_dir);
 
 }  // namespace arkiosk::app

@@ -1,7 +1,12 @@
 #pragma once
-// `arkiosk tracker list | info | stream`: the tracker driver from the command line.
+// `arkiosk tracker list | info | stream | record`: the tracker driver from the command line.
 // JSON on stdout, messages on stderr; exit 0 ok, 1 failed.
+#include <functional>
 #include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "arkiosk/app/calibration_commands.hpp"  // Action
 
 namespace arkiosk::app {
 
@@ -18,5 +23,8 @@ struct StreamRequest {
 };
 // Streams (and, with request.record, records) for request.seconds; prints statistics.
 int tracker_stream(const StreamRequest& request);
+
+// list, info, stream and record under `tracker`.
+void add_tracker_commands(CLI::App& tracker, const std::function<void(CLI::App*, Action)>& set_action);
 
 }  // namespace arkiosk::app

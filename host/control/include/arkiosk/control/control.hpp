@@ -34,6 +34,7 @@
 #include "arkiosk/physics/model_world.hpp"
 #include "arkiosk/physics/point_set.hpp"
 #include "arkiosk/render/scene.hpp"
+#include "arkiosk/tracker/pose_history.hpp"
 #include "arkiosk/tracker/report.hpp"
 
 namespace arkiosk::control {
@@ -326,6 +327,30 @@ class DropJob {
   nlohmann::json results_ = nlohmann::json::object();
   std::atomic<bool> cancel_{false}, done_{false};
   std::thread thread_;  // last: it starts once the members above exist
+};
+
+// ======================================================================================
+// Motion to photon: the pointer's object where it will be when the frame is on screen.
+//
+// The loop's object pose is for its newest pointer sample (ObjectPose::sample_t_ns); a
+// frame shows it some milliseconds later. While the object is held and moves freely it
+// follows the pointer rigidly, so its pose at `at_ns` is the pointer's motion since that
+// sample (the tracker's 1 kHz history, predicted at constant velocity up to
+// max_ahead_ns) applied to it. A blocked, falling or resting object, or a pointer the
+// history cannot place, is shown where the loop has it.
+Transform predict_object_pose(const ObjectPose& pose, const tracker::PoseHistory& pointer,
+                              const Transform& T_world_tracker, TimeNs at_ns, TimeNs max_ahead_ns = 50'000'000);
+
+// When a frame whose pose is sampled now will be on screen: now plus the median of the
+// last frames' time from their pose sample to their presentation (0 before the first).
+class PresentationEstimate {
+ public:
+  TimeNs at(TimeNs sampled_ns) const;
+  void presented(TimeNs sampled_ns, TimeNs presented_ns);
+
+ private:
+  std::array<TimeNs, 15> recent_{};
+  std::size_t count_ = 0, next_ = 0;
 };
 
 }  // namespace arkiosk::control

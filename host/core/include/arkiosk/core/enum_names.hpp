@@ -48,7 +48,7 @@ template <NamedEnum E>
 std::string_view name_of(E value) {
   for (const auto& n : enum_table<E>())
     if (n.value == value && !n.alias) return n.name;
-  return "?";  // a table missing an enumerator: app_modes_test checks every table
+  return "?";  // a table missing an enumerator: runtime_modes_test checks every table
 }
 
 template <NamedEnum E>

@@ -8,6 +8,7 @@
 // core's gl_projection(), so a virtual point lands on the pixel Eq. 1 gives.
 // Needs a current GLES 3 context (HeadlessGl, or a display's) for its whole life.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -58,6 +59,13 @@ struct Frame {
   // read_camera_z of the real world); the depth view always does.
   bool real_depth_everywhere = false;
   double depth_view_far_m = 5.0;       // depth view: the Z drawn black
+  // Motion to photon: called once, just before the virtual objects are drawn, when the
+  // camera image and the real world have been rendered and waited for; it may move the
+  // virtual objects (their T_camera_object) to the newest pose. The real world was drawn
+  // under the objects' footprint before the call, grown by late_margin_px: a late pose
+  // should differ from the one given by no more than that on screen.
+  std::function<void(std::vector<Instance>& virtual_objects)> before_virtual;
+  int late_margin_px = 16;
 };
 
 class Compositor {
