@@ -191,29 +191,8 @@ void add_config_commands(CLI::App& app, const std::function<void(CLI::App*, Acti
              });
 }
 
-}  // namespace
-
-int run_cli(int argc, char** argv) {
-  CLI::App app{"arkiosk: augmented-reality kiosk appliance (occlusion, collision and gravity "
-               "between real and virtual objects)",
-               "arkiosk"};
-  app.set_version_flag("--version", "arkiosk " ARKIOSK_VERSION);
-  app.require_subcommand(0, 1);  // none: validate the configuration, then show help
-  app.fallthrough();
-
-  Options options;
-  app.add_option("--config", options.config_path, "configuration file (TOML)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error, critical, off");
-  app.add_option("--events", options.events_path,
-                 "write what happens as JSON lines to this file, for programs to read (docs/events.md)");
-
-  // The action to run once the configuration is loaded.
-  std::function<int(const Settings&)> action;
-  const std::function<void(CLI::App*, Action)> set_action = [&](CLI::App* cmd, Action fn) {
-    cmd->callback([&action, fn] { action = fn; });
-  };
-
+// Every verb, each with its options and its action (given to `set_action`).
+void add_verbs(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action) {
   add_self_check_command(app, set_action);
   add_run_command(app, set_action);
   if constexpr (kTestHooks) add_demo_command(app, set_action);  // it drives the emulators: not on the box
@@ -240,6 +219,32 @@ int run_cli(int argc, char** argv) {
   add_drop_command(app, set_action);
 
   add_config_commands(app, set_action);
+}
+
+}  // namespace
+
+int run_cli(int argc, char** argv) {
+  CLI::App app{"arkiosk: augmented-reality kiosk appliance (occlusion, collision and gravity "
+               "between real and virtual objects)",
+               "arkiosk"};
+  app.set_version_flag("--version", "arkiosk " ARKIOSK_VERSION);
+  app.require_subcommand(0, 1);  // none: validate the configuration, then show help
+  app.fallthrough();
+
+  Options options;
+  app.add_option("--config", options.config_path, "configuration file (TOML)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error, critical, off");
+  app.add_option("--events", options.events_path,
+                 "write what happens as JSON lines to this file, for programs to read (docs/events.md)");
+
+  // The action to run once the configuration is loaded.
+  std::function<int(const Settings&)> action;
+  const std::function<void(CLI::App*, Action)> set_action = [&](CLI::App* cmd, Action fn) {
+    cmd->callback([&action, fn] { action = fn; });
+  };
+
+  add_verbs(app, set_action);
 
   try {
     app.parse(argc, argv);
