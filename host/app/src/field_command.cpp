@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "arkiosk/app/render_commands.hpp"  // add_display_options
+#include "arkiosk/app/run_command.hpp"
 #include "arkiosk/app/test_emulation.hpp"
 #include "arkiosk/core/log.hpp"
 #include "arkiosk/runtime/runtime.hpp"
@@ -21,18 +22,12 @@ struct FieldOptions {
 
 // The appliance's loop for the field menu alone, its scene, object and board as asked.
 int field_calibration(FieldOptions options, Settings s) {
-  auto emulation = start_test_emulation_if_asked(options.emulation);
-  if (!emulation) {
-    logger("field")->error("{}", emulation.error().message);
-    return 1;
-  }
   options.request.purpose = runtime::Purpose::field_calibration;
-  options.request.emulation = std::move(*emulation);
   s.world_scene = options.scene;
   s.world_object = options.object;
   s.field_board = options.board;
   s.field_square_m = options.square_m;
-  return runtime::run_appliance(std::move(options.request), s);
+  return run_appliance_emulated(std::move(options.request), options.emulation, s, "field");
 }
 
 }  // namespace

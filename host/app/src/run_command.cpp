@@ -16,17 +16,18 @@ struct RunOptions {
   TestEmulation emulation;  // test only
 };
 
-int run(RunOptions options, const Settings& s) {
-  auto emulation = start_test_emulation_if_asked(options.emulation);
-  if (!emulation) {
-    logger("run")->error("{}", emulation.error().message);
+}  // namespace
+
+int run_appliance_emulated(runtime::ApplianceRequest request, const TestEmulation& emulation, const Settings& s,
+                           const char* module) {
+  auto started = start_test_emulation_if_asked(emulation);
+  if (!started) {
+    logger(module)->error("{}", started.error().message);
     return 1;
   }
-  options.request.emulation = std::move(*emulation);
-  return runtime::run_appliance(std::move(options.request), s);
+  request.emulation = std::move(*started);
+  return runtime::run_appliance(std::move(request), s);
 }
-
-}  // namespace
 
 void add_run_command(CLI::App& app, const std::function<void(CLI::App*, Action)>& set_action) {
   auto o = std::make_shared<RunOptions>();
@@ -51,7 +52,7 @@ void add_run_command(CLI::App& app, const std::function<void(CLI::App*, Action)>
         ->group("Test only");
   }
   add_test_emulation_options(*c, o->emulation);
-  set_action(c, [o](const Settings& s) { return run(*o, s); });
+  set_action(c, [o](const Settings& s) { return run_appliance_emulated(o->request, o->emulation, s, "run"); });
 }
 
 }  // namespace arkiosk::app

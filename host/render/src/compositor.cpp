@@ -22,13 +22,19 @@ using detail::set_vec3;
 
 namespace {
 
+// Each instance's mesh is one the compositor has; `what` begins the error ("frame names mesh").
+Status check_meshes(const std::vector<Instance>& instances, std::size_t meshes, const char* what) {
+  for (const Instance& i : instances)
+    if (i.mesh >= meshes) {
+      return fail(Errc::invalid_argument,
+                  std::string(what) + " " + std::to_string(i.mesh) + " of " + std::to_string(meshes));
+    }
+  return {};
+}
+
 Status check_frame(const Frame& frame, std::size_t meshes) {
   for (const auto* list : {&frame.real, &frame.virtual_objects})
-    for (const Instance& i : *list)
-      if (i.mesh >= meshes) {
-        return fail(Errc::invalid_argument,
-                    "frame names mesh " + std::to_string(i.mesh) + " of " + std::to_string(meshes));
-      }
+    if (auto ok = check_meshes(*list, meshes, "frame names mesh"); !ok) return ok;
   if (frame.occlusion == Occlusion::depth) {
     if (frame.depth == nullptr) return fail(Errc::invalid_argument, "depth-based occlusion needs a depth map");
     if (frame.depth->z_m.size() != static_cast<std::size_t>(frame.depth->size.width) * frame.depth->size.height ||
@@ -263,13 +269,11 @@ Status Compositor::render(const Frame& frame) {
   if (frame.before_virtual) {
     glFinish();  // what is drawn so far is done: the pose is sampled as late as it can be
     frame.before_virtual(late);
-    for (const Instance& i : late)
-      if (i.mesh >= gl.meshes.size()) {
-        glBindVertexArray(0);
-        glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
-        return fail(Errc::invalid_argument, "before_virtual named mesh " + std::to_string(i.mesh) + " of " +
-                                                std::to_string(gl.meshes.size()));
-      }
+    if (auto ok = check_meshes(late, gl.meshes.size(), "before_virtual named mesh"); !ok) {
+      glBindVertexArray(0);
+      glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
+      return ok;
+    }
   }
   detail::virtual_pass(pass, model, depth, soft);
   detail::overlay_pass(pass, depth_view);

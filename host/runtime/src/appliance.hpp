@@ -113,6 +113,7 @@ class Appliance {
   // appliance_world.cpp
   Status reload_calibration();
   Status field_calibration_view();
+  void use_registered(render::Scene registered);
   void note_calibration();
   Status start_manipulation();
   void carry_out(std::vector<field::MenuCommand> commands);

@@ -30,9 +30,7 @@ Status Appliance::reload_calibration() {
   if (!running_the_kiosk()) return field_calibration_view();
   world_.calibration = field::restore_calibration(*store_, world_.scene, size_, s_.camera_hfov_deg, s_.world_object);
   note_calibration();
-  world_.registered = registered_scene(world_.scene, world_.calibration);
-  world_.T_world_real.clear();
-  for (const auto& o : world_.registered.real) world_.T_world_real.push_back(o.T_world_object);
+  use_registered(registered_scene(world_.scene, world_.calibration));
   if (auto ok = add_meshes(); !ok) return ok;
   {
     const std::lock_guard lock(world_.loop_mutex);
@@ -44,8 +42,11 @@ Status Appliance::reload_calibration() {
   Status made;
   std::thread([&] {
     auto depth = control::scene_depth_map(world_.registered, std::nullopt);
-    made = depth ? Status{} : Status(tl::unexpected(depth.error()));
-    if (depth) world_.collision_depth = std::move(*depth);
+    if (!depth) {
+      made = tl::unexpected(depth.error());
+      return;
+    }
+    world_.collision_depth = std::move(*depth);
   }).join();
   if (!made) return made;
   if (world_.calibration.tip_in_receiver) return start_manipulation();
@@ -57,10 +58,15 @@ Status Appliance::reload_calibration() {
 Status Appliance::field_calibration_view() {
   world_.calibration.intrinsics =
       scene_camera_ ? world_.scene.intrinsics : field::nominal_intrinsics(size_, s_.camera_hfov_deg);
-  world_.registered = world_.scene;
+  use_registered(world_.scene);
+  return add_meshes();
+}
+
+// The real objects' registered poses, where they stand until tracking moves them.
+void Appliance::use_registered(render::Scene registered) {
+  world_.registered = std::move(registered);
   world_.T_world_real.clear();
   for (const auto& o : world_.registered.real) world_.T_world_real.push_back(o.T_world_object);
-  return add_meshes();
 }
 
 // Where each item came from, for the log and the event stream; a document set aside is

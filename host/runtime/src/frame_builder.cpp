@@ -111,10 +111,9 @@ Transform Appliance::pointer_object_at(const control::ObjectPose& pose, TimeNs a
 void Appliance::sample_pointer_late(std::vector<render::Instance>& v, const Transform& T_camera_world) {
   frame_.late_sample_ns = monotonic_ns();
   control::ObjectPose pose;
-  if (!world_.interaction->loop->latest(pose)) return;  // nothing newer than the frame's start
-  took_pointer_pose(pose, frame_.late_sample_ns);
+  if (world_.interaction->loop->latest(pose)) took_pointer_pose(pose, frame_.late_sample_ns);
   const TimeNs at = frame_.from_late.at(frame_.late_sample_ns);
-  v[world_.manipulated].T_camera_object = T_camera_world * pointer_object_at(pose, at);
+  v[world_.manipulated].T_camera_object = T_camera_world * pointer_object_at(world_.pointer_pose, at);
 }
 
 Status Appliance::draw(TimeNs now) {
