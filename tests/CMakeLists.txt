@@ -154,6 +154,14 @@ arkiosk_unit_test(render_compositor_options_test SINGLE_THREADED SOURCES render/
 arkiosk_unit_test(render_video_frame_test SINGLE_THREADED SOURCES render/video_frame_test.cpp
   LIBS arkiosk::render PkgConfig::EGL opencv_core opencv_imgproc ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 arkiosk_unit_test(render_mesh_test SINGLE_THREADED SOURCES render/mesh_test.cpp LIBS arkiosk::render)
+# The virtual objects' shadows against a ray cast from the light (llvmpipe).
+arkiosk_unit_test(render_shadow_test SINGLE_THREADED SOURCES render/shadow_test.cpp LIBS arkiosk::render
+  ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+# Light estimation against frames of known luminance and published illuminants.
+arkiosk_unit_test(render_light_estimate_test SINGLE_THREADED SOURCES render/light_estimate_test.cpp LIBS arkiosk::render)
+# glTF 2.0: generated boxes against the ray cast, PBR at analytic points, assimp-testmodels.
+arkiosk_unit_test(render_gltf_test SINGLE_THREADED SOURCES render/gltf_test.cpp
+  LIBS arkiosk::render nlohmann_json::nlohmann_json ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 arkiosk_unit_test(render_scene_test SINGLE_THREADED SOURCES render/scene_test.cpp LIBS arkiosk::render
   DEFINES ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 # The registered models' depth (world::DepthSource) against a ray cast (llvmpipe).
@@ -188,7 +196,7 @@ arkiosk_unit_test(control_manipulation_test SERIAL SOURCES control/manipulation_
   LIBS arkiosk::control TIMEOUT 300 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 # Motion to photon: the pointer's object predicted to its frame's presentation.
 arkiosk_unit_test(control_prediction_test SINGLE_THREADED SOURCES control/prediction_test.cpp LIBS arkiosk::control)
-arkiosk_unit_test(control_drop_test SINGLE_THREADED SOURCES control/drop_test.cpp LIBS arkiosk::control TIMEOUT 300
+arkiosk_unit_test(control_drop_test SINGLE_THREADED SOURCES control/drop_test.cpp LIBS arkiosk::control nlohmann_json::nlohmann_json TIMEOUT 300
   ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}" DEFINES ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 target_compile_definitions(control_manipulation_test PRIVATE ARKIOSK_TEST_SCENES="${PROJECT_SOURCE_DIR}/hil/scenes")
 

@@ -211,9 +211,12 @@ def boundary(mask):
 
 
 def keyed(png):
-    """The appliance's alpha-keyed snapshot: where a virtual object (or an overlay) is."""
+    """The appliance's alpha-keyed snapshot: where a virtual object (or an overlay) is.
+    The virtual objects' shadows on the real surfaces are in the key too, as black of
+    their opacity over nothing (docs/models.md); a lit object is never exactly black, so
+    black pixels are left out."""
     image = np.asarray(Image.open(png).convert("RGBA"))
-    return image[:, :, 3] > 127
+    return (image[:, :, 3] > 127) & (image[:, :, :3].max(axis=2) > 0)
 
 
 def occlusion_check(scene_path, png, trajectory=None, at_s=None, band_px=2):

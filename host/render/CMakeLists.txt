@@ -54,15 +54,21 @@ arkiosk_module(render KIND render
     src/gl_context.cpp
     src/gl_program.cpp
     src/gl_util.cpp
+    src/gltf.cpp
+    src/gltf_material.cpp
+    src/light_estimate.cpp
+    src/lod.cpp
     src/mesh.cpp
     src/model_depth_source.cpp
+    src/pbr.cpp
     src/scene.cpp
+    src/shadow_pass.cpp
     src/text_overlay.cpp
     src/video_frame.cpp
     src/video_textures.cpp
     src/world_view.cpp
   MODULES core world
-  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader ${_stb_link})
+  PRIVATE_LIBS PkgConfig::EGL PkgConfig::GLESV2 tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer ${_stb_link})
 get_target_property(_stb_includes PkgConfig::STB INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(arkiosk_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated" ${_stb_includes})
 target_compile_definitions(arkiosk_render PRIVATE ARKIOSK_FONT="${ARKIOSK_FONT}" ARKIOSK_BOLD_FONT="${ARKIOSK_BOLD_FONT}")

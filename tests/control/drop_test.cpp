@@ -12,8 +12,13 @@
 #include <cstdlib>
 #include <string>
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include <gtest/gtest.h>
 
+#include "../render/gltf_truth.hpp"
 
 namespace arkiosk::control {
 namespace {
@@ -29,12 +34,9 @@ struct Table {
   std::abort();
 }
 
-const Table& table() {
-  static const Table t = [] {
+Table table_of(render::Scene scene) {
     Table out;
-    auto scene = render::load_named_scene(ARKIOSK_TEST_SCENES "/table.json");
-    if (!scene) die(scene.error().message);
-    out.scene = std::move(*scene);
+    out.scene = std::move(scene);
     auto depth = scene_depth_map(out.scene, std::nullopt);
     if (!depth) die(depth.error().message);
     out.depth = std::move(*depth);
@@ -43,6 +45,13 @@ const Table& table() {
       if (o.name == "table")
         for (const auto& p : o.mesh.positions) out.top_z = std::max(out.top_z, (o.T_world_object * p.cast<double>()).z());
     return out;
+}
+
+const Table& table() {
+  static const Table t = [] {
+    auto scene = render::load_named_scene(ARKIOSK_TEST_SCENES "/table.json");
+    if (!scene) die(scene.error().message);
+    return table_of(std::move(*scene));
   }();
   return t;
 }
@@ -61,8 +70,7 @@ struct Rest {
   double face_deg = 0;         // the supporting face (the contacts' plane) off level
 };
 
-Rest drop(const Drop& d, DropWorld world) {
-  const Table& t = table();
+Rest drop(const Drop& d, DropWorld world, const Table& t = table()) {
   auto found = find_virtual(t.scene, d.object);
   if (!found) die(found.error().message);
   const auto* object = *found;
@@ -125,6 +133,47 @@ TEST(Fig62, ThreeObjectsDroppedOntoTheTableRestOnThreeContactsTheSameByDepthMapA
     EXPECT_LE(apart_mm, 3.0);
     EXPECT_LE(apart_deg, 2.0);
   }
+}
+
+// The same table and block as glTF files (each under a node hierarchy that load_gltf
+// has to undo): the block rests where the scene's own meshes put it, against the depth
+// map rendered from the glTF table and against the glTF table itself.
+TEST(Fig62, GltfMeshesCollideAndFallAsTheSameMeshesDo) {
+  render::Scene scene = table().scene;
+  const auto dir = std::filesystem::temp_directory_path() / ("arkiosk-drop-gltf-" + std::to_string(::getpid()));
+  const Transform hierarchy = make_transform(rotation_from_rotvec(Vec3(0.4, -0.2, 0.9)), Vec3(0.3, 0.1, -0.2));
+  int replaced = 0;
+  for (auto* list : {&scene.real, &scene.virtual_objects})
+    for (auto& o : *list) {
+      if (o.name != "table" && o.name != "block") continue;
+      const auto file = render::test::write_gltf(dir / (o.name + ".gltf"),
+                                                 render::test::gltf_of(o.mesh, hierarchy, Vec3(1.5, 0.5, 2.0), nullptr));
+      auto m = render::load_gltf(file);
+      ASSERT_TRUE(m) << m.error().message;
+      ASSERT_EQ(m->mesh.triangles(), o.mesh.triangles());
+      o.mesh = std::move(m->mesh);
+      o.look = std::make_shared<const render::PbrLook>(std::move(m->look));
+      ++replaced;
+    }
+  ASSERT_EQ(replaced, 2);
+  const Table gltf = table_of(std::move(scene));
+  const Drop d{"block", 0.10, Vec3(20, 10, 0)};
+  for (DropWorld world : {DropWorld::depth, DropWorld::model}) {
+    const Rest mesh = drop(d, world), from_gltf = drop(d, world, gltf);
+    const double apart_mm = (mesh.o.T_world_rest.translation() - from_gltf.o.T_world_rest.translation()).norm() * 1e3;
+    const double apart_deg =
+        angle_between(Quat(mesh.o.T_world_rest.linear()), Quat(from_gltf.o.T_world_rest.linear())) * 180.0 / M_PI;
+    std::printf("glTF block on the glTF table (%s): %s, %d contacts, lowest vertex %+.2f mm; %.3f mm and %.3f deg from "
+                "the scene's own meshes' rest\n",
+                std::string(name_of(world)).c_str(), physics::to_string(from_gltf.o.result.stop), from_gltf.o.result.contact_count,
+                from_gltf.lowest_mm, apart_mm, apart_deg);
+    EXPECT_EQ(from_gltf.o.result.stop, physics::SettleStop::resting);
+    EXPECT_EQ(from_gltf.o.result.contact_count, 3);
+    EXPECT_LE(std::abs(from_gltf.lowest_mm), 2.0);
+    EXPECT_LE(apart_mm, 0.5);
+    EXPECT_LE(apart_deg, 0.2);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Drop, AnUnknownObjectIsNamedWithThoseThereAre) {

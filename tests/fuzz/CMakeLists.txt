@@ -1,7 +1,7 @@
 # Fuzz targets for the parsers. With ARKIOSK_FUZZ (the `fuzz` preset, clang) they are
 # libFuzzer binaries; otherwise a replay driver runs the seed corpus plus deterministic
 # mutations as an ordinary test, so every build (asan-ubsan included) exercises them.
-set(fuzz_targets config state_document calibration_state tracker_report tracker_recording calib_inputs render_files
+set(fuzz_targets config state_document calibration_state tracker_report tracker_recording calib_inputs render_files gltf
     shared_frames target_views webcam_frames)
 if(ARKIOSK_WITH_UMOCKDEV)
   list(APPEND fuzz_targets trajectory)
@@ -13,6 +13,7 @@ set(fuzz_libs_tracker_report arkiosk::tracker)
 set(fuzz_libs_tracker_recording arkiosk::tracker)
 set(fuzz_libs_calib_inputs arkiosk::calib)
 set(fuzz_libs_render_files arkiosk::render)
+set(fuzz_libs_gltf arkiosk::render)
 set(fuzz_libs_shared_frames arkiosk::camera)
 set(fuzz_libs_webcam_frames arkiosk::camera)
 set(fuzz_libs_trajectory arkiosk::hil)

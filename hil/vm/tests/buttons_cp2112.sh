@@ -57,6 +57,9 @@ width = 640
 height = 360
 [display]
 backend = "headless"
+[render]
+# This checks the kernel's devices; shadows only slow the frames TCG draws (docs/models.md).
+shadows = false
 [world]
 scene = "table"
 [menu]

@@ -25,6 +25,9 @@ backend = "headless"
 frames = "/tmp/frames/f-%05d.png"
 [appliance]
 status_interval_s = 1.0
+[render]
+# This checks the kernel's devices; shadows only slow the frames TCG draws (docs/models.md).
+shadows = false
 [world]
 scene = "table"
 TOML

@@ -76,7 +76,7 @@ Result<Loaded> load(render::Scene scene, std::unique_ptr<render::HeadlessGl> gl)
     l.real.push_back({l.compositor->add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour, false, o.material});
   for (const auto& o : l.scene.virtual_objects)
     l.virtual_objects.push_back(
-        {l.compositor->add_mesh(o.mesh), T_camera_world * o.T_world_object, o.colour, false, o.material});
+        {l.compositor->add_mesh(o.mesh, o.look.get()), T_camera_world * o.T_world_object, o.colour, false, o.material});
   return l;
 }
 
@@ -110,6 +110,8 @@ void choose_options(const RenderRequest& r, const Settings& s, render::Frame& f)
   f.edges = r.edges.value_or(s.render_edges);
   f.depth_bias_per_m = r.depth_bias.value_or(s.render_depth_bias_per_m);
   f.soft.ramp_fraction = s.render_soft_ramp;
+  f.shadows.enabled = s.render_shadows;
+  f.shadows.opacity = s.render_shadow_opacity;
   f.wireframe_real = r.wireframe || s.render_wireframe_real;
   const bool bounds = r.bounds || s.render_show_bounds;
   for (auto& v : f.virtual_objects) v.show_bounds = bounds;
@@ -127,6 +129,10 @@ Result<std::unique_ptr<PreparedFrame>> prepare_frame(Loaded& l, const RenderRequ
   render::Frame& f = p->frame;
   f.real = l.real;
   f.virtual_objects = l.virtual_objects;
+  // A still frame has no time to smooth over: the configured light (light.intensity and
+  // light.temperature_k), as the appliance uses before its first camera frame.
+  f.lighting = render::fixed_light(render::room_lighting(l.scene.T_world_camera.linear().transpose()), s.light_intensity,
+                                   s.light_temperature_k);
   choose_options(r, s, f);
   if (!r.camera.empty()) {
     // The camera gives every frame's background (render show --camera): no still image.

@@ -13,6 +13,7 @@
 #include "gl_program.hpp"
 #include "compositor_gl.hpp"
 #include "gl_util.hpp"
+#include "shadow_pass.hpp"
 #include "video_textures.hpp"
 
 namespace arkiosk::render {
@@ -71,7 +72,9 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
                                  ProgramSource{&gl.copy_depth, "copy-depth", s::fullscreen_vert, s::copy_depth_frag},
                                  ProgramSource{&gl.real_z_program, "real-z", s::mesh_vert, s::real_z_frag},
                                  ProgramSource{&gl.flat, "flat", s::mesh_vert, s::flat_frag},
-                                 ProgramSource{&gl.depth_view, "depth-view", s::fullscreen_vert, s::depth_view_frag}}) {
+                                 ProgramSource{&gl.depth_view, "depth-view", s::fullscreen_vert, s::depth_view_frag},
+                                 ProgramSource{&gl.shadow_map_program, "shadow-map", s::shadow_map_vert, s::shadow_map_frag},
+                                 ProgramSource{&gl.shadow_receive, "shadow-receive", s::window_polygon_vert, s::shadow_receive_frag}}) {
     auto program = detail::link_program(p.name, p.vertex, p.fragment);
     if (!program) return tl::unexpected(program.error());
     *p.out = *program;
@@ -89,6 +92,12 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
       if (!program) return tl::unexpected(program.error());
       gl.lit[static_cast<std::size_t>(2 * soft + textured)] = *program;
     }
+  for (int soft = 0; soft < 2; ++soft) {
+    auto program = detail::link_variant("pbr", s::pbr_vert, s::pbr_frag, {{"ARKIOSK_SOFT", soft}});
+    if (!program) return tl::unexpected(program.error());
+    gl.pbr[static_cast<std::size_t>(soft)] = *program;
+  }
+  gl.environment = detail::make_environment();
   gl.video = std::make_unique<detail::VideoTextures>();
   if (gl.video->dmabuf_import()) {
     // Only a driver with external images compiles this shader.
@@ -132,6 +141,8 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
   glGenTextures(1, &gl.depth_map);
   glBindTexture(GL_TEXTURE_2D, gl.depth_map);
   detail::set_nearest_clamp(GL_TEXTURE_2D);
+  if (auto ok = detail::make_shadow_target(gl, 512); !ok) return tl::unexpected(ok.error());
+  gl.intrinsics = intrinsics;
   glGenVertexArrays(1, &gl.empty_vao);
   if (glGetError() != GL_NO_ERROR) return fail(Errc::device, "GL error while creating the compositor");
   return c;
@@ -143,14 +154,19 @@ Compositor::~Compositor() {
   for (GpuMesh& m : gl.meshes) {
     for (GLuint vao : {m.vao, m.edge_vao, m.bounds_vao}) glDeleteVertexArrays(1, &vao);
     for (GLuint b : {m.vbo, m.ibo, m.edge_ibo, m.bounds_vbo, m.bounds_ibo}) glDeleteBuffers(1, &b);
+    if (m.look) detail::destroy(*m.look);
   }
+  detail::destroy(gl.environment);
   for (GLuint* p : gl.programs()) glDeleteProgram(*p);
   gl.video.reset();
-  for (GLuint t : {gl.colour, gl.depth, gl.readback, gl.real_z, gl.depth_map}) glDeleteTextures(1, &t);
+  for (GLuint t : {gl.colour, gl.depth, gl.readback, gl.real_z, gl.depth_map, gl.shadow_map, gl.shadow_real_map})
+    glDeleteTextures(1, &t);
   glDeleteRenderbuffers(1, &gl.real_z_depth);
-  for (GLuint f : {gl.framebuffer, gl.colour_only_framebuffer, gl.readback_framebuffer, gl.real_z_framebuffer})
+  for (GLuint f : {gl.framebuffer, gl.colour_only_framebuffer, gl.readback_framebuffer, gl.real_z_framebuffer,
+                   gl.shadow_framebuffer, gl.shadow_real_framebuffer})
     glDeleteFramebuffers(1, &f);
-  glDeleteVertexArrays(1, &gl.empty_vao);
+  for (GLuint vao : {gl.empty_vao, gl.outline_vao}) glDeleteVertexArrays(1, &vao);
+  glDeleteBuffers(1, &gl.outline_vbo);
 }
 
 namespace {
@@ -184,7 +200,7 @@ GLuint vertex_array(GLuint vbo, GLuint ibo, bool with_normals) {
 
 }  // namespace
 
-std::size_t Compositor::add_mesh(const Mesh& mesh) {
+std::size_t Compositor::add_mesh(const Mesh& mesh, const PbrLook* look) {
   GpuMesh m;
   std::vector<float> interleaved;
   interleaved.reserve(mesh.positions.size() * 6);
@@ -200,12 +216,23 @@ std::size_t Compositor::add_mesh(const Mesh& mesh) {
   glBindBuffer(GL_ARRAY_BUFFER, m.vbo);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)), interleaved.data(),
                GL_STATIC_DRAW);
-  m.ibo = element_buffer(mesh.indices);
+  // A large look's levels of detail follow the mesh's own indices in one buffer.
+  const bool with_look = look && !look->empty() && look->uv.size() == mesh.positions.size();
+  std::vector<std::uint32_t> indices;
+  std::vector<detail::LodLevel> levels;
+  if (with_look) {
+    indices = mesh.indices;
+    levels = detail::build_lods(mesh, *look, indices);
+  }
+  m.ibo = element_buffer(with_look ? indices : mesh.indices);
   m.vao = vertex_array(m.vbo, m.ibo, true);
   m.count = static_cast<GLsizei>(mesh.indices.size());
   m.closed = mesh.closed;
+  if (with_look) m.look = detail::upload_look(m.vao, *look, std::move(levels));
 
-  const std::vector<std::uint32_t> edges = feature_edges(mesh);
+  // The wireframe is the registered real models' (Fig. 4.1); a look is a virtual
+  // object's, which never shows one, and a large model's edges take long to find.
+  const std::vector<std::uint32_t> edges = with_look ? std::vector<std::uint32_t>{} : feature_edges(mesh);
   m.edge_ibo = element_buffer(edges);
   m.edge_vao = vertex_array(m.vbo, m.edge_ibo, true);
   m.edge_count = static_cast<GLsizei>(edges.size());
@@ -233,6 +260,15 @@ std::size_t Compositor::add_mesh(const Mesh& mesh) {
   return gl_->meshes.size() - 1;
 }
 
+std::vector<Compositor::LevelOfDetail> Compositor::levels_of_detail(std::size_t mesh) const {
+  if (mesh >= gl_->meshes.size()) return {};
+  const GpuMesh& m = gl_->meshes[mesh];
+  if (!m.look) return {{static_cast<std::size_t>(m.count) / 3, 0.0}};
+  std::vector<LevelOfDetail> out;
+  for (const detail::LodLevel& l : m.look->levels) out.push_back({l.triangles, l.error_m});
+  return out;
+}
+
 bool Compositor::dmabuf_import() const { return gl_->video->dmabuf_import(); }
 const VideoPathStats& Compositor::video_path() const { return gl_->video->stats(); }
 void Compositor::forget_dmabufs() { gl_->video->forget_dmabufs(); }
@@ -255,13 +291,15 @@ Status Compositor::render(const Frame& frame) {
                           {static_cast<GLfloat>(size_.width), static_cast<GLfloat>(size_.height)}};
   detail::reset_state(pass, composite);
   if (composite && frame.video) detail::background_pass(pass);
-  // The real world is drawn only where a virtual object may be.
+  // The real world is drawn only where a virtual object may be, or its shadow.
   const int margin = 2 + static_cast<int>(std::ceil(frame.soft.radius_px)) +
                      (frame.before_virtual ? std::max(0, frame.late_margin_px) : 0);
+  const detail::Rect shadow_region = detail::shadow_region(pass);
   const detail::Rect region =
       depth_view || frame.real_depth_everywhere
           ? detail::Rect{0, 0, size_.width, size_.height}
-          : detail::virtual_footprint(projection_, size_, clip_, gl.meshes, frame.virtual_objects, margin);
+          : detail::united(detail::virtual_footprint(projection_, size_, clip_, gl.meshes, frame.virtual_objects, margin),
+                           detail::grown(shadow_region, margin, size_));
   const bool model = frame.occlusion == Occlusion::model && !frame.real.empty() && !region.empty();
   const bool depth = frame.occlusion == Occlusion::depth && !region.empty();
   if (depth) detail::upload_depth_region(pass, region);
@@ -275,6 +313,7 @@ Status Compositor::render(const Frame& frame) {
       return ok;
     }
   }
+  if (model || depth) detail::shadow_passes(pass, shadow_region, model, soft);
   detail::virtual_pass(pass, model, depth, soft);
   detail::overlay_pass(pass, depth_view);
   glBindVertexArray(0);
@@ -288,6 +327,12 @@ Status Compositor::render(const Frame& frame) {
 }
 
 void Compositor::finish() { glFinish(); }
+
+ImageRect Compositor::footprint(const std::vector<Instance>& virtual_objects, int margin_px) const {
+  if (auto ok = check_meshes(virtual_objects, gl_->meshes.size(), "footprint of mesh"); !ok) return {0, 0, size_.width, size_.height};
+  const detail::Rect w = detail::virtual_footprint(projection_, size_, clip_, gl_->meshes, virtual_objects, margin_px);
+  return {w.x, size_.height - w.y - w.height, w.width, w.height};  // GL's rows run up
+}
 
 std::vector<std::uint8_t> Compositor::read_rgba() {
   const auto w = static_cast<std::size_t>(size_.width), h = static_cast<std::size_t>(size_.height);

@@ -5,9 +5,11 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "arkiosk/render/compositor.hpp"
+#include "pbr_gl.hpp"
 #include "video_textures.hpp"
 
 namespace arkiosk::render {
@@ -20,6 +22,7 @@ struct GpuMesh {
   GLuint bounds_vao = 0, bounds_vbo = 0, bounds_ibo = 0;  // the 12 edges of the bounds
   Eigen::AlignedBox3f bounds;
   bool closed = false;
+  std::optional<detail::GpuLook> look;  // a glTF model's: drawn by pbr.frag, not lit.frag
 };
 
 struct Compositor::Gl {
@@ -29,17 +32,24 @@ struct Compositor::Gl {
   GLuint real_z_framebuffer = 0, real_z = 0, real_z_depth = 0;  // soft edges, model-based
   GLuint depth_map = 0;
   ImageSize depth_map_size;
+  GLuint shadow_framebuffer = 0, shadow_map = 0;  // depth textures (shadow_pass.hpp): the virtual objects'
+  GLuint shadow_real_framebuffer = 0, shadow_real_map = 0;  // and the real models'
+  GLuint outline_vao = 0, outline_vbo = 0;          // the receivers' polygon on screen
+  int shadow_size = 0;
+  Intrinsics intrinsics;
   std::unique_ptr<detail::VideoTextures> video;
   std::array<GLuint, 4> lit{};  // [2 * soft + textured]
+  std::array<GLuint, 2> pbr{};  // [soft]
+  detail::Environment environment;
   GLuint depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
-         real_z_program = 0, flat = 0, depth_view = 0;
+         real_z_program = 0, flat = 0, depth_view = 0, shadow_map_program = 0, shadow_receive = 0;
   std::array<GLuint, 4> background{};  // one per PixelFormat
   GLuint empty_vao = 0;
   std::vector<GpuMesh> meshes;
 
   std::vector<GLuint*> programs() {
-    return {&lit[0], &lit[1], &lit[2], &lit[3], &depth_only, &background[0], &background[1], &background[2], &background[3], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
-            &depth_view};
+    return {&lit[0], &lit[1], &lit[2], &lit[3], &pbr[0], &pbr[1], &depth_only, &background[0], &background[1], &background[2], &background[3], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
+            &depth_view, &shadow_map_program, &shadow_receive};
   }
 };
 
@@ -62,6 +72,10 @@ struct Pass {
 };
 
 void draw_fullscreen(GLuint vao);
+// The smallest rectangle holding both (either may be empty), and one grown by `margin`
+// pixels within the frame.
+Rect united(const Rect& a, const Rect& b);
+Rect grown(const Rect& r, int margin, ImageSize size);
 // The window rectangle that holds every virtual object: the union of their projected
 // bounding boxes (a box in front of the eye projects inside its corners' hull), grown by
 // `margin` pixels. The whole frame if a box reaches behind the near plane.

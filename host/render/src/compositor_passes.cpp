@@ -16,6 +16,21 @@ void draw_fullscreen(GLuint vao) {
   glDrawArrays(GL_TRIANGLES, 0, 3);
 }
 
+Rect united(const Rect& a, const Rect& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  const int x0 = std::min(a.x, b.x), y0 = std::min(a.y, b.y);
+  const int x1 = std::max(a.x + a.width, b.x + b.width), y1 = std::max(a.y + a.height, b.y + b.height);
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
+Rect grown(const Rect& r, int margin, ImageSize size) {
+  if (r.empty()) return r;
+  const int x0 = std::max(0, r.x - margin), y0 = std::max(0, r.y - margin);
+  const int x1 = std::min(size.width, r.x + r.width + margin), y1 = std::min(size.height, r.y + r.height + margin);
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
 namespace {
 
 // Back faces of a closed mesh are never visible from outside it: culling them halves the
@@ -29,10 +44,12 @@ bool cull(const GpuMesh& m, const Transform& T_camera_object, double near_m) {
   return !around.contains(eye);
 }
 
+// `colour`: the virtual objects, whose glTF looks pbr.frag draws unless `looks_too`.
 void draw_instances(GLuint program, const std::vector<GpuMesh>& meshes, const std::vector<Instance>& instances,
-                    bool colour, double near_m) {
+                    bool colour, double near_m, bool looks_too = false) {
   for (const Instance& instance : instances) {
     const GpuMesh& m = meshes[instance.mesh];
+    if (colour && m.look && !looks_too) continue;  // pbr.frag draws it (draw_looks)
     set_matrix(program, "u_model_view", instance.T_camera_object.matrix());
     if (colour) {
       set_vec3(program, "u_colour", instance.colour);
@@ -181,10 +198,28 @@ void real_pass(const Pass& p, const Rect& region, bool model, bool depth, bool s
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
 }
 
+namespace {
+
+// The real world's Z for the soft edges, as lit.frag and pbr.frag read it.
+void set_soft_uniforms(const Pass& p, GLuint program, bool model, bool depth) {
+  const Frame& frame = p.frame;
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, model ? p.gl.real_z : p.gl.depth_map);
+  glUniform1i(glGetUniformLocation(program, "u_real_z"), 0);
+  glUniform1i(glGetUniformLocation(program, "u_real_z_bottom_up"), model ? 1 : 0);
+  glUniform2fv(glGetUniformLocation(program, "u_viewport"), 1, p.viewport);
+  glUniform1f(glGetUniformLocation(program, "u_real_scale"),
+              static_cast<float>(1.0 + (depth ? frame.depth_bias_per_m : 0.0)));
+  glUniform1f(glGetUniformLocation(program, "u_ramp_fraction"), static_cast<float>(frame.soft.ramp_fraction));
+  glUniform1f(glGetUniformLocation(program, "u_min_ramp_m"), static_cast<float>(frame.soft.min_ramp_m));
+  glUniform1f(glGetUniformLocation(program, "u_radius_px"), static_cast<float>(frame.soft.radius_px));
+}
+
+}  // namespace
+
 void virtual_pass(const Pass& p, bool model, bool depth, bool soft) {
   const Compositor::Gl& gl = p.gl;
   const Frame& frame = p.frame;
-  const GLfloat* viewport = p.viewport;
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   const bool blend = soft && (model || depth);
@@ -197,18 +232,18 @@ void virtual_pass(const Pass& p, bool model, bool depth, bool soft) {
   if (blend) {
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, model ? gl.real_z : gl.depth_map);
-    glUniform1i(glGetUniformLocation(lit, "u_real_z"), 0);
-    glUniform1i(glGetUniformLocation(lit, "u_real_z_bottom_up"), model ? 1 : 0);
-    glUniform2fv(glGetUniformLocation(lit, "u_viewport"), 1, viewport);
-    glUniform1f(glGetUniformLocation(lit, "u_real_scale"),
-                static_cast<float>(1.0 + (depth ? frame.depth_bias_per_m : 0.0)));
-    glUniform1f(glGetUniformLocation(lit, "u_ramp_fraction"), static_cast<float>(frame.soft.ramp_fraction));
-    glUniform1f(glGetUniformLocation(lit, "u_min_ramp_m"), static_cast<float>(frame.soft.min_ramp_m));
-    glUniform1f(glGetUniformLocation(lit, "u_radius_px"), static_cast<float>(frame.soft.radius_px));
+    set_soft_uniforms(p, lit, model, depth);
   }
-  draw_instances(lit, gl.meshes, p.virtual_objects, true, p.clip.near_m);
+  // Unlit (a coverage mask) draws the glTF looks in flat colour with the rest.
+  draw_instances(lit, gl.meshes, p.virtual_objects, true, p.clip.near_m, frame.unlit);
+  const bool looks = std::any_of(p.virtual_objects.begin(), p.virtual_objects.end(),
+                                 [&](const Instance& i) { return gl.meshes[i.mesh].look.has_value(); });
+  if (looks && !frame.unlit) {
+    const GLuint pbr = gl.pbr[blend ? 1 : 0];
+    glUseProgram(pbr);
+    if (blend) set_soft_uniforms(p, pbr, model, depth);
+    draw_looks(p, pbr, blend);
+  }
   glDisable(GL_BLEND);
 }
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "arkiosk/core/file.hpp"
+#include "arkiosk/core/log.hpp"
 #include "arkiosk/core/test_hooks.hpp"
 #include "arkiosk/core/transform_json.hpp"
 
@@ -23,7 +24,7 @@ Result<double> number(const json& j, const char* key, const std::string& where) 
 }
 
 Result<Mesh> mesh_of(const json& j, const std::string& where, const std::filesystem::path& base) {
-  if (!j.is_object()) return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...} or {\"obj\": ...}");
+  if (!j.is_object()) return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...}, {\"obj\": ...} or {\"gltf\": ...}");
   if (j.contains("box")) {
     auto size = vec3_from_json(j["box"], where + ".box");
     if (!size) return tl::unexpected(size.error());
@@ -42,7 +43,7 @@ Result<Mesh> mesh_of(const json& j, const std::string& where, const std::filesys
     for (std::size_t i = 0; i < j["parts"].size(); ++i) {
       const json& part = j["parts"][i];
       const std::string at = where + ".parts[" + std::to_string(i) + "]";
-      if (!part.is_object() || part.contains("parts") || part.contains("obj")) {
+      if (!part.is_object() || part.contains("parts") || part.contains("obj") || part.contains("gltf")) {
         return fail(Errc::parse, at + ": a part is a box or a sphere with an 'at'");
       }
       auto mesh = mesh_of(part, at, base);
@@ -71,7 +72,19 @@ Result<Mesh> mesh_of(const json& j, const std::string& where, const std::filesys
     if (!mesh) return fail(mesh.error().code, where + ".obj: " + mesh.error().message);
     return mesh;
   }
-  return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...}, {\"obj\": ...} or {\"parts\": ...}");
+  return fail(Errc::parse, where + ": expected {\"box\": ...}, {\"sphere\": ...}, {\"obj\": ...}, {\"gltf\": ...} or {\"parts\": ...}");
+}
+
+// {"gltf": "file.glb"}: the geometry into the object's mesh, the look beside it. What
+// the file holds but arkiosk leaves out is logged, once, at load.
+Status gltf_into(const json& j, const std::string& where, const std::filesystem::path& base, SceneObject& s) {
+  if (!j["gltf"].is_string()) return fail(Errc::parse, where + ".gltf: expected a file name");
+  auto model = load_gltf(base / j["gltf"].get<std::string>());
+  if (!model) return fail(model.error().code, where + ".gltf: " + model.error().message);
+  for (const std::string& note : model->notes) logger("render")->info("{}: {}", where, note);
+  s.mesh = std::move(model->mesh);
+  s.look = std::make_shared<const PbrLook>(std::move(model->look));
+  return {};
 }
 
 Result<std::vector<SceneObject>> objects_of(const json& doc, const char* key, const std::string& source,
@@ -85,11 +98,16 @@ Result<std::vector<SceneObject>> objects_of(const json& doc, const char* key, co
     if (!o.is_object() || !o.contains("mesh") || !o.contains("pose_in_world")) {
       return fail(Errc::parse, where + ": needs 'mesh' and 'pose_in_world'");
     }
-    auto mesh = mesh_of(o["mesh"], where + ".mesh", base);
-    if (!mesh) return tl::unexpected(mesh.error());
     auto pose = transform_from_json(o["pose_in_world"], where + ".pose_in_world");
     if (!pose) return tl::unexpected(pose.error());
-    SceneObject s{"", std::move(*mesh), *pose, Vec3(0.8, 0.8, 0.8), Material::plain, std::nullopt};
+    SceneObject s{"", {}, *pose, Vec3(0.8, 0.8, 0.8), Material::plain, std::nullopt, nullptr};
+    if (o["mesh"].is_object() && o["mesh"].contains("gltf")) {
+      if (auto ok = gltf_into(o["mesh"], where + ".mesh", base, s); !ok) return tl::unexpected(ok.error());
+    } else {
+      auto mesh = mesh_of(o["mesh"], where + ".mesh", base);
+      if (!mesh) return tl::unexpected(mesh.error());
+      s.mesh = std::move(*mesh);
+    }
     if (o.contains("name")) {
       if (!o["name"].is_string()) return fail(Errc::parse, where + ".name: expected a string");
       s.name = o["name"].get<std::string>();

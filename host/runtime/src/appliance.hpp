@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "arkiosk/render/compositor.hpp"
+#include "arkiosk/render/light_estimate.hpp"
 #include "arkiosk/render/text_overlay.hpp"
 #include "arkiosk/runtime/runtime.hpp"
 
@@ -68,6 +69,8 @@ struct FrameResources {
   std::unique_ptr<render::TextOverlay> overlay;
   std::size_t banner_font = 0;
   DepthMap occlusion_depth;
+  render::LightEstimator light;  // light.estimate: the room's light from the camera frames
+  std::uint64_t light_frame = 0;  // the camera frame last measured
   bool import_refusal_told = false;
   // Motion to photon: when a frame is on screen, from its start and from its late pose sample.
   control::PresentationEstimate from_start, from_late;
@@ -127,6 +130,7 @@ class Appliance {
   Status add_meshes();
   Status draw(TimeNs now);
   render::Frame frame_of(const field::MenuView& view, const Transform& T_camera_world, TimeNs now);
+  render::Lighting lighting_of(const render::Frame& f, const Transform& T_camera_world);
   Transform pointer_object_at(const control::ObjectPose& pose, TimeNs at_ns) const;
   void sample_pointer_late(std::vector<render::Instance>& virtual_objects, const Transform& T_camera_world);
   void draw_markers(const field::MenuView& view, const Transform& T_camera_world);

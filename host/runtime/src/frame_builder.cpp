@@ -49,11 +49,12 @@ Status Appliance::add_meshes() {
   auto compositor = render::Compositor::create(intrinsics, size_, {s_.render_near_m, s_.render_far_m});
   if (!compositor) return tl::unexpected(compositor.error());
   frame_.compositor = std::move(*compositor);
+  frame_.light = render::LightEstimator({s_.light_time_constant_s});
   frame_.real_meshes.clear();
   frame_.virtual_meshes.clear();
   for (const auto& o : world_.scene.real) frame_.real_meshes.push_back(frame_.compositor->add_mesh(o.mesh));
   for (const auto& o : world_.scene.virtual_objects)
-    frame_.virtual_meshes.push_back(frame_.compositor->add_mesh(o.mesh));
+    frame_.virtual_meshes.push_back(frame_.compositor->add_mesh(o.mesh, o.look.get()));
   auto model = CameraModel::create(intrinsics, size_);
   if (!model) return tl::unexpected(model.error());
   frame_.model.emplace(*model);
@@ -69,6 +70,8 @@ render::Frame Appliance::frame_of(const field::MenuView& view, const Transform& 
   f.edges = s_.render_edges;
   f.depth_bias_per_m = s_.render_depth_bias_per_m;
   f.soft.ramp_fraction = s_.render_soft_ramp;
+  f.shadows.enabled = s_.render_shadows;
+  f.shadows.opacity = s_.render_shadow_opacity;
   if (dev_.latest) f.video = dev_.latest->image;
   const auto& scene = world_.scene;
   for (std::size_t i = 0; kiosk && i < world_.registered.real.size(); ++i) {
@@ -90,6 +93,7 @@ render::Frame Appliance::frame_of(const field::MenuView& view, const Transform& 
       sample_pointer_late(v, T_camera_world);
     };
   }
+  f.lighting = lighting_of(f, T_camera_world);
   f.wireframe_real = kiosk && (s_.render_wireframe_real || snapshots_->wireframe_due(now));
   // The registration's verdict: the proposed pose of the object as lines over the video.
   const auto proposed = field_->proposed_object();
@@ -101,6 +105,20 @@ render::Frame Appliance::frame_of(const field::MenuView& view, const Transform& 
     f.occlusion = kiosk ? render::Occlusion::model : render::Occlusion::none;
   }
   return f;
+}
+
+// The room's light turned to the camera, fixed by configuration or estimated from the
+// newest camera frame (once a frame, leaving out what the virtual objects will cover).
+render::Lighting Appliance::lighting_of(const render::Frame& f, const Transform& T_camera_world) {
+  const render::Lighting room = render::room_lighting(T_camera_world.linear());
+  const render::Lighting fixed = render::fixed_light(room, s_.light_intensity, s_.light_temperature_k);
+  if (!s_.light_estimate) return fixed;
+  if (dev_.latest && dev_.camera_frames != frame_.light_frame && dev_.latest->image.planes[0].data != nullptr) {
+    frame_.light_frame = dev_.camera_frames;
+    const render::ImageRect covered = frame_.compositor->footprint(f.virtual_objects, 8);
+    if (auto sample = render::measure_light(dev_.latest->image, {&covered, 1})) frame_.light.add(*sample, dev_.latest->t_ns);
+  }
+  return frame_.light.has_estimate() ? frame_.light.apply(room) : fixed;
 }
 
 Transform Appliance::pointer_object_at(const control::ObjectPose& pose, TimeNs at_ns) const {

@@ -65,6 +65,22 @@ void bind_render(ConfigSchema& schema, Settings& s) {
   schema.add_bool("render.wireframe_real", &s.render_wireframe_real,
                   "draw the registered real models as a wireframe (checks registration, Fig. 4.1)");
   schema.add_bool("render.show_bounds", &s.render_show_bounds, "draw the virtual objects' bounding boxes");
+  schema.add_bool("render.shadows", &s.render_shadows,
+                  "the virtual objects cast shadows on the real surfaces (composite and alpha key; a luma key cannot carry them)");
+  schema.add_real("render.shadow_opacity", &s.render_shadow_opacity, 0.0, 1.0,
+                  "how much a full shadow darkens the real surface");
+}
+
+// [light]: the light glTF models are shaded by (docs/models.md).
+void bind_light(ConfigSchema& schema, Settings& s) {
+  schema.add_bool("light.estimate", &s.light_estimate,
+                  "estimate the room's brightness and colour temperature from each camera frame; off: fixed below");
+  schema.add_real("light.time_constant_s", &s.light_time_constant_s, 0.0, 60.0,
+                  "estimate: smoothing over time, seconds to 63 % of a change (0: none)");
+  schema.add_real("light.intensity", &s.light_intensity, 0.0, 10.0,
+                  "fixed light: times the room's default light");
+  schema.add_real("light.temperature_k", &s.light_temperature_k, 1667.0, 25000.0,
+                  "fixed light: colour temperature in kelvin (6504: daylight, sRGB's white; 2856: tungsten)");
 }
 
 // [display]: where frames go.
@@ -156,6 +172,7 @@ void bind_settings(ConfigSchema& schema, Settings& s) {
   bind_general(schema, s);
   bind_camera(schema, s);
   bind_render(schema, s);
+  bind_light(schema, s);
   bind_display(schema, s);
   bind_physics(schema, s);
   bind_buttons(schema, s);

@@ -12,10 +12,12 @@ DEPENDS = "ceres-solver \
            fcl \
            fmt \
            libeigen \
+           meshoptimizer \
            nlohmann-json \
            opencv \
            spdlog \
            stb \
+           tinygltf \
            tinyobjloader \
            tl-expected \
            tomlplusplus \

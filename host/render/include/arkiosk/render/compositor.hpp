@@ -18,6 +18,8 @@
 #include "arkiosk/core/depth.hpp"
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/gl_projection.hpp"
+#include "arkiosk/render/gltf.hpp"
+#include "arkiosk/render/light_estimate.hpp"
 #include "arkiosk/render/mesh.hpp"
 #include "arkiosk/render/modes.hpp"
 #include "arkiosk/render/video_frame.hpp"
@@ -40,6 +42,36 @@ struct SoftEdges {
   double radius_px = 1.0;        // reach of the four taps around the pixel's own
 };
 
+// The light virtual objects with a glTF look are shaded by, in the camera frame (meshes
+// without a look keep lit.frag's head light, as before glTF).
+struct Lighting {
+  Vec3 up_camera = Vec3(0.0, -1.0, 0.0);  // the room's up: orients the environment's ceiling and floor
+  Vec3 to_light_camera = Vec3(-0.35, -0.8, -0.5).normalized();  // towards the directional light
+  Vec3 light = Vec3(3.0, 3.0, 3.0);       // its illuminance, linear RGB
+  Vec3 ambient = Vec3(1.0, 1.0, 1.0);     // scales the environment's light (the camera's light estimate)
+  double exposure = 1.0;
+};
+
+// Shadows of the virtual objects on the real surfaces (the registered models, or the
+// depth map's surface), from Lighting's directional light: a 512 x 512 shadow map
+// fitted to the virtual objects, compared at four bilinear taps on a disc for a soft
+// edge. A surface a registered real model already shades from the light (the floor
+// under a table) gets none. They darken the camera image (composite) or are a black of
+// that alpha (alpha key); a luma key cannot carry a darkening (black is what it keys
+// out), so it has none, nor has the depth view.
+struct Shadows {
+  bool enabled = false;
+  double opacity = 0.5;       // a full shadow's darkening: the share of the room's light the object blocks
+  double penumbra_m = 0.012;  // the soft edge's width on the receiver
+  double bias_m = 0.002;      // a receiver this close behind an occluder is still lit (contacts)
+  double reach_m = 1.0;       // how far beyond the objects (along the light) a surface may receive
+};
+
+// The room's light seen by a camera at R_camera_world: the scenes' world has +Z up (the
+// ceiling's light), and the directional light comes from above, a little from the
+// room's -Y side (where the cameras stand).
+Lighting room_lighting(const Mat3& R_camera_world);
+
 struct Frame {
   Occlusion occlusion = Occlusion::model;
   OcclusionEdge edges = OcclusionEdge::hard;
@@ -54,6 +86,8 @@ struct Frame {
   Vec3 wireframe_colour = Vec3(0.1, 1.0, 0.2);
   Vec3 bounds_colour = Vec3(1.0, 0.9, 0.1);
   bool unlit = false;                  // virtual objects in flat colour (coverage tests)
+  Lighting lighting;
+  Shadows shadows;
   // The real world's depth matters only under virtual objects, so by default it is
   // written only inside their projected bounds. Set this to write it everywhere (a
   // read_camera_z of the real world); the depth view always does.
@@ -77,8 +111,20 @@ class Compositor {
   Compositor& operator=(const Compositor&) = delete;
 
   // Uploads a mesh to the GPU (with its feature edges and bounds for the overlays); the
-  // index names it in Instance::mesh. A closed mesh has its back faces culled.
-  std::size_t add_mesh(const Mesh& mesh);
+  // index names it in Instance::mesh. A closed mesh has its back faces culled. With a
+  // look (a glTF model's, parallel to the mesh's vertices) its parts are drawn with their
+  // PBR materials under Frame::lighting; Instance::colour and material then do nothing.
+  // A look of more than 65,536 triangles gets levels of detail (meshoptimizer), each
+  // about half the one before, and each draw takes the coarsest whose geometric error
+  // stays under 0.75 pixel at the object's nearest point (the shadow map: under a texel or a
+  // quarter of the shadow's soft edge).
+  std::size_t add_mesh(const Mesh& mesh, const PbrLook* look = nullptr);
+  struct LevelOfDetail {
+    std::size_t triangles = 0;
+    double error_m = 0.0;  // the simplifier's geometric error (0: the mesh itself)
+  };
+  // The mesh's levels, finest first (one for a mesh without them).
+  std::vector<LevelOfDetail> levels_of_detail(std::size_t mesh) const;
 
   // Whether this EGL offers dmabuf import: camera frames may then come only as dmabufs
   // (VideoFrame::dmabuf); elsewhere a dmabuf frame must be mapped too, and is uploaded.
@@ -100,6 +146,11 @@ class Compositor {
   // The depth buffer converted to camera Z in metres, row 0 at the top; 0 (no data)
   // where nothing was drawn, as in a DepthMap.
   std::vector<float> read_camera_z();
+
+  // The image rectangle the virtual objects may cover: their projected bounding boxes'
+  // union, grown by `margin_px` (the whole image when one reaches behind the near
+  // plane; empty for none). What the light estimate leaves out.
+  ImageRect footprint(const std::vector<Instance>& virtual_objects, int margin_px) const;
 
   ImageSize size() const { return size_; }
   // The GL framebuffer that holds the frame (for a display to present).

@@ -15,12 +15,14 @@
 //   receiver, fixed to it by T_rcv_object, and moves with it; pose_in_world is its
 //   registered pose, used until the tracker reports one.
 //   MESH:   {"box": [x, y, z]} | {"sphere": r} | {"obj": "file.obj", "units": "mm"}
+//           | {"gltf": "file.glb"}  (glTF 2.0, .gltf or .glb: PBR materials; render/gltf.hpp)
 //           | {"parts": [{"box" | "sphere": ..., "at": [x, y, z]}, ...]}  (boxes and spheres placed in the object)
 //   "landmarks": [{"name": "table corner", "world": [x, y, z]}, ...]  (optional: registration points)
 //   "trajectories": {"pointer": "pivot.json", ...}  (optional: what the emulated tracker plays)
 // TRANSFORM is core/transform_json.hpp's; pose_in_world is T_world_object (T_world_camera
 // for the camera). Metres throughout.
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -29,6 +31,7 @@
 #include "arkiosk/core/camera.hpp"
 #include "arkiosk/core/error.hpp"
 #include "arkiosk/core/gl_projection.hpp"
+#include "arkiosk/render/gltf.hpp"
 #include "arkiosk/render/mesh.hpp"
 
 namespace arkiosk::render {
@@ -42,6 +45,9 @@ struct SceneObject {
   // A real object carrying the tracker's object receiver: its pose in the world is
   // T_world_tracker * T_tracker_rcv(t) * T_rcv_object, the receiver's pose at time t.
   std::optional<Transform> T_rcv_object;
+  // A glTF model's materials and textures (mesh holds its geometry); null for the
+  // procedural and OBJ meshes, which keep colour and material.
+  std::shared_ptr<const PbrLook> look;
 };
 
 // Where a tracked real object is when its receiver is at T_tracker_rcv.

@@ -94,6 +94,14 @@ struct Settings {
   double render_soft_ramp = 0.015;
   bool render_wireframe_real = false;
   bool render_show_bounds = false;
+  bool render_shadows = true;          // the virtual objects' shadows on the real surfaces
+  double render_shadow_opacity = 0.5;  // a full shadow's darkening
+
+  // The light glTF models are shaded by: estimated from each camera frame, or fixed.
+  bool light_estimate = true;
+  double light_time_constant_s = 0.5;  // estimate: smoothing, 63 % of a change after this long
+  double light_intensity = 1.0;        // fixed: times the room's light (also the estimate before the first frame)
+  double light_temperature_k = 6504.0; // fixed: the light's colour temperature
 
   DisplayBackend display_backend = DisplayBackend::kms;
   std::string display_device;              // KMS: empty = the first card with a connected output

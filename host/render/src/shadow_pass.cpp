@@ -1,0 +1,272 @@
+#include "shadow_pass.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include "gl_util.hpp"
+
+namespace arkiosk::render::detail {
+namespace {
+
+// Rows of the light's frame in the camera's: z along the light's travel.
+Eigen::Matrix3d light_axes(const Vec3& to_light) {
+  const Vec3 z = -(to_light.norm() > 0 ? to_light.normalized() : Vec3(0, 1, 0));
+  const Vec3 helper = std::abs(z.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 x = helper.cross(z).normalized(), y = z.cross(x);
+  Eigen::Matrix3d R;
+  R.row(0) = x;
+  R.row(1) = y;
+  R.row(2) = z;
+  return R;
+}
+
+}  // namespace
+
+ShadowSpace shadow_space(const Pass& p) {
+  ShadowSpace s;
+  const Eigen::Matrix3d R = light_axes(p.frame.lighting.to_light_camera);
+  Eigen::AlignedBox3d box;
+  for (const Instance& i : p.virtual_objects) {
+    const Eigen::AlignedBox3f& b = p.gl.meshes[i.mesh].bounds;
+    if (b.isEmpty()) continue;
+    for (int c = 0; c < 8; ++c)
+      box.extend(R * (i.T_camera_object * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>()));
+  }
+  if (box.isEmpty()) return s;
+  const double grow = p.frame.shadows.penumbra_m;
+  s.light_from_camera.topLeftCorner<3, 3>() = R.cast<float>();
+  s.x0 = static_cast<float>(box.min().x() - grow);
+  s.y0 = static_cast<float>(box.min().y() - grow);
+  s.width = static_cast<float>(box.sizes().x() + 2 * grow);
+  s.height = static_cast<float>(box.sizes().y() + 2 * grow);
+  s.z0 = static_cast<float>(box.min().z() - 0.01);
+  s.z1 = static_cast<float>(box.max().z() + 0.01);
+  s.empty = false;
+  return s;
+}
+
+namespace {
+
+// The light box swept along the light for `reach_m`, its eight corners in window
+// coordinates; none if one lies behind the near plane (then the whole frame).
+std::vector<Eigen::Vector2d> swept_corners(const Pass& p, const ShadowSpace& s, double reach_m) {
+  const Eigen::Matrix3d camera_from_light = s.light_from_camera.topLeftCorner<3, 3>().cast<double>().transpose();
+  std::vector<Eigen::Vector2d> corners;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 l(s.x0 + ((c & 1) ? s.width : 0.0f), s.y0 + ((c & 2) ? s.height : 0.0f), (c & 4) ? s.z0 + reach_m : s.z0);
+    const Vec3 q = camera_from_light * l;
+    const auto w = q.z() > p.clip.near_m ? clip_to_window(p.projection, q, p.size) : std::nullopt;
+    if (!w) return {};
+    corners.push_back(w->head<2>());
+  }
+  return corners;
+}
+
+// The convex hull (Andrew's monotone chain), counter-clockwise.
+std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
+  std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  const auto cross = [](const auto& o, const auto& a, const auto& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<Eigen::Vector2d> hull(2 * points.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (std::size_t i = points.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], points[i - 1]) <= 0) --k;
+    hull[k++] = points[i - 1];
+  }
+  hull.resize(k > 0 ? k - 1 : 0);
+  return hull;
+}
+
+}  // namespace
+
+Rect shadow_region(const Pass& p) {
+  const Frame& f = p.frame;
+  const bool shown = f.shadows.enabled && f.occlusion != Occlusion::none && !f.virtual_objects.empty() &&
+                     (f.mode == OutputMode::composite || f.mode == OutputMode::alpha_key);
+  if (!shown) return {};
+  const ShadowSpace s = shadow_space(p);
+  if (s.empty) return {};
+  const std::vector<Eigen::Vector2d> corners = swept_corners(p, s, f.shadows.reach_m);
+  if (corners.empty()) return {0, 0, p.size.width, p.size.height};
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const auto& w : corners) {
+    x0 = std::min(x0, w.x());
+    y0 = std::min(y0, w.y());
+    x1 = std::max(x1, w.x());
+    y1 = std::max(y1, w.y());
+  }
+  const auto px = [](double v, int limit) { return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(limit))); };
+  const int left = px(std::floor(x0) - 2, p.size.width), right = px(std::ceil(x1) + 2, p.size.width);
+  const int bottom = px(std::floor(y0) - 2, p.size.height), top = px(std::ceil(y1) + 2, p.size.height);
+  return {left, bottom, right - left, top - bottom};
+}
+
+Status make_shadow_target(Compositor::Gl& gl, int size) {
+  glGenVertexArrays(1, &gl.outline_vao);
+  glGenBuffers(1, &gl.outline_vbo);
+  glBindVertexArray(gl.outline_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, gl.outline_vbo);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glBindVertexArray(0);
+  // Depth textures the receivers sample with comparison: each tap is a bilinear
+  // percentage-closer test in the sampler. One holds the virtual objects, one the real
+  // models (what already shades a surface in the camera's own image).
+  gl.shadow_size = size;
+  for (auto [map, framebuffer] : {std::pair{&gl.shadow_map, &gl.shadow_framebuffer},
+                                  std::pair{&gl.shadow_real_map, &gl.shadow_real_framebuffer}}) {
+    *map = make_texture(GL_DEPTH_COMPONENT24, {size, size}, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+    glGenFramebuffers(1, framebuffer);
+    glBindFramebuffer(GL_FRAMEBUFFER, *framebuffer);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, *map, 0);
+    const GLenum none = GL_NONE;
+    glDrawBuffers(1, &none);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      return fail(Errc::device, "the DEPTH24 shadow-map framebuffer is not complete on this GPU");
+    }
+  }
+  return {};
+}
+
+namespace {
+
+void draw_into_map(const Pass& p, const ShadowSpace& s, const std::vector<Instance>& instances, double allowed_m) {
+  const GLuint program = p.gl.shadow_map_program;
+  for (const Instance& i : instances) {
+    const GpuMesh& m = p.gl.meshes[i.mesh];
+    const Eigen::Matrix4f M = s.light_from_camera * i.T_camera_object.matrix().cast<float>();
+    glUniformMatrix4fv(glGetUniformLocation(program, "u_light_from_object"), 1, GL_FALSE, M.data());
+    glBindVertexArray(m.vao);
+    if (const LodLevel* level = level_for(m, allowed_m)) {
+      for (const PbrPart& part : level->parts)
+        glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(part.index_count), GL_UNSIGNED_INT,
+                       reinterpret_cast<const void*>(static_cast<std::uintptr_t>(part.first_index) * sizeof(std::uint32_t)));
+    } else {
+      glDrawElements(GL_TRIANGLES, m.count, GL_UNSIGNED_INT, nullptr);
+    }
+  }
+}
+
+}  // namespace
+
+void shadow_map_pass(const Pass& p, const ShadowSpace& s, bool model) {
+  const Compositor::Gl& gl = p.gl;
+  glViewport(0, 0, gl.shadow_size, gl.shadow_size);
+  glDisable(GL_SCISSOR_TEST);
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);  // thin or open models cast from either side
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  const GLuint program = gl.shadow_map_program;
+  glUseProgram(program);
+  glUniform4f(glGetUniformLocation(program, "u_light_box"), s.x0, s.y0, 2.0f / s.width, 2.0f / s.height);
+  // A level whose error stays under a texel, or under a quarter of the soft edge, which
+  // blurs anything finer.
+  const double texel_m = std::max(s.width, s.height) / static_cast<double>(gl.shadow_size);
+  const double allowed_m = std::max(texel_m, 0.25 * p.frame.shadows.penumbra_m);
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.shadow_framebuffer);
+  glClear(GL_DEPTH_BUFFER_BIT);  // 1: no occluder, the far end of the map
+  glUniform2f(glGetUniformLocation(program, "u_light_depth"), s.z0, 1.0f / (s.z1 - s.z0));
+  draw_into_map(p, s, p.virtual_objects, allowed_m);
+  // The real models from the virtual objects' nearest point on, as far as shadows reach:
+  // what lies nearer the light (a ceiling) cannot stand between them and a receiver.
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.shadow_real_framebuffer);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  if (model) {
+    glUniform2f(glGetUniformLocation(program, "u_light_depth"), s.z0, static_cast<float>(1.0 / p.frame.shadows.reach_m));
+    draw_into_map(p, s, p.frame.real, allowed_m);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
+  glViewport(0, 0, p.size.width, p.size.height);
+}
+
+void shadow_passes(const Pass& p, const Rect& region, bool model, bool soft) {
+  if (region.empty()) return;
+  const ShadowSpace space = shadow_space(p);
+  if (space.empty) return;
+  shadow_map_pass(p, space, model);
+  const int late_margin = p.frame.before_virtual ? std::max(0, p.frame.late_margin_px) : 0;
+  const Rect limit = grown(region, late_margin, p.size);
+  // The receivers lie inside the swept box's outline on screen: the pass covers that
+  // polygon (often half its bounding rectangle), or the rectangle when the box reaches
+  // behind the camera.
+  std::vector<Eigen::Vector2d> outline = convex_hull(swept_corners(p, space, p.frame.shadows.reach_m));
+  if (outline.size() < 3) {
+    outline = {{limit.x, limit.y}, {limit.x + limit.width, limit.y}, {limit.x + limit.width, limit.y + limit.height},
+               {limit.x, limit.y + limit.height}};
+  }
+  shadow_receive_pass(p, space, limit, outline, model, soft);
+}
+
+void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region,
+                         const std::vector<Eigen::Vector2d>& outline, bool model, bool soft) {
+  const Compositor::Gl& gl = p.gl;
+  const Shadows& shadows = p.frame.shadows;
+  // Reads the depth texture: drawn into the colour alone, so there is no feedback loop.
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.colour_only_framebuffer);
+  glDisable(GL_DEPTH_TEST);
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(region.x, region.y, region.width, region.height);
+  glEnable(GL_BLEND);
+  glBlendFuncSeparate(GL_ZERO, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  const GLuint program = gl.shadow_receive;
+  glUseProgram(program);
+  const bool from_depth_buffer = model && !soft;
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, gl.depth);
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_2D, model ? gl.real_z : gl.depth_map);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D, gl.shadow_map);
+  glActiveTexture(GL_TEXTURE3);
+  glBindTexture(GL_TEXTURE_2D, gl.shadow_real_map);
+  glUniform1i(glGetUniformLocation(program, "u_depth_buffer"), 0);
+  glUniform1i(glGetUniformLocation(program, "u_real_z"), 1);
+  glUniform1i(glGetUniformLocation(program, "u_shadow_map"), 2);
+  glUniform1i(glGetUniformLocation(program, "u_real_map"), 3);
+  glUniform1f(glGetUniformLocation(program, "u_real_reach"), static_cast<float>(1.0 / shadows.reach_m));
+  glUniform1i(glGetUniformLocation(program, "u_from_depth_buffer"), from_depth_buffer ? 1 : 0);
+  glUniform1i(glGetUniformLocation(program, "u_real_z_bottom_up"), model ? 1 : 0);
+  glUniform2f(glGetUniformLocation(program, "u_clip"), static_cast<float>(p.clip.near_m), static_cast<float>(p.clip.far_m));
+  glUniform2fv(glGetUniformLocation(program, "u_viewport"), 1, p.viewport);
+  const Intrinsics& k = gl.intrinsics;
+  glUniform4f(glGetUniformLocation(program, "u_intrinsics"), static_cast<float>(k.fx), static_cast<float>(k.fy),
+              static_cast<float>(k.cx), static_cast<float>(k.cy));
+  glUniformMatrix4fv(glGetUniformLocation(program, "u_light_from_camera"), 1, GL_FALSE, s.light_from_camera.data());
+  glUniform4f(glGetUniformLocation(program, "u_light_box"), s.x0, s.y0, 1.0f / s.width, 1.0f / s.height);
+  glUniform2f(glGetUniformLocation(program, "u_light_depth"), s.z0, 1.0f / (s.z1 - s.z0));
+  glUniform1f(glGetUniformLocation(program, "u_penumbra_m"), static_cast<float>(shadows.penumbra_m));
+  glUniform1f(glGetUniformLocation(program, "u_bias_m"), static_cast<float>(shadows.bias_m));
+  glUniform1f(glGetUniformLocation(program, "u_opacity"), static_cast<float>(std::clamp(shadows.opacity, 0.0, 1.0)));
+  // The outline, grown by the late margin, as a fan of window-coordinate triangles.
+  std::vector<float> fan;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (const auto& w : outline) centre += w / static_cast<double>(outline.size());
+  const double grow = 2.0 + (p.frame.before_virtual ? std::max(0, p.frame.late_margin_px) : 0);
+  for (const auto& w : outline) {
+    const Eigen::Vector2d out = w + grow * (w - centre).normalized();
+    fan.insert(fan.end(), {static_cast<float>(out.x()), static_cast<float>(out.y())});
+  }
+  glBindVertexArray(gl.outline_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, gl.outline_vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(fan.size() * sizeof(float)), fan.data(), GL_STREAM_DRAW);
+  glDrawArrays(GL_TRIANGLE_FAN, 0, static_cast<GLsizei>(outline.size()));
+  glDisable(GL_BLEND);
+  glDisable(GL_SCISSOR_TEST);
+  glActiveTexture(GL_TEXTURE0);
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
+}
+
+}  // namespace arkiosk::render::detail
