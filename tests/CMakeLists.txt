@@ -161,7 +161,7 @@ arkiosk_unit_test(render_shadow_test SINGLE_THREADED SOURCES render/shadow_test.
 arkiosk_unit_test(render_light_estimate_test SINGLE_THREADED SOURCES render/light_estimate_test.cpp LIBS arkiosk::render)
 # glTF 2.0: generated boxes against the ray cast, PBR at analytic points, assimp-testmodels.
 arkiosk_unit_test(render_gltf_test SINGLE_THREADED SOURCES render/gltf_test.cpp
-  LIBS arkiosk::render nlohmann_json::nlohmann_json ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
+  LIBS arkiosk::render nlohmann_json::nlohmann_json PkgConfig::GLESV2 ENVIRONMENT "${ARKIOSK_LLVMPIPE_ASAN}")
 arkiosk_unit_test(render_scene_test SINGLE_THREADED SOURCES render/scene_test.cpp LIBS arkiosk::render
   DEFINES ARKIOSK_SCENES_DIR="${PROJECT_SOURCE_DIR}/hil/scenes")
 # The registered models' depth (world::DepthSource) against a ray cast (llvmpipe).

@@ -24,6 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz_require(m->mesh.normals.size() == vertices && m->look.uv.size() == vertices &&
                    m->look.colours.size() == vertices, "attributes run beside the positions");
   for (const auto& p : m->mesh.positions) fuzz_require(p.allFinite(), "positions are finite");
+  for (const auto& n : m->mesh.normals) fuzz_require(n.allFinite(), "normals are finite");
   for (std::uint32_t i : m->mesh.indices) fuzz_require(i < vertices, "indices stay inside the vertices");
   fuzz_require(!m->mesh.indices.empty() && m->mesh.indices.size() % 3 == 0, "whole triangles");
   for (const auto& part : m->look.parts) {

@@ -4,6 +4,7 @@
 // Debian's assimp-testmodels, each drawn or refused with a message naming what is wrong.
 #include "arkiosk/render/gltf.hpp"
 
+#include <GLES3/gl3.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -182,6 +183,24 @@ TEST_F(Render, ADirectLightFaceOnGivesTheBrdfsValue) {
   EXPECT_NEAR(centre_grey(*c, m, l), to_srgb(neutral(expected)), 2.0 / 255);
 }
 
+TEST_F(Render, AMetalFaceOnShowsTheSpecularLobesPeak) {
+  // Metallic 1, white, roughness 0.5, face-on: no diffuse; F = 1, alpha = 0.25,
+  // D = 1 / (pi alpha^2), V = 1/4, so L = D V E. A distribution written with roughness
+  // where alpha belongs, or a wrong Smith term, moves it far past the tolerance.
+  auto c = compositor({320, 240});
+  ASSERT_TRUE(c);
+  const double E = 0.3, alpha = 0.25;
+  const GltfModel m = load_box({Vec3(0.4, 0.4, 0.1), Transform::Identity(),
+                                {{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}, {"metallicFactor", 1.0},
+                                                           {"roughnessFactor", 0.5}}}}},
+                               "metal.gltf");
+  Lighting l = dark();
+  l.to_light_camera = Vec3(0, 0, -1);
+  l.light = Vec3::Constant(E);
+  const double expected = 1.0 / (M_PI * alpha * alpha) * 0.25 * E;
+  EXPECT_NEAR(centre_grey(*c, m, l), to_srgb(neutral(expected)), 2.0 / 255) << "L = " << expected;
+}
+
 TEST_F(Render, AlphaModesMaskAndBlendAsTheSpecSays) {
   auto c = compositor({320, 240});
   ASSERT_TRUE(c);
@@ -232,10 +251,12 @@ TEST_F(Render, ALargeModelGetsLevelsOfDetailThatStillDrawItsShape) {
     EXPECT_NEAR(static_cast<double>(levels[i].triangles), levels[i - 1].triangles / 2.0, 0.1 * levels[i - 1].triangles);
     EXPECT_GE(levels[i].error_m, levels[i - 1].error_m);
   }
-  // Far enough that the coarsest level's error is under a pixel: the silhouette is the
-  // sphere's, as the ray cast draws it.
-  const double z = levels.back().error_m * camera(size).fx / 0.7;
-  const Vec3 centre(0.02, -0.01, std::max(z, 3 * radius));
+  // Just far enough that the coarsest level's error is under 0.75 px at the bounds'
+  // nearest point (as the compositor decides), and no nearer: the silhouette drawn from
+  // that level is still the sphere's, as the ray cast draws it.
+  const double bounds_radius = 0.5 * bounds(m->mesh).diagonal().norm();
+  const double z = bounds_radius + levels.back().error_m * camera(size).fx / 0.74;
+  const Vec3 centre(0.02, -0.01, z);
   Frame f;
   f.mode = OutputMode::alpha_key;
   f.occlusion = Occlusion::none;
@@ -342,6 +363,7 @@ TEST_F(Render, EveryGltfFileOfAssimpTestmodelsDrawsOrIsRefusedNamingWhy) {
     f.mode = OutputMode::alpha_key;
     const Quat turn(Eigen::AngleAxisd(M_PI, Vec3::UnitY()));
     f.virtual_objects = {{c->add_mesh(m->mesh, &m->look), make_transform(turn, Vec3(0, 0, 3 * radius + 0.2) - (turn * centre)), Vec3::Ones()}};
+    EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR)) << relative << ": uploading it";  // render() clears what came before
     ASSERT_TRUE(c->render(f)) << relative;
     const auto rgba = c->read_rgba();
     int covered = 0;

@@ -69,6 +69,8 @@ vec3 mapped_normal(vec3 n) {
   vec3 b = dp2perp * duv1.y + dp1perp * duv2.y;
   float scale = inversesqrt(max(max(dot(t, t), dot(b, b)), 1e-20));
   vec3 m = texture(u_normal_tex, v_uv).xyz * 2.0 - 1.0;
+  // glTF's green points up the image, against v (texture coordinates start at its top).
+  m.y = -m.y;
   m.xy *= u_normal_scale;
   return normalize(mat3(t * scale, b * scale, n) * m);
 }

@@ -47,6 +47,8 @@ void main() {
   vec2 pixel = vec2(gl_FragCoord.x - 0.5, u_viewport.y - gl_FragCoord.y - 0.5);
   vec3 p = vec3((pixel - u_intrinsics.zw) / u_intrinsics.xy * z, z);
   vec3 l = (u_light_from_camera * vec4(p, 1.0)).xyz;
+  // Beyond the shadows' reach the real models' map knows nothing: nothing is shaded there.
+  if (l.z > u_light_depth.x + 1.0 / u_real_reach) discard;
   vec2 uv = (l.xy - u_light_box.xy) * u_light_box.zw;
   vec2 radius = 0.5 * u_penumbra_m * u_light_box.zw;
   // Outside the map (the objects' extent, grown by the penumbra): nothing can shade it.

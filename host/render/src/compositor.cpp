@@ -217,7 +217,14 @@ std::size_t Compositor::add_mesh(const Mesh& mesh, const PbrLook* look) {
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)), interleaved.data(),
                GL_STATIC_DRAW);
   // A large look's levels of detail follow the mesh's own indices in one buffer.
-  const bool with_look = look && !look->empty() && look->uv.size() == mesh.positions.size();
+  // A look that does not fit the mesh (a part past its indices, a material it lacks) is
+  // not drawn from: the mesh is then lit as any other.
+  const bool with_look =
+      look && !look->empty() && look->uv.size() == mesh.positions.size() &&
+      std::all_of(look->parts.begin(), look->parts.end(), [&](const PbrPart& p) {
+        return std::size_t{p.first_index} + p.index_count <= mesh.indices.size() && p.material >= 0 &&
+               static_cast<std::size_t>(p.material) < look->materials.size();
+      });
   std::vector<std::uint32_t> indices;
   std::vector<detail::LodLevel> levels;
   if (with_look) {

@@ -1,7 +1,7 @@
 // glTF 2.0 through tinygltf (Debian's build decodes the images with stb_image). tinygltf
 // checks the JSON against the schema; everything it leaves to the reader (that offsets
 // and indices stay inside their buffers, that values are finite, that the node graph is
-// a forest) is checked here before a byte is used.
+// a forest, that URIs stay beside the model) is checked here before a byte is used.
 #include "arkiosk/render/gltf.hpp"
 
 #include <tiny_gltf.h>
@@ -26,6 +26,9 @@ using Model = tinygltf::Model;
 // The extensions arkiosk reads (KHR_mesh_quantization: the integer attributes below):
 // a file may require these; any other it requires is refused, and one it only uses is
 // left out with a note.
+constexpr int kMaxNodeDepth = 256;  // the walk recurses once a level
+constexpr int kMaxJsonDepth = 64;   // tinygltf's JSON reader recurses too
+
 const std::set<std::string> kSupported = {"KHR_materials_emissive_strength", "KHR_mesh_quantization"};
 
 struct Loader {
@@ -33,6 +36,7 @@ struct Loader {
   std::string file;
   GltfModel out;
   std::set<int> ancestors;  // the node path being walked: a node met again is a cycle
+  std::set<int> visited;    // every node walked so far
 
   tl::unexpected<Error> fail_with(const std::string& what) const { return fail(Errc::parse, file + ": " + what); }
 };
@@ -97,11 +101,19 @@ Result<View> view_of(const Loader& l, int index, const std::string& what) {
   if (size <= 0 || components <= 0 || stride <= 0) return l.fail_with(name + " has an invalid type or stride");
   const std::size_t element = static_cast<std::size_t>(size) * static_cast<std::size_t>(components);
   const std::size_t count = a.count;
-  const std::size_t start = bv.byteOffset + a.byteOffset;
-  if (bv.byteOffset + bv.byteLength > buffer_size || a.byteOffset > bv.byteLength ||
-      (count > 0 && (count - 1) * static_cast<std::size_t>(stride) + element > bv.byteLength - a.byteOffset)) {
+  // Every sum and product below stays under the buffer's size, so none can wrap (the
+  // file gives 64-bit offsets and counts).
+  const auto past_end = [&] {
     return l.fail_with(name + " reaches past the end of its buffer (" + std::to_string(buffer_size) + " bytes)");
+  };
+  if (bv.byteOffset > buffer_size || bv.byteLength > buffer_size - bv.byteOffset || a.byteOffset > bv.byteLength) {
+    return past_end();
   }
+  const std::size_t available = bv.byteLength - a.byteOffset;
+  if (count > 0 && (element > available || count - 1 > (available - element) / static_cast<std::size_t>(stride))) {
+    return past_end();
+  }
+  const std::size_t start = bv.byteOffset + a.byteOffset;
   return View{m.buffers[static_cast<std::size_t>(bv.buffer)].data.data() + start, count,
               static_cast<std::size_t>(stride), components, a.componentType, a.normalized};
 }
@@ -141,9 +153,13 @@ Result<std::vector<std::uint32_t>> read_indices(const Loader& l, const tinygltf:
   }
   out.resize(v->count);
   for (std::size_t i = 0; i < v->count; ++i) {
-    const float f = v->at(i, 0);
-    const auto index = static_cast<std::uint32_t>(f);
-    if (!(f >= 0) || index >= vertices) {
+    // As integers: a float holds them exactly only up to 2^24.
+    const unsigned char* p8 = v->data + i * v->stride;
+    std::uint32_t index = 0;
+    if (v->type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE) index = *p8;
+    else if (v->type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) { std::uint16_t s16; std::memcpy(&s16, p8, 2); index = s16; }
+    else std::memcpy(&index, p8, 4);
+    if (index >= vertices) {
       return l.fail_with(what + " has an index out of range (" + std::to_string(index) + ", with " +
                          std::to_string(vertices) + " vertices)");
     }
@@ -214,8 +230,9 @@ Result<Attributes> attributes_of(const Loader& l, const tinygltf::Primitive& p, 
     if (find(o.key) < 0) continue;
     auto v = read_attribute(l, find(o.key), o.widths, what + " " + o.key);
     if (!v) return tl::unexpected(v.error());
+    const auto& accessor = l.model.accessors[static_cast<std::size_t>(find(o.key))];  // read_attribute checked it exists
+    if (accessor.count != n) return l.fail_with(what + " " + o.key + " has a count that differs from POSITION's");
     const std::size_t width = v->size() / std::max<std::size_t>(n, 1);
-    if (v->size() != n * width) return l.fail_with(what + " " + o.key + " has a count that differs from POSITION's");
     if (o.into == &a.colours) a.colour_width = static_cast<int>(width);
     *o.into = std::move(*v);
   }
@@ -250,16 +267,22 @@ Status add_primitive(Loader& l, const tinygltf::Primitive& p, const Eigen::Matri
   Mesh& mesh = l.out.mesh;
   PbrLook& look = l.out.look;
   const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+  if (!(std::abs(R.determinant()) > 1e-30)) return {};  // a zero scale hides the node (glTF's way)
   const Eigen::Matrix3d N = R.inverse().transpose();
   const bool mirrored = R.determinant() < 0;
   // Without normals the spec asks for flat shading: every triangle gets its own vertices.
   const bool flat = a->normals.empty();
   const auto base = static_cast<std::uint32_t>(mesh.positions.size());
   const auto first = static_cast<std::uint32_t>(mesh.indices.size());
+  bool finite = true;  // in float, after the node's transform (a huge scale overflows)
   const auto add_vertex = [&](std::uint32_t v) {
     const Eigen::Vector3d p3(a->positions[3 * v], a->positions[3 * v + 1], a->positions[3 * v + 2]);
     mesh.positions.push_back((R * p3 + M.topRightCorner<3, 1>()).cast<float>());
-    if (!flat) mesh.normals.push_back((N * Eigen::Vector3d(a->normals[3 * v], a->normals[3 * v + 1], a->normals[3 * v + 2])).normalized().cast<float>());
+    finite = finite && mesh.positions.back().allFinite();
+    if (!flat) {
+      mesh.normals.push_back((N * Eigen::Vector3d(a->normals[3 * v], a->normals[3 * v + 1], a->normals[3 * v + 2])).normalized().cast<float>());
+      finite = finite && mesh.normals.back().allFinite();
+    }
     look.uv.push_back(a->uv.empty() ? Eigen::Vector2f::Zero() : Eigen::Vector2f(a->uv[2 * v], a->uv[2 * v + 1]));
     const std::size_t w = static_cast<std::size_t>(a->colour_width);
     look.colours.push_back(a->colours.empty() ? Eigen::Vector4f::Ones()
@@ -279,14 +302,20 @@ Status add_primitive(Loader& l, const tinygltf::Primitive& p, const Eigen::Matri
     for (std::size_t t = 0; t + 2 < tri.size(); t += 3)
       for (int k = 0; k < 3; ++k) mesh.indices.push_back(base + tri[t + static_cast<std::size_t>(mirrored ? 2 - k : k)]);
   }
+  if (!finite) return l.fail_with(what + ": its node's transform takes a vertex or normal past what a float holds");
   look.parts.push_back({first, static_cast<std::uint32_t>(mesh.indices.size()) - first, std::max(p.material, 0)});
   return {};
 }
 
-Status walk(Loader& l, int node, const Eigen::Matrix4d& parent) {
+Status walk(Loader& l, int node, const Eigen::Matrix4d& parent, int depth = 0) {
   const Model& m = l.model;
   if (node < 0 || static_cast<std::size_t>(node) >= m.nodes.size()) return l.fail_with("node " + std::to_string(node) + " does not exist");
-  if (!l.ancestors.insert(node).second) return l.fail_with("node " + std::to_string(node) + " is its own ancestor (recursive nodes)");
+  if (l.ancestors.count(node)) return l.fail_with("node " + std::to_string(node) + " is its own ancestor (recursive nodes)");
+  // The spec's node graph is a forest: a node met twice has two parents (and a file
+  // could otherwise ask for 2^n copies of a mesh).
+  if (!l.visited.insert(node).second) return l.fail_with("node " + std::to_string(node) + " has more than one parent");
+  if (depth > kMaxNodeDepth) return l.fail_with("nodes nest deeper than " + std::to_string(kMaxNodeDepth));
+  l.ancestors.insert(node);
   const tinygltf::Node& n = m.nodes[static_cast<std::size_t>(node)];
   const Eigen::Matrix4d M = parent * local_transform(n);
   if (!M.allFinite()) return l.fail_with("node " + std::to_string(node) + " has a transform that is not finite");
@@ -299,7 +328,7 @@ Status walk(Loader& l, int node, const Eigen::Matrix4d& parent) {
     }
   }
   for (int child : n.children)
-    if (auto ok = walk(l, child, M); !ok) return ok;
+    if (auto ok = walk(l, child, M, depth + 1); !ok) return ok;
   l.ancestors.erase(node);
   return {};
 }
@@ -340,10 +369,54 @@ Result<std::string_view> json_of(std::string_view bytes, const std::string& file
 // What tinygltf accepts without complaint but cannot be drawn, said before it reads the
 // buffers: the version, required extensions (Draco's accessors have no buffer view, so
 // tinygltf's own error would not name the extension), primitives that are not a list.
+// What tinygltf would read unchecked: buffers, the buffer views images are decoded
+// from, and the files URIs name (only beside the model: no absolute path, no "..", no
+// other scheme than data:).
+Status check_buffers_and_uris(const nlohmann::json& doc, const std::string& file) {
+  const auto list = [&](const char* key) { const auto it = doc.find(key); return it != doc.end() && it->is_array() ? *it : nlohmann::json::array(); };
+  const nlohmann::json buffers = list("buffers"), views = list("bufferViews");
+  const auto number = [](const nlohmann::json& j, const char* key) -> std::uint64_t {
+    return j.contains(key) && j[key].is_number_unsigned() ? j[key].get<std::uint64_t>() : 0;
+  };
+  for (std::size_t i = 0; i < buffers.size(); ++i)
+    if (!buffers[i].is_object() || number(buffers[i], "byteLength") < 1) {
+      return fail(Errc::parse, file + ": buffer " + std::to_string(i) + " has no byteLength of at least 1 (schema)");
+    }
+  for (const char* key : {"buffers", "images"})
+    for (const auto& entry : list(key)) {
+      if (!entry.is_object() || !entry.contains("uri") || !entry["uri"].is_string()) continue;
+      const std::string uri = entry["uri"].get<std::string>();
+      if (uri.rfind("data:", 0) == 0) continue;
+      if (uri.empty() || uri[0] == '/' || uri.find("..") != std::string::npos || uri.find("://") != std::string::npos) {
+        return fail(Errc::parse, file + ": the URI '" + uri + "' is not a file beside the model");
+      }
+    }
+  for (const auto& image : list("images")) {
+    if (!image.is_object() || !image.contains("bufferView")) continue;
+    const std::uint64_t v = number(image, "bufferView");
+    if (!image["bufferView"].is_number_unsigned() || v >= views.size() || !views[v].is_object()) {
+      return fail(Errc::parse, file + ": an image names a buffer view that does not exist");
+    }
+    const std::uint64_t b = number(views[v], "buffer"), offset = number(views[v], "byteOffset"), length = number(views[v], "byteLength");
+    if (b >= buffers.size() || offset > number(buffers[b], "byteLength") || length > number(buffers[b], "byteLength") - offset) {
+      return fail(Errc::parse, file + ": buffer view " + std::to_string(v) + " of an image reaches past its buffer");
+    }
+  }
+  return {};
+}
+
 Status check_document(std::string_view bytes, const std::string& file) {
   auto text = json_of(bytes, file);
   if (!text) return tl::unexpected(text.error());
-  const nlohmann::json doc = nlohmann::json::parse(*text, nullptr, false);
+  bool too_deep = false;
+  const nlohmann::json doc = nlohmann::json::parse(
+      *text,
+      [&](int depth, nlohmann::json::parse_event_t, nlohmann::json&) {
+        too_deep = too_deep || depth > kMaxJsonDepth;
+        return !too_deep;
+      },
+      false);
+  if (too_deep) return fail(Errc::parse, file + ": its JSON nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
   if (doc.is_discarded() || !doc.is_object()) return fail(Errc::parse, file + ": not a glTF file (its JSON does not parse)");
   const auto asset = doc.find("asset");
   if (asset == doc.end() || !asset->is_object() || !asset->contains("version") || !(*asset)["version"].is_string()) {
@@ -366,7 +439,7 @@ Status check_document(std::string_view bytes, const std::string& file) {
       }
     }
   }
-  return {};
+  return check_buffers_and_uris(doc, file);
 }
 
 std::string trimmed(std::string s) {
@@ -384,9 +457,14 @@ Result<GltfModel> parse_gltf(std::string_view bytes, std::string_view source, co
   tinygltf::TinyGLTF reader;
   std::string err, warn;
   const auto length = static_cast<unsigned int>(bytes.size());
-  const bool ok = bytes.substr(0, 4) == "glTF"
-                      ? reader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()), length, base_dir.string())
-                      : reader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), length, base_dir.string());
+  bool ok = false;
+  try {  // tinygltf throws on some inputs (std::vector::at on a chunk it did not expect)
+    ok = bytes.substr(0, 4) == "glTF"
+             ? reader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()), length, base_dir.string())
+             : reader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), length, base_dir.string());
+  } catch (const std::exception& e) {
+    return fail(Errc::parse, file + ": " + e.what());
+  }
   if (!ok) return fail(Errc::parse, file + ": " + trimmed(err.empty() ? warn : err));
   Loader l{model, file, {}, {}};
   if (auto okf = check_features(l); !okf) return tl::unexpected(okf.error());

@@ -46,7 +46,8 @@ std::vector<LodLevel> build_lods(const Mesh& mesh, const PbrLook& look, std::vec
       indices.insert(indices.end(), scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(kept));
       next.triangles += kept / 3;
     }
-    next.error_m = std::max(previous.error_m, static_cast<double>(worst) * scale);
+    // Simplified from the level before, so the errors add up: a bound, not an estimate.
+    next.error_m = previous.error_m + static_cast<double>(worst) * scale;
     const bool gained = next.triangles < previous.triangles * 9 / 10;
     if (!gained) {
       indices.resize(next.parts.empty() ? indices.size() : next.parts.front().first_index);

@@ -11,7 +11,7 @@ namespace arkiosk::render::detail {
 
 struct LodLevel {
   std::vector<PbrPart> parts;  // index runs into the mesh's index buffer, one per part
-  double error_m = 0.0;        // the simplifier's geometric error, metres (0 for the full mesh)
+  double error_m = 0.0;        // the simplifier's geometric error from the full mesh, metres: a bound (0 for it)
   std::size_t triangles = 0;
 };
 
@@ -19,9 +19,10 @@ struct LodLevel {
 inline constexpr std::size_t kLodFromTriangles = 65536;
 
 // Level 0 is the look's own parts; each next has about half the triangles of the one
-// before (simplified from it, part by part, borders and attributes' seams kept) until a
-// level has under `floor` triangles or the simplifier stops gaining. The new levels'
-// indices are appended to `indices`.
+// before (simplified from it, part by part; topology kept for parts up to 200,000
+// triangles, above that the sloppy simplifier, which may open UV seams on levels drawn
+// only where their error is under a pixel) until a level has under `floor` triangles or
+// the simplifier stops gaining. The new levels' indices are appended to `indices`.
 std::vector<LodLevel> build_lods(const Mesh& mesh, const PbrLook& look, std::vector<std::uint32_t>& indices,
                                  std::size_t floor = 20000);
 

@@ -94,6 +94,8 @@ std::vector<float> prefiltered_face(const std::vector<Texel>& texels, int face, 
   return rgba;
 }
 
+// sRGB when a material reads it as base colour or emissive (a file that also reads the
+// same texture as linear data gets it decoded: glTF's samples never share them so).
 GLint texture_format(const PbrLook& look, std::size_t index) {
   for (const PbrMaterial& m : look.materials)
     if (m.base_colour_texture == static_cast<int>(index) || m.emissive_texture == static_cast<int>(index)) return GL_SRGB8_ALPHA8;
@@ -203,7 +205,7 @@ void set_material(GLuint program, const GpuLook& look, const PbrMaterial& m) {
 
 void set_lighting(GLuint program, const Lighting& light, const Environment& env) {
   const Vec3 up = light.up_camera.norm() > 0 ? light.up_camera.normalized() : Vec3(0, -1, 0);
-  const Vec3 to_light = light.to_light_camera.norm() > 0 ? light.to_light_camera.normalized() : up;
+  const Vec3 to_light = light.to_light_camera.norm() > 0 ? light.to_light_camera.normalized() : Vec3(0, -1, 0);
   // The environment has +Z up: the rotation that takes the camera's up there.
   const Eigen::Matrix3f world_from_camera =
       Eigen::Quaterniond::FromTwoVectors(up, Vec3::UnitZ()).toRotationMatrix().cast<float>();

@@ -12,7 +12,7 @@ namespace {
 
 // Rows of the light's frame in the camera's: z along the light's travel.
 Eigen::Matrix3d light_axes(const Vec3& to_light) {
-  const Vec3 z = -(to_light.norm() > 0 ? to_light.normalized() : Vec3(0, 1, 0));
+  const Vec3 z = -(to_light.norm() > 0 ? to_light.normalized() : Vec3(0, -1, 0));  // none: from above, as pbr.cpp
   const Vec3 helper = std::abs(z.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
   const Vec3 x = helper.cross(z).normalized(), y = z.cross(x);
   Eigen::Matrix3d R;
@@ -66,6 +66,7 @@ std::vector<Eigen::Vector2d> swept_corners(const Pass& p, const ShadowSpace& s, 
 
 // The convex hull (Andrew's monotone chain), counter-clockwise.
 std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
+  if (points.size() < 3) return {};  // none (a corner behind the camera): the caller takes the rectangle
   std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   const auto cross = [](const auto& o, const auto& a, const auto& b) {
     return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());

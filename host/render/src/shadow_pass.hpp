@@ -28,7 +28,8 @@ Rect shadow_region(const Pass& p);
 // drawn at: the late ones (Frame::before_virtual) when they moved.
 void shadow_passes(const Pass& p, const Rect& region, bool model, bool soft);
 
-// Creates the shadow map's framebuffer (R32F and a depth buffer) at `size` texels a side.
+// Creates the two shadow maps (DEPTH24 textures sampled with comparison) and their
+// framebuffers at `size` texels a side, and the receivers' outline buffer.
 Status make_shadow_target(Compositor::Gl& gl, int size);
 // Draws the virtual objects' distance along the light into the shadow map, and (model:
 // the registered models are known) the real models' into the real one, so that a

@@ -64,7 +64,7 @@ struct Shadows {
   double opacity = 0.5;       // a full shadow's darkening: the share of the room's light the object blocks
   double penumbra_m = 0.012;  // the soft edge's width on the receiver
   double bias_m = 0.002;      // a receiver this close behind an occluder is still lit (contacts)
-  double reach_m = 1.0;       // how far beyond the objects (along the light) a surface may receive
+  double reach_m = 1.5;       // how far beyond the objects (along the light) a surface may receive
 };
 
 // The room's light seen by a camera at R_camera_world: the scenes' world has +Z up (the
