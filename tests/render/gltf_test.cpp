@@ -254,8 +254,10 @@ TEST_F(Render, ALargeModelGetsLevelsOfDetailThatStillDrawItsShape) {
   // Just far enough that the coarsest level's error is under 0.75 px at the bounds'
   // nearest point (as the compositor decides), and no nearer: the silhouette drawn from
   // that level is still the sphere's, as the ray cast draws it.
-  const double bounds_radius = 0.5 * bounds(m->mesh).diagonal().norm();
-  const double z = bounds_radius + levels.back().error_m * camera(size).fx / 0.74;
+  const Eigen::Vector3f centre_of_bounds = bounds(m->mesh).center();
+  double reach = 0;  // the mesh's bounding sphere about its bounds' centre, as the compositor's
+  for (const Eigen::Vector3f& v : m->mesh.positions) reach = std::max(reach, static_cast<double>((v - centre_of_bounds).norm()));
+  const double z = reach + levels.back().error_m * camera(size).fx / 0.74;
   const Vec3 centre(0.02, -0.01, z);
   Frame f;
   f.mode = OutputMode::alpha_key;

@@ -74,7 +74,7 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
                                  ProgramSource{&gl.flat, "flat", s::mesh_vert, s::flat_frag},
                                  ProgramSource{&gl.depth_view, "depth-view", s::fullscreen_vert, s::depth_view_frag},
                                  ProgramSource{&gl.shadow_map_program, "shadow-map", s::shadow_map_vert, s::shadow_map_frag},
-                                 ProgramSource{&gl.shadow_receive, "shadow-receive", s::window_polygon_vert, s::shadow_receive_frag}}) {
+                                 ProgramSource{&gl.shadow_apply, "shadow-apply", s::window_polygon_vert, s::shadow_apply_frag}}) {
     auto program = detail::link_program(p.name, p.vertex, p.fragment);
     if (!program) return tl::unexpected(program.error());
     *p.out = *program;
@@ -96,6 +96,14 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
     auto program = detail::link_variant("pbr", s::pbr_vert, s::pbr_frag, {{"ARKIOSK_SOFT", soft}});
     if (!program) return tl::unexpected(program.error());
     gl.pbr[static_cast<std::size_t>(soft)] = *program;
+  }
+  // The shadows' receivers: the models' depth buffer, the models' real_z, the depth map.
+  for (int receiver = 0; receiver < 3; ++receiver) {
+    auto program = detail::link_variant("shadow-receive", s::window_polygon_vert, s::shadow_receive_frag,
+                                        {{"ARKIOSK_FROM_DEPTH_BUFFER", receiver == 0 ? 1 : 0},
+                                         {"ARKIOSK_REAL_MODELS", receiver < 2 ? 1 : 0}});
+    if (!program) return tl::unexpected(program.error());
+    gl.shadow_receive[static_cast<std::size_t>(receiver)] = *program;
   }
   gl.environment = detail::make_environment();
   gl.video = std::make_unique<detail::VideoTextures>();
@@ -141,7 +149,7 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
   glGenTextures(1, &gl.depth_map);
   glBindTexture(GL_TEXTURE_2D, gl.depth_map);
   detail::set_nearest_clamp(GL_TEXTURE_2D);
-  if (auto ok = detail::make_shadow_target(gl, 512); !ok) return tl::unexpected(ok.error());
+  if (auto ok = detail::make_shadow_target(gl, 512, size); !ok) return tl::unexpected(ok.error());
   gl.intrinsics = intrinsics;
   glGenVertexArrays(1, &gl.empty_vao);
   if (glGetError() != GL_NO_ERROR) return fail(Errc::device, "GL error while creating the compositor");
@@ -159,11 +167,12 @@ Compositor::~Compositor() {
   detail::destroy(gl.environment);
   for (GLuint* p : gl.programs()) glDeleteProgram(*p);
   gl.video.reset();
-  for (GLuint t : {gl.colour, gl.depth, gl.readback, gl.real_z, gl.depth_map, gl.shadow_map, gl.shadow_real_map})
+  for (GLuint t : {gl.colour, gl.depth, gl.readback, gl.real_z, gl.depth_map, gl.shadow_map, gl.shadow_real_map,
+                   gl.shadow_mask})
     glDeleteTextures(1, &t);
   glDeleteRenderbuffers(1, &gl.real_z_depth);
   for (GLuint f : {gl.framebuffer, gl.colour_only_framebuffer, gl.readback_framebuffer, gl.real_z_framebuffer,
-                   gl.shadow_framebuffer, gl.shadow_real_framebuffer})
+                   gl.shadow_framebuffer, gl.shadow_real_framebuffer, gl.shadow_mask_framebuffer})
     glDeleteFramebuffers(1, &f);
   for (GLuint vao : {gl.empty_vao, gl.outline_vao}) glDeleteVertexArrays(1, &vao);
   glDeleteBuffers(1, &gl.outline_vbo);
@@ -245,6 +254,7 @@ std::size_t Compositor::add_mesh(const Mesh& mesh, const PbrLook* look) {
   m.edge_count = static_cast<GLsizei>(edges.size());
 
   m.bounds = bounds(mesh);
+  for (const Eigen::Vector3f& v : mesh.positions) m.reach = std::max(m.reach, (v - m.bounds.center()).norm());
   std::vector<float> corners;
   for (int c = 0; c < 8; ++c) {
     const Eigen::Vector3f p = m.bounds.isEmpty() ? Eigen::Vector3f::Zero()
@@ -302,15 +312,18 @@ Status Compositor::render(const Frame& frame) {
   const int margin = 2 + static_cast<int>(std::ceil(frame.soft.radius_px)) +
                      (frame.before_virtual ? std::max(0, frame.late_margin_px) : 0);
   const detail::Rect shadow_region = detail::shadow_region(pass);
-  const detail::Rect region =
-      depth_view || frame.real_depth_everywhere
-          ? detail::Rect{0, 0, size_.width, size_.height}
-          : detail::united(detail::virtual_footprint(projection_, size_, clip_, gl.meshes, frame.virtual_objects, margin),
-                           detail::grown(shadow_region, margin, size_));
+  const bool everywhere = depth_view || frame.real_depth_everywhere;
+  const detail::Rect footprint =
+      everywhere ? detail::Rect{0, 0, size_.width, size_.height}
+                 : detail::virtual_footprint(projection_, size_, clip_, gl.meshes, frame.virtual_objects, margin);
+  const detail::Rect region = everywhere ? footprint : detail::united(footprint, detail::grown(shadow_region, margin, size_));
   const bool model = frame.occlusion == Occlusion::model && !frame.real.empty() && !region.empty();
   const bool depth = frame.occlusion == Occlusion::depth && !region.empty();
   if (depth) detail::upload_depth_region(pass, region);
-  detail::real_pass(pass, region, model, depth, soft);
+  // The shadows read the depth map's Z from its texture, so its depth-buffer pass (a
+  // gl_FragDepth write, dear on a software rasteriser) covers the virtual objects alone;
+  // the models' depth is what their shadows read, over the whole region.
+  detail::real_pass(pass, depth ? footprint : region, model, depth, soft);
   if (frame.before_virtual) {
     glFinish();  // what is drawn so far is done: the pose is sampled as late as it can be
     frame.before_virtual(late);

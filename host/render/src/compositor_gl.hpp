@@ -21,6 +21,7 @@ struct GpuMesh {
   GLsizei edge_count = 0;
   GLuint bounds_vao = 0, bounds_vbo = 0, bounds_ibo = 0;  // the 12 edges of the bounds
   Eigen::AlignedBox3f bounds;
+  float reach = 0;  // the farthest vertex from the bounds' centre: the mesh's bounding sphere
   bool closed = false;
   std::optional<detail::GpuLook> look;  // a glTF model's: drawn by pbr.frag, not lit.frag
 };
@@ -35,6 +36,9 @@ struct Compositor::Gl {
   GLuint shadow_framebuffer = 0, shadow_map = 0;  // depth textures (shadow_pass.hpp): the virtual objects'
   GLuint shadow_real_framebuffer = 0, shadow_real_map = 0;  // and the real models'
   GLuint outline_vao = 0, outline_vbo = 0;          // the receivers' polygon on screen
+  GLuint shadow_mask = 0, shadow_mask_framebuffer = 0;  // R8, half the frame's size a side: the shadows' alpha
+  ImageSize shadow_mask_size;
+  GLuint shadow_apply = 0;  // the mask, upsampled, darkens the frame
   int shadow_size = 0;
   Intrinsics intrinsics;
   std::unique_ptr<detail::VideoTextures> video;
@@ -42,14 +46,15 @@ struct Compositor::Gl {
   std::array<GLuint, 2> pbr{};  // [soft]
   detail::Environment environment;
   GLuint depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
-         real_z_program = 0, flat = 0, depth_view = 0, shadow_map_program = 0, shadow_receive = 0;
+         real_z_program = 0, flat = 0, depth_view = 0, shadow_map_program = 0;
+  std::array<GLuint, 3> shadow_receive{};  // the models' depth buffer, their real_z, the depth map
   std::array<GLuint, 4> background{};  // one per PixelFormat
   GLuint empty_vao = 0;
   std::vector<GpuMesh> meshes;
 
   std::vector<GLuint*> programs() {
     return {&lit[0], &lit[1], &lit[2], &lit[3], &pbr[0], &pbr[1], &depth_only, &background[0], &background[1], &background[2], &background[3], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
-            &depth_view, &shadow_map_program, &shadow_receive};
+            &depth_view, &shadow_map_program, &shadow_receive[0], &shadow_receive[1], &shadow_receive[2], &shadow_apply};
   }
 };
 

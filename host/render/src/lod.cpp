@@ -23,31 +23,34 @@ std::vector<LodLevel> build_lods(const Mesh& mesh, const PbrLook& look, std::vec
   while (levels.back().triangles >= floor) {
     const LodLevel& previous = levels.back();
     LodLevel next;
-    float worst = 0.0f;
-    for (const PbrPart& part : previous.parts) {
-      const std::uint32_t* source = indices.data() + part.first_index;
-      scratch.resize(part.index_count);
-      float error = 0.0f;
+    for (std::size_t k = 0; k < previous.parts.size(); ++k) {
+      const PbrPart& part = previous.parts[k];
+      const PbrPart& own = levels.front().parts[k];
       // Half the triangles, at any error: the levels are chosen by the error they reach.
       const std::size_t target = std::max<std::size_t>(part.index_count / 6 * 3, 3);
-      // Above kSloppyFrom triangles the sloppy simplifier (vertices merged on a grid,
-      // several times faster) keeps a million-triangle load under two seconds; its
-      // error is measured the same way, so the choice of level stays honest.
+      scratch.resize(part.index_count);
+      float error = 0.0f;
       std::size_t kept = 0;
-      if (part.index_count >= 3 && part.index_count / 3 > kSloppyFrom) {
-        kept = meshopt_simplifySloppy(scratch.data(), source, part.index_count, positions, mesh.positions.size(), stride,
-                                      target, 1.0f, &error);
+      double error_m = previous.error_m;
+      // Above kSloppyFrom triangles the sloppy simplifier (vertices merged on a grid,
+      // several times faster) keeps a million-triangle load under two seconds. It starts
+      // from the part's own triangles each time, so its error is from the mesh itself;
+      // chained, its grid's errors would add up level on level.
+      if (own.index_count >= 3 && own.index_count / 3 > kSloppyFrom) {
+        kept = meshopt_simplifySloppy(scratch.data(), indices.data() + own.first_index, own.index_count, positions,
+                                      mesh.positions.size(), stride, target, 1.0f, &error);
+        error_m = static_cast<double>(error) * scale;
       } else if (part.index_count >= 3) {
-        kept = meshopt_simplify(scratch.data(), source, part.index_count, positions, mesh.positions.size(), stride, target,
-                                1.0f, 0, &error);
+        // Simplified from the level before, so the errors add up: a bound, not an estimate.
+        kept = meshopt_simplify(scratch.data(), indices.data() + part.first_index, part.index_count, positions,
+                                mesh.positions.size(), stride, target, 1.0f, 0, &error);
+        error_m = previous.error_m + static_cast<double>(error) * scale;
       }
-      worst = std::max(worst, error);
+      next.error_m = std::max(next.error_m, error_m);
       next.parts.push_back({static_cast<std::uint32_t>(indices.size()), static_cast<std::uint32_t>(kept), part.material});
       indices.insert(indices.end(), scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(kept));
       next.triangles += kept / 3;
     }
-    // Simplified from the level before, so the errors add up: a bound, not an estimate.
-    next.error_m = previous.error_m + static_cast<double>(worst) * scale;
     const bool gained = next.triangles < previous.triangles * 9 / 10;
     if (!gained) {
       indices.resize(next.parts.empty() ? indices.size() : next.parts.front().first_index);

@@ -231,9 +231,10 @@ const LodLevel* level_for(const GpuMesh& m, double allowed_m) {
 }
 
 double pixel_error_m(const Pass& p, const Instance& instance) {
-  const Eigen::AlignedBox3f& b = p.gl.meshes[instance.mesh].bounds;
-  const double radius = 0.5 * b.diagonal().norm();
-  const double z = (instance.T_camera_object * b.center().cast<double>()).z() - radius;
+  // The mesh's nearest possible point: its bounding sphere's (a box's corner would be
+  // nearer than a round model ever comes, and draw it finer than it needs).
+  const GpuMesh& m = p.gl.meshes[instance.mesh];
+  const double z = (instance.T_camera_object * m.bounds.center().cast<double>()).z() - m.reach;
   return 0.75 * std::max(z, p.clip.near_m) / p.gl.intrinsics.fx;  // under a pixel: the coarser level looks the same
 }
 

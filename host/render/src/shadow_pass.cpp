@@ -109,7 +109,7 @@ Rect shadow_region(const Pass& p) {
   return {left, bottom, right - left, top - bottom};
 }
 
-Status make_shadow_target(Compositor::Gl& gl, int size) {
+Status make_shadow_target(Compositor::Gl& gl, int size, ImageSize frame) {
   glGenVertexArrays(1, &gl.outline_vao);
   glGenBuffers(1, &gl.outline_vbo);
   glBindVertexArray(gl.outline_vao);
@@ -136,6 +136,16 @@ Status make_shadow_target(Compositor::Gl& gl, int size) {
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
       return fail(Errc::device, "the DEPTH24 shadow-map framebuffer is not complete on this GPU");
     }
+  }
+  gl.shadow_mask_size = {(frame.width + 1) / 2, (frame.height + 1) / 2};
+  gl.shadow_mask = make_texture(GL_R8, gl.shadow_mask_size, GL_RED, GL_UNSIGNED_BYTE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glGenFramebuffers(1, &gl.shadow_mask_framebuffer);
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.shadow_mask_framebuffer);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gl.shadow_mask, 0);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    return fail(Errc::device, "the R8 shadow-mask framebuffer is not complete on this GPU");
   }
   return {};
 }
@@ -183,9 +193,9 @@ void shadow_map_pass(const Pass& p, const ShadowSpace& s, bool model) {
   draw_into_map(p, s, p.virtual_objects, allowed_m);
   // The real models from the virtual objects' nearest point on, as far as shadows reach:
   // what lies nearer the light (a ceiling) cannot stand between them and a receiver.
-  glBindFramebuffer(GL_FRAMEBUFFER, gl.shadow_real_framebuffer);
-  glClear(GL_DEPTH_BUFFER_BIT);
   if (model) {
+    glBindFramebuffer(GL_FRAMEBUFFER, gl.shadow_real_framebuffer);
+    glClear(GL_DEPTH_BUFFER_BIT);
     glUniform2f(glGetUniformLocation(program, "u_light_depth"), s.z0, static_cast<float>(1.0 / p.frame.shadows.reach_m));
     draw_into_map(p, s, p.frame.real, allowed_m);
   }
@@ -215,16 +225,36 @@ void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region
                          const std::vector<Eigen::Vector2d>& outline, bool model, bool soft) {
   const Compositor::Gl& gl = p.gl;
   const Shadows& shadows = p.frame.shadows;
-  // Reads the depth texture: drawn into the colour alone, so there is no feedback loop.
-  glBindFramebuffer(GL_FRAMEBUFFER, gl.colour_only_framebuffer);
+  // The outline, grown by the late margin, as a fan of window-coordinate triangles.
+  std::vector<float> fan;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (const auto& w : outline) centre += w / static_cast<double>(outline.size());
+  const double grow = 2.0 + (p.frame.before_virtual ? std::max(0, p.frame.late_margin_px) : 0);
+  for (const auto& w : outline) {
+    const Eigen::Vector2d out = w + grow * (w - centre).normalized();
+    fan.insert(fan.end(), {static_cast<float>(out.x()), static_cast<float>(out.y())});
+  }
+  glBindVertexArray(gl.outline_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, gl.outline_vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(fan.size() * sizeof(float)), fan.data(), GL_STREAM_DRAW);
+
+  // The mask: the region at half size, cleared a texel wider than it is drawn, since
+  // the full-size pass interpolates between a texel and its neighbours.
+  const ImageSize half = gl.shadow_mask_size;
+  const int x0 = std::max(0, region.x / 2 - 1), y0 = std::max(0, region.y / 2 - 1);
+  const int x1 = std::min(half.width, (region.x + region.width + 1) / 2 + 1);
+  const int y1 = std::min(half.height, (region.y + region.height + 1) / 2 + 1);
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.shadow_mask_framebuffer);
+  glViewport(0, 0, half.width, half.height);
   glDisable(GL_DEPTH_TEST);
+  glDisable(GL_BLEND);
   glEnable(GL_SCISSOR_TEST);
-  glScissor(region.x, region.y, region.width, region.height);
-  glEnable(GL_BLEND);
-  glBlendFuncSeparate(GL_ZERO, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  const GLuint program = gl.shadow_receive;
-  glUseProgram(program);
+  glScissor(x0, y0, x1 - x0, y1 - y0);
+  glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
   const bool from_depth_buffer = model && !soft;
+  const GLuint program = gl.shadow_receive[from_depth_buffer ? 0 : model ? 1 : 2];
+  glUseProgram(program);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, gl.depth);
   glActiveTexture(GL_TEXTURE1);
@@ -238,8 +268,6 @@ void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region
   glUniform1i(glGetUniformLocation(program, "u_shadow_map"), 2);
   glUniform1i(glGetUniformLocation(program, "u_real_map"), 3);
   glUniform1f(glGetUniformLocation(program, "u_real_reach"), static_cast<float>(1.0 / shadows.reach_m));
-  glUniform1i(glGetUniformLocation(program, "u_from_depth_buffer"), from_depth_buffer ? 1 : 0);
-  glUniform1i(glGetUniformLocation(program, "u_real_z_bottom_up"), model ? 1 : 0);
   glUniform2f(glGetUniformLocation(program, "u_clip"), static_cast<float>(p.clip.near_m), static_cast<float>(p.clip.far_m));
   glUniform2fv(glGetUniformLocation(program, "u_viewport"), 1, p.viewport);
   const Intrinsics& k = gl.intrinsics;
@@ -251,22 +279,24 @@ void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region
   glUniform1f(glGetUniformLocation(program, "u_penumbra_m"), static_cast<float>(shadows.penumbra_m));
   glUniform1f(glGetUniformLocation(program, "u_bias_m"), static_cast<float>(shadows.bias_m));
   glUniform1f(glGetUniformLocation(program, "u_opacity"), static_cast<float>(std::clamp(shadows.opacity, 0.0, 1.0)));
-  // The outline, grown by the late margin, as a fan of window-coordinate triangles.
-  std::vector<float> fan;
-  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-  for (const auto& w : outline) centre += w / static_cast<double>(outline.size());
-  const double grow = 2.0 + (p.frame.before_virtual ? std::max(0, p.frame.late_margin_px) : 0);
-  for (const auto& w : outline) {
-    const Eigen::Vector2d out = w + grow * (w - centre).normalized();
-    fan.insert(fan.end(), {static_cast<float>(out.x()), static_cast<float>(out.y())});
-  }
-  glBindVertexArray(gl.outline_vao);
-  glBindBuffer(GL_ARRAY_BUFFER, gl.outline_vbo);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(fan.size() * sizeof(float)), fan.data(), GL_STREAM_DRAW);
+  glDrawArrays(GL_TRIANGLE_FAN, 0, static_cast<GLsizei>(outline.size()));
+
+  // The frame: reads the depth texture above, so drawn into the colour alone (no
+  // feedback loop).
+  glBindFramebuffer(GL_FRAMEBUFFER, gl.colour_only_framebuffer);
+  glViewport(0, 0, p.size.width, p.size.height);
+  glScissor(region.x, region.y, region.width, region.height);
+  glEnable(GL_BLEND);
+  glBlendFuncSeparate(GL_ZERO, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  glUseProgram(gl.shadow_apply);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, gl.shadow_mask);
+  glUniform1i(glGetUniformLocation(gl.shadow_apply, "u_mask"), 0);
+  glUniform2fv(glGetUniformLocation(gl.shadow_apply, "u_viewport"), 1, p.viewport);
+  glUniform2f(glGetUniformLocation(gl.shadow_apply, "u_mask_size"), static_cast<float>(half.width), static_cast<float>(half.height));
   glDrawArrays(GL_TRIANGLE_FAN, 0, static_cast<GLsizei>(outline.size()));
   glDisable(GL_BLEND);
   glDisable(GL_SCISSOR_TEST);
-  glActiveTexture(GL_TEXTURE0);
   glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
 }
 

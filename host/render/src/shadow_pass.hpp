@@ -29,8 +29,9 @@ Rect shadow_region(const Pass& p);
 void shadow_passes(const Pass& p, const Rect& region, bool model, bool soft);
 
 // Creates the two shadow maps (DEPTH24 textures sampled with comparison) and their
-// framebuffers at `size` texels a side, and the receivers' outline buffer.
-Status make_shadow_target(Compositor::Gl& gl, int size);
+// framebuffers at `size` texels a side, the receivers' outline buffer, and the shadows'
+// alpha mask at half of `frame` a side.
+Status make_shadow_target(Compositor::Gl& gl, int size, ImageSize frame);
 // Draws the virtual objects' distance along the light into the shadow map, and (model:
 // the registered models are known) the real models' into the real one, so that a
 // surface the real world already shades (the floor under a table) gets no second shadow.
@@ -38,6 +39,9 @@ void shadow_map_pass(const Pass& p, const ShadowSpace& s, bool model);
 // Darkens what receives a shadow within `region`: the real surface from the depth buffer
 // (model, hard edges) or a camera-Z texture (model soft: real_z; depth: the depth map).
 // `outline`: the polygon (window coordinates) the receivers lie in, within `region`.
+// The shadows are found at every other pixel a side (the mask; a quarter of the work,
+// the dearest pass on a software rasteriser) and blended at full size, interpolated:
+// a shadow's edge is soft over several pixels, so nothing of it is lost.
 void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region,
                          const std::vector<Eigen::Vector2d>& outline, bool model, bool soft);
 
