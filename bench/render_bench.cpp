@@ -124,6 +124,7 @@ void Frame_(benchmark::State& state, Case run) {
       models[run.gltf_rings] = std::move(*m);
     }
     sphere = (*c)->add_mesh(models[run.gltf_rings].mesh, &models[run.gltf_rings].look);
+    (*c)->finish_levels();  // the steady state: the levels that keep topology are in
   } else {
     sphere = (*c)->add_mesh(make_sphere(0.3, 158, 316));  // 99,856 triangles
   }
@@ -156,7 +157,7 @@ void Gltf1mLoad(benchmark::State& state) {
   k.cy = 360;
   auto c = Compositor::create(k, {1280, 720}, {0.1, 10.0});
   if (!c) return state.SkipWithError(c.error().message.c_str());
-  double read_s = 0;
+  double read_s = 0, refine_s = 0;
   for (auto _ : state) {
     const TimeNs t0 = monotonic_ns();
     auto m = load_gltf(file);
@@ -164,8 +165,16 @@ void Gltf1mLoad(benchmark::State& state) {
     read_s += static_cast<double>(monotonic_ns() - t0) * 1e-9;
     benchmark::DoNotOptimize((*c)->add_mesh(m->mesh, &m->look));
     state.counters["triangles"] = static_cast<double>(m->mesh.triangles());
+    // The levels that keep topology, built on a worker after the load: not part of it,
+    // but waited for, so that the next load does not share the cores with it.
+    state.PauseTiming();
+    const TimeNs t1 = monotonic_ns();
+    (*c)->finish_levels();
+    refine_s += static_cast<double>(monotonic_ns() - t1) * 1e-9;
+    state.ResumeTiming();
   }
   state.counters["read_s"] = read_s / static_cast<double>(state.iterations());
+  state.counters["refine_s"] = refine_s / static_cast<double>(state.iterations());
 }
 
 void register_all() {

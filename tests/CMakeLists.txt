@@ -181,7 +181,9 @@ add_test(NAME render_glsl COMMAND ${ARKIOSK_GLSLANG} ${_arkiosk_shaders})
 set(_sh "${PROJECT_SOURCE_DIR}/host/render/shaders")
 foreach(_variant "ARKIOSK_FORMAT=0;fullscreen.vert;background.frag" "ARKIOSK_FORMAT=1;fullscreen.vert;background.frag"
                  "ARKIOSK_FORMAT=2;fullscreen.vert;background.frag" "ARKIOSK_SOFT=0;mesh.vert;lit.frag"
-                 "ARKIOSK_SOFT=1;mesh.vert;lit.frag" "ARKIOSK_TEXTURED=0;mesh.vert;lit.frag")
+                 "ARKIOSK_SOFT=1;mesh.vert;lit.frag" "ARKIOSK_TEXTURED=0;mesh.vert;lit.frag"
+                 "ARKIOSK_FROM_DEPTH_BUFFER=0;window_polygon.vert;shadow_receive.frag"
+                 "ARKIOSK_REAL_MODELS=0;window_polygon.vert;shadow_receive.frag")
   list(GET _variant 0 _define)
   list(GET _variant 1 _vert)
   list(GET _variant 2 _frag)

@@ -40,7 +40,7 @@ struct World {
     const Vec3 colours[3] = {Vec3(0.5, 0.4, 0.3), Vec3(0.7, 0.7, 0.65), Vec3(0.8, 0.2, 0.1)};
     for (std::size_t i = 0; i < boxes.size(); ++i)
       s.real.push_back({"box " + std::to_string(i), render::make_box(boxes[i].size), boxes[i].T_camera_box, colours[i],
-                        render::Material::plain, std::nullopt});
+                        render::Material::plain, std::nullopt, {}});
     return s;
   }
   // The boxes as seen from T_world_camera.

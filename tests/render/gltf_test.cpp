@@ -7,11 +7,13 @@
 #include <GLES3/gl3.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -248,7 +250,8 @@ TEST_F(Render, ALargeModelGetsLevelsOfDetailThatStillDrawItsShape) {
   EXPECT_EQ(levels[0].triangles, 102400u);
   for (std::size_t i = 1; i < levels.size(); ++i) {
     std::printf("level %zu: %zu triangles, error %.3f mm\n", i, levels[i].triangles, 1e3 * levels[i].error_m);
-    EXPECT_NEAR(static_cast<double>(levels[i].triangles), levels[i - 1].triangles / 2.0, 0.1 * levels[i - 1].triangles);
+    EXPECT_NEAR(static_cast<double>(levels[i].triangles), static_cast<double>(levels[i - 1].triangles) / 2.0,
+                0.1 * static_cast<double>(levels[i - 1].triangles));
     EXPECT_GE(levels[i].error_m, levels[i - 1].error_m);
   }
   // Just far enough that the coarsest level's error is under 0.75 px at the bounds'
@@ -277,6 +280,58 @@ TEST_F(Render, ALargeModelGetsLevelsOfDetailThatStillDrawItsShape) {
               a.agree, a.compared, 100 * a.fraction(), a.visible);
   EXPECT_GE(a.fraction(), 0.999);
   EXPECT_GT(a.visible, 1000u);
+}
+
+TEST_F(Render, ALargePartsLevelsAreRefinedOnAWorkerToKeepTheirTopology) {
+  auto c = compositor({320, 240});
+  ASSERT_TRUE(c);
+  const Mesh sphere = make_sphere(0.3, 230, 460);  // 211,600 triangles: over the sloppy simplifier's threshold
+  const nlohmann::json doc = gltf_of(sphere, Transform::Identity(), Vec3::Ones(), nullptr);
+  auto m = load_gltf(write_gltf(temp_dir() / "large-sphere.gltf", doc));
+  ASSERT_TRUE(m) << m.error().message;
+  const std::size_t mesh = c->add_mesh(m->mesh, &m->look);
+  const auto fast = c->levels_of_detail(mesh);
+  EXPECT_TRUE(c->levels_pending());
+  // render() takes the worker's levels up when they are done.
+  Frame f;
+  f.mode = OutputMode::alpha_key;
+  f.occlusion = Occlusion::none;
+  f.virtual_objects = {{mesh, make_transform(Quat::Identity(), Vec3(0, 0, 2)), Vec3::Ones()}};
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (c->levels_pending() && std::chrono::steady_clock::now() < give_up) {
+    ASSERT_TRUE(c->render(f));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_FALSE(c->levels_pending());
+  const auto refined = c->levels_of_detail(mesh);
+  ASSERT_GE(fast.size(), 3u);
+  ASSERT_GE(refined.size(), 3u);
+  EXPECT_EQ(refined[0].triangles, 211600u);
+  std::printf("level 1: sloppy %zu triangles, %.3f mm; keeping topology %zu triangles, %.4f mm\n", fast[1].triangles,
+              1e3 * fast[1].error_m, refined[1].triangles, 1e3 * refined[1].error_m);
+  // About the same count, far finer: the grid's cell against collapsed edges.
+  EXPECT_NEAR(static_cast<double>(refined[1].triangles), static_cast<double>(fast[1].triangles), 0.1 * static_cast<double>(fast[1].triangles));
+  EXPECT_LT(refined[1].error_m, 0.25 * fast[1].error_m);
+  for (std::size_t i = 1; i < refined.size(); ++i) {
+    EXPECT_NEAR(static_cast<double>(refined[i].triangles), static_cast<double>(refined[i - 1].triangles) / 2.0,
+                0.1 * static_cast<double>(refined[i - 1].triangles));
+    EXPECT_GE(refined[i].error_m, refined[i - 1].error_m);
+  }
+  // And the frame drawn from the new levels is still the sphere where it should be.
+  ASSERT_TRUE(c->render(f));
+  const auto rgba = c->read_rgba();
+  std::size_t inside = 0, wrong = 0;
+  for (int v = 0; v < 240; ++v)
+    for (int u = 0; u < 320; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v * 320 + u);
+      const bool truth = meets_sphere(camera({320, 240}), u, v, Vec3(0, 0, 2), 0.3);
+      inside += truth;
+      wrong += truth != (rgba[4 * i + 3] > 127);
+    }
+  std::printf("drawn from the refined levels: %zu of %zu sphere pixels, %zu pixels differ from the ray cast\n",
+              inside - std::min(inside, wrong), inside, wrong);
+  EXPECT_GT(inside, 1000u);
+  EXPECT_LE(wrong, inside / 100);
 }
 
 // --- Debian's assimp-testmodels: every glTF file ----------------------------------

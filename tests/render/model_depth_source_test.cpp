@@ -49,7 +49,7 @@ TEST_F(Render, TheModelsDepthMatchesARayCastFromEachQueriedPose) {
   scene.intrinsics = camera(size);
   scene.size = size;
   scene.clip = kClip;
-  scene.real.push_back({"box", make_box(kReal.size), T_world_camera * kReal.T_camera_box, Vec3::Ones(), Material::plain, std::nullopt});
+  scene.real.push_back({"box", make_box(kReal.size), T_world_camera * kReal.T_camera_box, Vec3::Ones(), Material::plain, std::nullopt, {}});
   auto source = ModelDepthSource::create(scene);
   ASSERT_TRUE(source) << source.error().message;
   const Transform moved = T_world_camera * make_transform(rotation_from_rotvec(Vec3(0.05, -0.12, 0.0)), Vec3(0.15, 0.0, -0.3));
@@ -77,7 +77,7 @@ TEST_F(Render, AModelSourceNeedsRealObjectsAndAFinitePose) {
   auto none = ModelDepthSource::create(scene);
   ASSERT_FALSE(none);
   EXPECT_NE(none.error().message.find("no real objects"), std::string::npos);
-  scene.real.push_back({"box", make_box(Vec3(0.2, 0.2, 0.2)), Transform::Identity(), Vec3::Ones(), Material::plain, std::nullopt});
+  scene.real.push_back({"box", make_box(Vec3(0.2, 0.2, 0.2)), Transform::Identity(), Vec3::Ones(), Material::plain, std::nullopt, {}});
   auto source = ModelDepthSource::create(scene);
   ASSERT_TRUE(source) << source.error().message;
   world::DepthQuery q;

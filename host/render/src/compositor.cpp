@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -159,6 +160,9 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
 Compositor::~Compositor() {
   if (!gl_) return;
   Gl& gl = *gl_;
+  // A worker stops after the level it is on; its future waits for it.
+  for (Gl::Refinement& r : gl.refinements) r.stop->store(true);
+  gl.refinements.clear();
   for (GpuMesh& m : gl.meshes) {
     for (GLuint vao : {m.vao, m.edge_vao, m.bounds_vao}) glDeleteVertexArrays(1, &vao);
     for (GLuint b : {m.vbo, m.ibo, m.edge_ibo, m.bounds_vbo, m.bounds_ibo}) glDeleteBuffers(1, &b);
@@ -238,7 +242,20 @@ std::size_t Compositor::add_mesh(const Mesh& mesh, const PbrLook* look) {
   std::vector<detail::LodLevel> levels;
   if (with_look) {
     indices = mesh.indices;
-    levels = detail::build_lods(mesh, *look, indices);
+    levels = detail::build_lods(mesh, look->parts, indices);
+    if (detail::fast_build_is_sloppy(look->parts)) {
+      auto stop = std::make_shared<std::atomic<bool>>(false);
+      // The worker has its own copy of the mesh: the caller's may be gone before it ends.
+      gl_->refinements.push_back({gl_->meshes.size(), stop,
+                                  std::async(std::launch::async, [mesh, parts = look->parts, stop] {
+                                    Gl::Refined r;
+                                    r.indices = mesh.indices;
+                                    r.levels = detail::build_lods(mesh, parts, r.indices,
+                                                                  detail::LodBuild::keep_topology, stop.get());
+                                    r.complete = !stop->load();
+                                    return r;
+                                  })});
+    }
   }
   m.ibo = element_buffer(with_look ? indices : mesh.indices);
   m.vao = vertex_array(m.vbo, m.ibo, true);
@@ -277,6 +294,30 @@ std::size_t Compositor::add_mesh(const Mesh& mesh, const PbrLook* look) {
   return gl_->meshes.size() - 1;
 }
 
+void Compositor::Gl::adopt_refined(bool wait) {
+  for (auto r = refinements.begin(); r != refinements.end();) {
+    if (!wait && r->result.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+      ++r;
+      continue;
+    }
+    Refined done = r->result.get();
+    GpuMesh& m = meshes[r->mesh];
+    if (m.look && done.complete) {
+      glBindVertexArray(0);
+      glBindBuffer(GL_ARRAY_BUFFER, 0);
+      glBindBuffer(GL_COPY_WRITE_BUFFER, m.ibo);  // not the element binding: that is a VAO's
+      glBufferData(GL_COPY_WRITE_BUFFER, static_cast<GLsizeiptr>(done.indices.size() * sizeof(std::uint32_t)),
+                   done.indices.data(), GL_STATIC_DRAW);
+      glBindBuffer(GL_COPY_WRITE_BUFFER, 0);
+      m.look->levels = std::move(done.levels);
+    }
+    r = refinements.erase(r);
+  }
+}
+
+bool Compositor::levels_pending() const { return !gl_->refinements.empty(); }
+void Compositor::finish_levels() { gl_->adopt_refined(true); }
+
 std::vector<Compositor::LevelOfDetail> Compositor::levels_of_detail(std::size_t mesh) const {
   if (mesh >= gl_->meshes.size()) return {};
   const GpuMesh& m = gl_->meshes[mesh];
@@ -294,6 +335,7 @@ unsigned Compositor::framebuffer() const { return gl_->framebuffer; }
 Status Compositor::render(const Frame& frame) {
   Gl& gl = *gl_;
   if (auto ok = check_frame(frame, gl.meshes.size()); !ok) return ok;
+  if (!gl.refinements.empty()) gl.adopt_refined(false);
   const bool depth_view = frame.mode == OutputMode::depth_view;
   const bool soft = frame.edges == OcclusionEdge::soft && !depth_view && frame.occlusion != Occlusion::none;
   const bool composite = frame.mode == OutputMode::composite;

@@ -4,6 +4,8 @@
 #include <GLES3/gl3.h>
 
 #include <array>
+#include <atomic>
+#include <future>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -51,6 +53,20 @@ struct Compositor::Gl {
   std::array<GLuint, 4> background{};  // one per PixelFormat
   GLuint empty_vao = 0;
   std::vector<GpuMesh> meshes;
+  // Levels that keep their topology, built on a worker for a mesh whose first levels
+  // came from the sloppy simplifier (lod.hpp); render() takes them up when done.
+  struct Refined {
+    std::vector<detail::LodLevel> levels;
+    std::vector<std::uint32_t> indices;  // the mesh's own, then the levels'
+    bool complete = false;                // not stopped part way
+  };
+  struct Refinement {
+    std::size_t mesh = 0;
+    std::shared_ptr<std::atomic<bool>> stop;
+    std::future<Refined> result;
+  };
+  std::vector<Refinement> refinements;
+  void adopt_refined(bool wait);  // takes up the finished ones (waits for all: wait)
 
   std::vector<GLuint*> programs() {
     return {&lit[0], &lit[1], &lit[2], &lit[3], &pbr[0], &pbr[1], &depth_only, &background[0], &background[1], &background[2], &background[3], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,

@@ -466,7 +466,7 @@ Result<GltfModel> parse_gltf(std::string_view bytes, std::string_view source, co
     return fail(Errc::parse, file + ": " + e.what());
   }
   if (!ok) return fail(Errc::parse, file + ": " + trimmed(err.empty() ? warn : err));
-  Loader l{model, file, {}, {}};
+  Loader l{model, file, {}, {}, {}};
   if (auto okf = check_features(l); !okf) return tl::unexpected(okf.error());
   for (int root : roots_of(model))
     if (auto okw = walk(l, root, Eigen::Matrix4d::Identity()); !okw) return tl::unexpected(okw.error());

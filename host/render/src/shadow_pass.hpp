@@ -41,7 +41,8 @@ void shadow_map_pass(const Pass& p, const ShadowSpace& s, bool model);
 // `outline`: the polygon (window coordinates) the receivers lie in, within `region`.
 // The shadows are found at every other pixel a side (the mask; a quarter of the work,
 // the dearest pass on a software rasteriser) and blended at full size, interpolated:
-// a shadow's edge is soft over several pixels, so nothing of it is lost.
+// a shadow's edge is soft over several pixels. A pixel beside a shadowed one at a
+// depth break (or one with no depth data) gets their blend: a one-pixel fringe.
 void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region,
                          const std::vector<Eigen::Vector2d>& outline, bool model, bool soft);
 

@@ -125,6 +125,13 @@ class Compositor {
   };
   // The mesh's levels, finest first (one for a mesh without them).
   std::vector<LevelOfDetail> levels_of_detail(std::size_t mesh) const;
+  // A part of over 200,000 triangles first gets its levels from the sloppy simplifier
+  // (the load stays under 2 s; their error is about 1 mm on a 1M-triangle model); levels
+  // that keep its topology (finer at the same count, so coarser ones qualify) are built
+  // on a worker thread and taken up by a later render(). levels_pending: whether any
+  // are still to be taken up; finish_levels waits for them and takes them up.
+  bool levels_pending() const;
+  void finish_levels();
 
   // Whether this EGL offers dmabuf import: camera frames may then come only as dmabufs
   // (VideoFrame::dmabuf); elsewhere a dmabuf frame must be mapped too, and is uploaded.
