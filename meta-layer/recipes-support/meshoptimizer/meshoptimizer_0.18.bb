@@ -17,6 +17,4 @@ EXTRA_OECMAKE = "-DMESHOPT_BUILD_SHARED_LIBS=ON \
                  -DMESHOPT_BUILD_DEMO=OFF \
                  -DMESHOPT_BUILD_GLTFPACK=OFF"
 
-FILES:${PN}-dev += "${libdir}/cmake"
-
 CVE_PRODUCT = "meshoptimizer"

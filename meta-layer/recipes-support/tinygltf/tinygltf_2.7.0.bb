@@ -20,6 +20,4 @@ EXTRA_OECMAKE = "-DBUILD_SHARED_LIBS=ON \
                  -DTINYGLTF_HEADER_ONLY=OFF \
                  -DTINYGLTF_INSTALL=ON"
 
-FILES:${PN}-dev += "${libdir}/cmake"
-
 CVE_PRODUCT = "tinygltf"
