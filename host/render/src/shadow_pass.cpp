@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -83,6 +84,98 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
   }
   hull.resize(k > 0 ? k - 1 : 0);
   return hull;
+}
+
+// The outline grown by `grow` pixels, as a fan of window-coordinate triangles.
+std::vector<float> outline_triangles(const std::vector<Eigen::Vector2d>& outline, double grow) {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (const auto& w : outline) centre += w / static_cast<double>(outline.size());
+  std::vector<float> out;
+  for (std::size_t i = 0; i < outline.size(); ++i) {
+    for (const Eigen::Vector2d& w : {centre, outline[i], outline[(i + 1) % outline.size()]}) {
+      const Eigen::Vector2d g = w == centre ? w : Eigen::Vector2d(w + grow * (w - centre).normalized());
+      out.insert(out.end(), {static_cast<float>(g.x()), static_cast<float>(g.y())});
+    }
+  }
+  return out;
+}
+
+// Depth-based: the parts of `limit` whose depth-map surface may lie in the swept box,
+// as window-coordinate triangles (none: nothing receives a shadow). Each tile's depth
+// range is a slab between its corner rays; its eight corners, carried into the light's
+// frame, bound it there, and a tile whose bounds miss the box (across the beam, and from
+// the objects' near end to the reach) holds no receiver. The receivers' passes cost per
+// pixel on a software rasteriser, and the box swept along the light covers far more of
+// the frame than the surfaces it meets. The range is of the texels the mask reads (at
+// every other pixel a side, shadow_receive.frag), and the tiles' edges fall on even
+// pixels, so a tile left out holds no mask texel that would not be 0.
+std::vector<float> receiving_tiles(const Pass& p, const ShadowSpace& s, const Rect& limit) {
+  constexpr int kTile = 16;
+  const DepthMap& d = *p.frame.depth;
+  const int W = p.size.width, H = p.size.height, dw = d.size.width, dh = d.size.height;
+  const Intrinsics& k = p.gl.intrinsics;
+  const Eigen::Matrix3d R = s.light_from_camera.topLeftCorner<3, 3>().cast<double>();
+  const double x1 = s.x0 + s.width, y1 = s.y0 + s.height, z1 = s.z0 + p.frame.shadows.reach_m;
+  // The texel the shader reads for the mask's pixel 2i, as it computes it (a margin
+  // either side, so a rounding in its float arithmetic cannot pick one not looked at).
+  const auto texels = [](int i, int frame, int map) {
+    const double centre = (std::min(2 * i, frame - 1) + 0.5) / frame * map;
+    return std::pair{std::clamp(static_cast<int>(std::floor(centre - 1e-3)), 0, map - 1),
+                     std::clamp(static_cast<int>(std::floor(centre + 1e-3)), 0, map - 1)};
+  };
+  const auto even_down = [](int v) { return v & ~1; };
+  const int x_begin = even_down(limit.x), x_end = even_down(limit.x + limit.width + 1);
+  const int y_begin = even_down(limit.y), y_end = even_down(limit.y + limit.height + 1);
+  std::vector<std::pair<int, int>> columns, rows;  // by mask texel
+  for (int i = x_begin / 2; i < x_end / 2; ++i) columns.push_back(texels(i, W, dw));
+  for (int j = y_begin / 2; j < y_end / 2; ++j) {
+    const auto [a, b] = texels(j, H, dh);
+    rows.push_back({dh - 1 - b, dh - 1 - a});  // the map's rows run down, the window's up
+  }
+  std::vector<float> out;
+  const auto quad = [&out](int xa, int ya, int xb, int yb) {
+    const float a = static_cast<float>(xa), b = static_cast<float>(ya), c = static_cast<float>(xb), e = static_cast<float>(yb);
+    out.insert(out.end(), {a, b, c, b, c, e, a, b, c, e, a, e});
+  };
+  for (int ty = y_begin; ty < y_end; ty += kTile) {
+    const int ty1 = std::min(ty + kTile, y_end);
+    int run = -1;  // the first window column of the run of receiving tiles being gathered
+    for (int tx = x_begin; tx < x_end; tx += kTile) {
+      const int tx1 = std::min(tx + kTile, x_end);
+      float z_near = std::numeric_limits<float>::infinity(), z_far = 0.0f;
+      for (int j = (ty - y_begin) / 2; j < (ty1 - y_begin) / 2; ++j)
+        for (int r = rows[static_cast<std::size_t>(j)].first; r <= rows[static_cast<std::size_t>(j)].second; ++r) {
+          const float* row = d.z_m.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(dw);
+          for (int i = (tx - x_begin) / 2; i < (tx1 - x_begin) / 2; ++i)
+            for (int c = columns[static_cast<std::size_t>(i)].first; c <= columns[static_cast<std::size_t>(i)].second; ++c) {
+              const float z = row[c];
+              if (z > 0.0f && z < std::numeric_limits<float>::infinity()) {  // NaN compares false
+                z_near = std::min(z_near, z);
+                z_far = std::max(z_far, z);
+              }
+            }
+        }
+      bool receives = false;
+      if (z_far > 0.0f) {
+        Eigen::AlignedBox3d slab;
+        for (const int wx : {tx, tx1})
+          for (const int wy : {ty, ty1})
+            for (const double z : {static_cast<double>(z_near), static_cast<double>(z_far)}) {
+              const double u = wx - 0.5, v = H - wy - 0.5;  // Eq. 1's pixel: centres on integers
+              slab.extend(R * Vec3((u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z));
+            }
+        receives = slab.max().x() >= s.x0 && slab.min().x() <= x1 && slab.max().y() >= s.y0 && slab.min().y() <= y1 &&
+                   slab.max().z() >= s.z0 && slab.min().z() <= z1;
+      }
+      if (receives && run < 0) run = tx;
+      if (!receives && run >= 0) {
+        quad(run, ty, tx, ty1);
+        run = -1;
+      }
+    }
+    if (run >= 0) quad(run, ty, x_end, ty1);
+  }
+  return out;
 }
 
 }  // namespace
@@ -213,30 +306,29 @@ void shadow_passes(const Pass& p, const Rect& region, bool model, bool soft) {
   // The receivers lie inside the swept box's outline on screen: the pass covers that
   // polygon (often half its bounding rectangle), or the rectangle when the box reaches
   // behind the camera.
-  std::vector<Eigen::Vector2d> outline = convex_hull(swept_corners(p, space, p.frame.shadows.reach_m));
-  if (outline.size() < 3) {
-    outline = {{limit.x, limit.y}, {limit.x + limit.width, limit.y}, {limit.x + limit.width, limit.y + limit.height},
-               {limit.x, limit.y + limit.height}};
+  std::vector<float> triangles;
+  if (!model && p.frame.depth) {
+    triangles = receiving_tiles(p, space, limit);
+    if (triangles.empty()) return;  // no surface in reach
+  } else {
+    std::vector<Eigen::Vector2d> outline = convex_hull(swept_corners(p, space, p.frame.shadows.reach_m));
+    if (outline.size() < 3) {
+      outline = {{limit.x, limit.y}, {limit.x + limit.width, limit.y}, {limit.x + limit.width, limit.y + limit.height},
+                 {limit.x, limit.y + limit.height}};
+    }
+    triangles = outline_triangles(outline, 2.0 + late_margin);
   }
-  shadow_receive_pass(p, space, limit, outline, model, soft);
+  shadow_receive_pass(p, space, limit, triangles, model, soft);
 }
 
-void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region,
-                         const std::vector<Eigen::Vector2d>& outline, bool model, bool soft) {
+void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region, const std::vector<float>& triangles,
+                         bool model, bool soft) {
   const Compositor::Gl& gl = p.gl;
   const Shadows& shadows = p.frame.shadows;
-  // The outline, grown by the late margin, as a fan of window-coordinate triangles.
-  std::vector<float> fan;
-  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-  for (const auto& w : outline) centre += w / static_cast<double>(outline.size());
-  const double grow = 2.0 + (p.frame.before_virtual ? std::max(0, p.frame.late_margin_px) : 0);
-  for (const auto& w : outline) {
-    const Eigen::Vector2d out = w + grow * (w - centre).normalized();
-    fan.insert(fan.end(), {static_cast<float>(out.x()), static_cast<float>(out.y())});
-  }
   glBindVertexArray(gl.outline_vao);
   glBindBuffer(GL_ARRAY_BUFFER, gl.outline_vbo);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(fan.size() * sizeof(float)), fan.data(), GL_STREAM_DRAW);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(triangles.size() * sizeof(float)), triangles.data(), GL_STREAM_DRAW);
+  const auto vertices = static_cast<GLsizei>(triangles.size() / 2);
 
   // The mask: the region at half size, cleared a texel wider than it is drawn, since
   // the full-size pass interpolates between a texel and its neighbours.
@@ -279,7 +371,7 @@ void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region
   glUniform1f(glGetUniformLocation(program, "u_penumbra_m"), static_cast<float>(shadows.penumbra_m));
   glUniform1f(glGetUniformLocation(program, "u_bias_m"), static_cast<float>(shadows.bias_m));
   glUniform1f(glGetUniformLocation(program, "u_opacity"), static_cast<float>(std::clamp(shadows.opacity, 0.0, 1.0)));
-  glDrawArrays(GL_TRIANGLE_FAN, 0, static_cast<GLsizei>(outline.size()));
+  glDrawArrays(GL_TRIANGLES, 0, vertices);
 
   // The frame: reads the depth texture above, so drawn into the colour alone (no
   // feedback loop).
@@ -294,7 +386,7 @@ void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region
   glUniform1i(glGetUniformLocation(gl.shadow_apply, "u_mask"), 0);
   glUniform2fv(glGetUniformLocation(gl.shadow_apply, "u_viewport"), 1, p.viewport);
   glUniform2f(glGetUniformLocation(gl.shadow_apply, "u_mask_size"), static_cast<float>(half.width), static_cast<float>(half.height));
-  glDrawArrays(GL_TRIANGLE_FAN, 0, static_cast<GLsizei>(outline.size()));
+  glDrawArrays(GL_TRIANGLES, 0, vertices);
   glDisable(GL_BLEND);
   glDisable(GL_SCISSOR_TEST);
   glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);

@@ -38,12 +38,13 @@ Status make_shadow_target(Compositor::Gl& gl, int size, ImageSize frame);
 void shadow_map_pass(const Pass& p, const ShadowSpace& s, bool model);
 // Darkens what receives a shadow within `region`: the real surface from the depth buffer
 // (model, hard edges) or a camera-Z texture (model soft: real_z; depth: the depth map).
-// `outline`: the polygon (window coordinates) the receivers lie in, within `region`.
+// `triangles` (window coordinates, x y per vertex) cover the receivers within `region`:
+// the swept box's outline, or (depth-based) the tiles whose depth-map surface meets the box.
 // The shadows are found at every other pixel a side (the mask; a quarter of the work,
 // the dearest pass on a software rasteriser) and blended at full size, interpolated:
 // a shadow's edge is soft over several pixels. A pixel beside a shadowed one at a
 // depth break (or one with no depth data) gets their blend: a one-pixel fringe.
-void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region,
-                         const std::vector<Eigen::Vector2d>& outline, bool model, bool soft);
+void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region, const std::vector<float>& triangles,
+                         bool model, bool soft);
 
 }  // namespace arkiosk::render::detail
