@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lib"))
 from checks import check, finish  # noqa: E402
 
 # #define names the compositor hands to the GLSL compiler (host/render/src/compositor.cpp).
-SHADER_MACROS = {"ARKIOSK_FORMAT", "ARKIOSK_SOFT", "ARKIOSK_TEXTURED"}
+SHADER_MACROS = {"ARKIOSK_FORMAT", "ARKIOSK_SOFT", "ARKIOSK_TEXTURED", "ARKIOSK_FROM_DEPTH_BUFFER", "ARKIOSK_REAL_MODELS"}
 
 
 
