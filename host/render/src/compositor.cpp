@@ -271,7 +271,8 @@ std::size_t Compositor::add_mesh(const Mesh& mesh, const PbrLook* look) {
   m.edge_count = static_cast<GLsizei>(edges.size());
 
   m.bounds = bounds(mesh);
-  for (const Eigen::Vector3f& v : mesh.positions) m.reach = std::max(m.reach, (v - m.bounds.center()).norm());
+  const Eigen::Vector3f centre = m.bounds.center();
+  for (const Eigen::Vector3f& v : mesh.positions) m.reach = std::max(m.reach, (v - centre).norm());
   std::vector<float> corners;
   for (int c = 0; c < 8; ++c) {
     const Eigen::Vector3f p = m.bounds.isEmpty() ? Eigen::Vector3f::Zero()

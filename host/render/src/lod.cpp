@@ -7,10 +7,12 @@
 namespace arkiosk::render::detail {
 namespace {
 constexpr std::size_t kSloppyFrom = 200000;
+// Whether LodBuild::fast simplifies this part (its own triangles) with the sloppy simplifier.
+bool sloppy_when_fast(const PbrPart& own) { return own.index_count / 3 > kSloppyFrom; }
 }  // namespace
 
 bool fast_build_is_sloppy(const std::vector<PbrPart>& parts) {
-  return std::any_of(parts.begin(), parts.end(), [](const PbrPart& p) { return p.index_count / 3 > kSloppyFrom; });
+  return std::any_of(parts.begin(), parts.end(), sloppy_when_fast);
 }
 
 std::vector<LodLevel> build_lods(const Mesh& mesh, const std::vector<PbrPart>& parts, std::vector<std::uint32_t>& indices,
@@ -41,7 +43,7 @@ std::vector<LodLevel> build_lods(const Mesh& mesh, const std::vector<PbrPart>& p
       std::size_t kept = 0;
       if (part.index_count < 3) {
         // Nothing left of this part.
-      } else if (how == LodBuild::fast && own.index_count / 3 > kSloppyFrom) {
+      } else if (how == LodBuild::fast && sloppy_when_fast(own)) {
         // Above kSloppyFrom triangles the sloppy simplifier (vertices merged on a grid,
         // several times faster) keeps a million-triangle load under two seconds. It
         // starts from the part's own triangles each time, so its error is from the mesh
