@@ -61,59 +61,35 @@ Result<std::unique_ptr<Compositor>> Compositor::create(const Intrinsics& intrins
   c->gl_ = std::make_unique<Gl>();
   Gl& gl = *c->gl_;
 
-  struct ProgramSource {
-    GLuint* out;
-    const char* name;
-    const char* vertex;
-    const char* fragment;
-  };
+  // The programs, linked by the first frame that draws with each (gl_program.hpp).
   namespace s = shaders;
-  for (const ProgramSource& p : {ProgramSource{&gl.depth_only, "depth-only", s::mesh_vert, s::depth_only_frag},
-                                 ProgramSource{&gl.depth_write, "depth-map", s::fullscreen_vert, s::depth_map_frag},
-                                 ProgramSource{&gl.copy_depth, "copy-depth", s::fullscreen_vert, s::copy_depth_frag},
-                                 ProgramSource{&gl.real_z_program, "real-z", s::mesh_vert, s::real_z_frag},
-                                 ProgramSource{&gl.flat, "flat", s::mesh_vert, s::flat_frag},
-                                 ProgramSource{&gl.depth_view, "depth-view", s::fullscreen_vert, s::depth_view_frag},
-                                 ProgramSource{&gl.shadow_map_program, "shadow-map", s::shadow_map_vert, s::shadow_map_frag},
-                                 ProgramSource{&gl.shadow_apply, "shadow-apply", s::window_polygon_vert, s::shadow_apply_frag}}) {
-    auto program = detail::link_program(p.name, p.vertex, p.fragment);
-    if (!program) return tl::unexpected(program.error());
-    *p.out = *program;
-  }
+  using detail::LazyProgram;
+  gl.depth_only = LazyProgram("depth-only", s::mesh_vert, s::depth_only_frag);
+  gl.depth_write = LazyProgram("depth-map", s::fullscreen_vert, s::depth_map_frag);
+  gl.copy_depth = LazyProgram("copy-depth", s::fullscreen_vert, s::copy_depth_frag);
+  gl.real_z_program = LazyProgram("real-z", s::mesh_vert, s::real_z_frag);
+  gl.flat = LazyProgram("flat", s::mesh_vert, s::flat_frag);
+  gl.depth_view = LazyProgram("depth-view", s::fullscreen_vert, s::depth_view_frag);
+  gl.shadow_map_program = LazyProgram("shadow-map", s::shadow_map_vert, s::shadow_map_frag);
+  gl.shadow_apply = LazyProgram("shadow-apply", s::window_polygon_vert, s::shadow_apply_frag);
   // The background per camera layout, and the virtual objects with and without soft edges.
-  for (int format = 0; format < 4; ++format) {
-    auto program = detail::link_variant("background", s::fullscreen_vert, s::background_frag, {{"ARKIOSK_FORMAT", format}});
-    if (!program) return tl::unexpected(program.error());
-    gl.background[static_cast<std::size_t>(format)] = *program;
-  }
+  for (int format = 0; format < 4; ++format)
+    gl.background[static_cast<std::size_t>(format)] =
+        LazyProgram("background", s::fullscreen_vert, s::background_frag, {{"ARKIOSK_FORMAT", format}});
   for (int soft = 0; soft < 2; ++soft)
-    for (int textured = 0; textured < 2; ++textured) {
-      auto program = detail::link_variant("lit", s::mesh_vert, s::lit_frag,
-                                          {{"ARKIOSK_SOFT", soft}, {"ARKIOSK_TEXTURED", textured}});
-      if (!program) return tl::unexpected(program.error());
-      gl.lit[static_cast<std::size_t>(2 * soft + textured)] = *program;
-    }
-  for (int soft = 0; soft < 2; ++soft) {
-    auto program = detail::link_variant("pbr", s::pbr_vert, s::pbr_frag, {{"ARKIOSK_SOFT", soft}});
-    if (!program) return tl::unexpected(program.error());
-    gl.pbr[static_cast<std::size_t>(soft)] = *program;
-  }
+    for (int textured = 0; textured < 2; ++textured)
+      gl.lit[static_cast<std::size_t>(2 * soft + textured)] =
+          LazyProgram("lit", s::mesh_vert, s::lit_frag, {{"ARKIOSK_SOFT", soft}, {"ARKIOSK_TEXTURED", textured}});
+  for (int soft = 0; soft < 2; ++soft)
+    gl.pbr[static_cast<std::size_t>(soft)] = LazyProgram("pbr", s::pbr_vert, s::pbr_frag, {{"ARKIOSK_SOFT", soft}});
   // The shadows' receivers: the models' depth buffer, the models' real_z, the depth map.
-  for (int receiver = 0; receiver < 3; ++receiver) {
-    auto program = detail::link_variant("shadow-receive", s::window_polygon_vert, s::shadow_receive_frag,
-                                        {{"ARKIOSK_FROM_DEPTH_BUFFER", receiver == 0 ? 1 : 0},
-                                         {"ARKIOSK_REAL_MODELS", receiver < 2 ? 1 : 0}});
-    if (!program) return tl::unexpected(program.error());
-    gl.shadow_receive[static_cast<std::size_t>(receiver)] = *program;
-  }
-  gl.environment = detail::make_environment();
+  for (int receiver = 0; receiver < 3; ++receiver)
+    gl.shadow_receive[static_cast<std::size_t>(receiver)] =
+        LazyProgram("shadow-receive", s::window_polygon_vert, s::shadow_receive_frag,
+                    {{"ARKIOSK_FROM_DEPTH_BUFFER", receiver == 0 ? 1 : 0}, {"ARKIOSK_REAL_MODELS", receiver < 2 ? 1 : 0}});
   gl.video = std::make_unique<detail::VideoTextures>();
-  if (gl.video->dmabuf_import()) {
-    // Only a driver with external images compiles this shader.
-    auto program = detail::link_program("background-external", s::fullscreen_vert, s::background_external_frag);
-    if (!program) return tl::unexpected(program.error());
-    gl.background_external = *program;
-  }
+  // Only a driver with external images draws (and so compiles) this one.
+  gl.background_external = LazyProgram("background-external", s::fullscreen_vert, s::background_external_frag);
 
   auto complete = [](const char* what) -> Status {
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE) return {};
@@ -169,7 +145,7 @@ Compositor::~Compositor() {
     if (m.look) detail::destroy(*m.look);
   }
   detail::destroy(gl.environment);
-  for (GLuint* p : gl.programs()) glDeleteProgram(*p);
+  for (detail::LazyProgram* p : gl.programs()) p->destroy();
   gl.video.reset();
   for (GLuint t : {gl.colour, gl.depth, gl.readback, gl.real_z, gl.depth_map, gl.shadow_map, gl.shadow_real_map,
                    gl.shadow_mask})
@@ -295,6 +271,12 @@ std::size_t Compositor::add_mesh(const Mesh& mesh, const PbrLook* look) {
   return gl_->meshes.size() - 1;
 }
 
+Status Compositor::Gl::programs_linked() {
+  for (detail::LazyProgram* p : programs())
+    if (p->error()) return tl::unexpected(*p->error());
+  return {};
+}
+
 void Compositor::Gl::adopt_refined(bool wait) {
   for (auto r = refinements.begin(); r != refinements.end();) {
     if (!wait && r->result.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
@@ -381,10 +363,31 @@ Status Compositor::render(const Frame& frame) {
   detail::overlay_pass(pass, depth_view);
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
+  if (auto linked = gl.programs_linked(); !linked) return linked;
   if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
     char code[16];
     std::snprintf(code, sizeof code, "0x%04x", e);
     return fail(Errc::device, std::string("GL error ") + code + " while rendering the frame");
+  }
+  return {};
+}
+
+Status Compositor::render_depth(const std::vector<Instance>& objects) {
+  Gl& gl = *gl_;
+  if (auto ok = check_meshes(objects, gl.meshes.size(), "render_depth names mesh"); !ok) return ok;
+  while (glGetError() != GL_NO_ERROR) {
+  }
+  const Frame frame;
+  const detail::Pass pass{gl, frame, objects, size_, projection_, clip_,
+                          {static_cast<GLfloat>(size_.width), static_cast<GLfloat>(size_.height)}};
+  detail::reset_state(pass, false);
+  detail::depth_only_pass(pass);
+  glBindVertexArray(0);
+  if (auto linked = gl.programs_linked(); !linked) return linked;
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
+    char code[16];
+    std::snprintf(code, sizeof code, "0x%04x", e);
+    return fail(Errc::device, std::string("GL error ") + code + " while rendering the depth");
   }
   return {};
 }
@@ -413,10 +416,11 @@ std::vector<float> Compositor::read_camera_z() {
   glBindFramebuffer(GL_FRAMEBUFFER, gl.readback_framebuffer);
   glViewport(0, 0, size_.width, size_.height);
   glDisable(GL_DEPTH_TEST);
-  glUseProgram(gl.copy_depth);
+  const GLuint copy_depth = gl.copy_depth.get();
+  glUseProgram(copy_depth);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, gl.depth);
-  glUniform1i(glGetUniformLocation(gl.copy_depth, "u_depth_buffer"), 0);
+  glUniform1i(glGetUniformLocation(copy_depth, "u_depth_buffer"), 0);
   detail::draw_fullscreen(gl.empty_vao);
   const auto w = static_cast<std::size_t>(size_.width), h = static_cast<std::size_t>(size_.height);
   std::vector<float> rgba(w * h * 4);  // RGBA/FLOAT: the read every GLES 3 must accept

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "arkiosk/render/compositor.hpp"
+#include "gl_program.hpp"
 #include "pbr_gl.hpp"
 #include "video_textures.hpp"
 
@@ -40,17 +41,17 @@ struct Compositor::Gl {
   GLuint outline_vao = 0, outline_vbo = 0;          // the receivers' polygon on screen
   GLuint shadow_mask = 0, shadow_mask_framebuffer = 0;  // R8, half the frame's size a side: the shadows' alpha
   ImageSize shadow_mask_size;
-  GLuint shadow_apply = 0;  // the mask, upsampled, darkens the frame
+  detail::LazyProgram shadow_apply;  // the mask, upsampled, darkens the frame
   int shadow_size = 0;
   Intrinsics intrinsics;
   std::unique_ptr<detail::VideoTextures> video;
-  std::array<GLuint, 4> lit{};  // [2 * soft + textured]
-  std::array<GLuint, 2> pbr{};  // [soft]
-  detail::Environment environment;
-  GLuint depth_only = 0, background_external = 0, depth_write = 0, copy_depth = 0,
-         real_z_program = 0, flat = 0, depth_view = 0, shadow_map_program = 0;
-  std::array<GLuint, 3> shadow_receive{};  // the models' depth buffer, their real_z, the depth map
-  std::array<GLuint, 4> background{};  // one per PixelFormat
+  std::array<detail::LazyProgram, 4> lit;  // [2 * soft + textured]
+  std::array<detail::LazyProgram, 2> pbr;  // [soft]
+  detail::Environment environment;         // made by the first frame with a look
+  detail::LazyProgram depth_only, background_external, depth_write, copy_depth, real_z_program, flat, depth_view,
+      shadow_map_program;
+  std::array<detail::LazyProgram, 3> shadow_receive;  // the models' depth buffer, their real_z, the depth map
+  std::array<detail::LazyProgram, 4> background;      // one per PixelFormat
   GLuint empty_vao = 0;
   std::vector<GpuMesh> meshes;
   // Levels that keep their topology, built on a worker for a mesh whose first levels
@@ -68,10 +69,12 @@ struct Compositor::Gl {
   std::vector<Refinement> refinements;
   void adopt_refined(bool wait);  // takes up the finished ones (waits for all: wait)
 
-  std::vector<GLuint*> programs() {
+  std::vector<detail::LazyProgram*> programs() {
     return {&lit[0], &lit[1], &lit[2], &lit[3], &pbr[0], &pbr[1], &depth_only, &background[0], &background[1], &background[2], &background[3], &background_external, &depth_write, &copy_depth, &real_z_program, &flat,
             &depth_view, &shadow_map_program, &shadow_receive[0], &shadow_receive[1], &shadow_receive[2], &shadow_apply};
   }
+  // The first program that did not link, if a frame has drawn with one.
+  Status programs_linked();
 };
 
 namespace detail {
@@ -118,6 +121,8 @@ void real_pass(const Pass& p, const Rect& region, bool model, bool depth, bool s
 void virtual_pass(const Pass& p, bool model, bool depth, bool soft);
 // 4. The depth view, or the overlays on top of everything (wireframes, bounds).
 void overlay_pass(const Pass& p, bool depth_view);
+// The virtual objects' depth alone, over the whole frame (Compositor::render_depth).
+void depth_only_pass(const Pass& p);
 
 }  // namespace detail
 }  // namespace arkiosk::render

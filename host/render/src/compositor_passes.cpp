@@ -116,13 +116,13 @@ void reset_state(const Pass& p, bool composite) {
 }
 
 void background_pass(const Pass& p) {
-  const Compositor::Gl& gl = p.gl;
+  Compositor::Gl& gl = p.gl;
   const GLfloat* viewport = p.viewport;
   glDisable(GL_DEPTH_TEST);
   glDepthMask(GL_FALSE);
   const VideoFrame& v = *p.frame.video;
   const GLuint program =
-      gl.video->external() ? gl.background_external : gl.background[static_cast<std::size_t>(v.format)];
+      gl.video->external() ? gl.background_external.get() : gl.background[static_cast<std::size_t>(v.format)].get();
   glUseProgram(program);
   gl.video->bind();
   if (gl.video->external()) {
@@ -157,7 +157,7 @@ void upload_depth_region(const Pass& p, const Rect& region) {
 }
 
 void real_pass(const Pass& p, const Rect& region, bool model, bool depth, bool soft) {
-  const Compositor::Gl& gl = p.gl;
+  Compositor::Gl& gl = p.gl;
   const Frame& frame = p.frame;
   const GLfloat* viewport = p.viewport;
   glEnable(GL_SCISSOR_TEST);
@@ -168,30 +168,33 @@ void real_pass(const Pass& p, const Rect& region, bool model, bool depth, bool s
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    glUseProgram(gl.real_z_program);
-    set_matrix(gl.real_z_program, "u_projection", p.projection);
-    draw_instances(gl.real_z_program, gl.meshes, frame.real, false, p.clip.near_m);
+    const GLuint program = gl.real_z_program.get();
+    glUseProgram(program);
+    set_matrix(program, "u_projection", p.projection);
+    draw_instances(program, gl.meshes, frame.real, false, p.clip.near_m);
     glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
   } else if (model) {
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    glUseProgram(gl.depth_only);
-    set_matrix(gl.depth_only, "u_projection", p.projection);
-    draw_instances(gl.depth_only, gl.meshes, frame.real, false, p.clip.near_m);
+    const GLuint program = gl.depth_only.get();
+    glUseProgram(program);
+    set_matrix(program, "u_projection", p.projection);
+    draw_instances(program, gl.meshes, frame.real, false, p.clip.near_m);
   } else if (depth && !soft) {
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_ALWAYS);
-    glUseProgram(gl.depth_write);
+    const GLuint program = gl.depth_write.get();
+    glUseProgram(program);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, gl.depth_map);
-    glUniform1i(glGetUniformLocation(gl.depth_write, "u_depth"), 0);
-    glUniform2fv(glGetUniformLocation(gl.depth_write, "u_viewport"), 1, viewport);
+    glUniform1i(glGetUniformLocation(program, "u_depth"), 0);
+    glUniform2fv(glGetUniformLocation(program, "u_viewport"), 1, viewport);
     const Mat4& m = p.projection;
-    glUniform4f(glGetUniformLocation(gl.depth_write, "u_projection_zw"), static_cast<float>(m(2, 2)),
+    glUniform4f(glGetUniformLocation(program, "u_projection_zw"), static_cast<float>(m(2, 2)),
                 static_cast<float>(m(2, 3)), static_cast<float>(m(3, 2)), static_cast<float>(m(3, 3)));
-    glUniform1f(glGetUniformLocation(gl.depth_write, "u_bias_per_m"), static_cast<float>(frame.depth_bias_per_m));
+    glUniform1f(glGetUniformLocation(program, "u_bias_per_m"), static_cast<float>(frame.depth_bias_per_m));
     draw_fullscreen(gl.empty_vao);
   }
   glDisable(GL_SCISSOR_TEST);
@@ -218,14 +221,14 @@ void set_soft_uniforms(const Pass& p, GLuint program, bool model, bool depth) {
 }  // namespace
 
 void virtual_pass(const Pass& p, bool model, bool depth, bool soft) {
-  const Compositor::Gl& gl = p.gl;
+  Compositor::Gl& gl = p.gl;
   const Frame& frame = p.frame;
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   const bool blend = soft && (model || depth);
   const bool textured = std::any_of(p.virtual_objects.begin(), p.virtual_objects.end(),
                                     [](const Instance& i) { return i.material != Material::plain; });
-  const GLuint lit = gl.lit[(blend ? 2 : 0) + (textured ? 1 : 0)];
+  const GLuint lit = gl.lit[(blend ? 2 : 0) + (textured ? 1 : 0)].get();
   glUseProgram(lit);
   set_matrix(lit, "u_projection", p.projection);
   glUniform1i(glGetUniformLocation(lit, "u_unlit"), frame.unlit ? 1 : 0);
@@ -239,7 +242,7 @@ void virtual_pass(const Pass& p, bool model, bool depth, bool soft) {
   const bool looks = std::any_of(p.virtual_objects.begin(), p.virtual_objects.end(),
                                  [&](const Instance& i) { return gl.meshes[i.mesh].look.has_value(); });
   if (looks && !frame.unlit) {
-    const GLuint pbr = gl.pbr[blend ? 1 : 0];
+    const GLuint pbr = gl.pbr[blend ? 1 : 0].get();
     glUseProgram(pbr);
     if (blend) set_soft_uniforms(p, pbr, model, depth);
     draw_looks(p, pbr, blend);
@@ -247,43 +250,60 @@ void virtual_pass(const Pass& p, bool model, bool depth, bool soft) {
   glDisable(GL_BLEND);
 }
 
+void depth_only_pass(const Pass& p) {
+  Compositor::Gl& gl = p.gl;
+  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  const GLuint program = gl.depth_only.get();
+  glUseProgram(program);
+  set_matrix(program, "u_projection", p.projection);
+  draw_instances(program, gl.meshes, p.virtual_objects, false, p.clip.near_m);
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+}
+
 void overlay_pass(const Pass& p, bool depth_view) {
-  const Compositor::Gl& gl = p.gl;
+  Compositor::Gl& gl = p.gl;
   const Frame& frame = p.frame;
   if (depth_view) {
     // 4a. Debug: the depth buffer as grey. Sampling the depth texture while it is
     // attached would be a feedback loop, so this draws into the colour alone.
     glBindFramebuffer(GL_FRAMEBUFFER, gl.colour_only_framebuffer);
     glDisable(GL_DEPTH_TEST);
-    glUseProgram(gl.depth_view);
+    const GLuint program = gl.depth_view.get();
+    glUseProgram(program);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, gl.depth);
-    glUniform1i(glGetUniformLocation(gl.depth_view, "u_depth_buffer"), 0);
-    glUniform2f(glGetUniformLocation(gl.depth_view, "u_clip"), static_cast<float>(p.clip.near_m),
+    glUniform1i(glGetUniformLocation(program, "u_depth_buffer"), 0);
+    glUniform2f(glGetUniformLocation(program, "u_clip"), static_cast<float>(p.clip.near_m),
                 static_cast<float>(p.clip.far_m));
-    glUniform1f(glGetUniformLocation(gl.depth_view, "u_far_view"), static_cast<float>(frame.depth_view_far_m));
+    glUniform1f(glGetUniformLocation(program, "u_far_view"), static_cast<float>(frame.depth_view_far_m));
     draw_fullscreen(gl.empty_vao);
-  } else {
-    // 4b. Overlays on top of everything: real models' wireframes, virtual bounds.
-    glDisable(GL_DEPTH_TEST);
-    glUseProgram(gl.flat);
-    set_matrix(gl.flat, "u_projection", p.projection);
-    if (frame.wireframe_real) {
-      set_vec3(gl.flat, "u_colour", frame.wireframe_colour);
-      for (const Instance& i : frame.real) {
-        const GpuMesh& m = gl.meshes[i.mesh];
-        set_matrix(gl.flat, "u_model_view", i.T_camera_object.matrix());
-        glBindVertexArray(m.edge_vao);
-        glDrawElements(GL_LINES, m.edge_count, GL_UNSIGNED_INT, nullptr);
-      }
+    return;
+  }
+  // 4b. Overlays on top of everything: real models' wireframes, virtual bounds.
+  const bool bounds = std::any_of(p.virtual_objects.begin(), p.virtual_objects.end(),
+                                  [](const Instance& i) { return i.show_bounds; });
+  if (!bounds && !(frame.wireframe_real && !frame.real.empty())) return;
+  glDisable(GL_DEPTH_TEST);
+  const GLuint flat = gl.flat.get();
+  glUseProgram(flat);
+  set_matrix(flat, "u_projection", p.projection);
+  if (frame.wireframe_real) {
+    set_vec3(flat, "u_colour", frame.wireframe_colour);
+    for (const Instance& i : frame.real) {
+      const GpuMesh& m = gl.meshes[i.mesh];
+      set_matrix(flat, "u_model_view", i.T_camera_object.matrix());
+      glBindVertexArray(m.edge_vao);
+      glDrawElements(GL_LINES, m.edge_count, GL_UNSIGNED_INT, nullptr);
     }
-    set_vec3(gl.flat, "u_colour", frame.bounds_colour);
-    for (const Instance& i : p.virtual_objects) {
-      if (!i.show_bounds) continue;
-      set_matrix(gl.flat, "u_model_view", i.T_camera_object.matrix());
-      glBindVertexArray(gl.meshes[i.mesh].bounds_vao);
-      glDrawElements(GL_LINES, 24, GL_UNSIGNED_INT, nullptr);
-    }
+  }
+  set_vec3(flat, "u_colour", frame.bounds_colour);
+  for (const Instance& i : p.virtual_objects) {
+    if (!i.show_bounds) continue;
+    set_matrix(flat, "u_model_view", i.T_camera_object.matrix());
+    glBindVertexArray(gl.meshes[i.mesh].bounds_vao);
+    glDrawElements(GL_LINES, 24, GL_UNSIGNED_INT, nullptr);
   }
 }
 

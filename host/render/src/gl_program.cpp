@@ -53,17 +53,42 @@ Result<GLuint> link_program(std::string_view name, const char* vertex, const cha
   return program;
 }
 
-Result<GLuint> link_variant(std::string_view name, const char* vertex, const char* fragment,
-                            std::initializer_list<std::pair<std::string_view, int>> defines) {
+namespace {
+
+std::string with_defines(const char* fragment, const std::vector<std::pair<std::string, int>>& defines,
+                         std::string& label) {
   const std::string source = fragment;
   const std::size_t line = source.find('\n') + 1;
-  std::string inserted, label;
+  std::string inserted;
   for (const auto& [macro, value] : defines) {
     inserted += "#define " + std::string(macro) + " " + std::to_string(value) + "\n";
     label += (label.empty() ? "" : ", ") + std::string(macro) + " " + std::to_string(value);
   }
-  const std::string defined = source.substr(0, line) + inserted + source.substr(line);
-  return link_program(std::string(name) + " (" + label + ")", vertex, defined.c_str());
+  return source.substr(0, line) + inserted + source.substr(line);
+}
+
+}  // namespace
+
+LazyProgram::LazyProgram(std::string name, const char* vertex, const char* fragment,
+                         std::vector<std::pair<std::string, int>> defines)
+    : name_(std::move(name)), vertex_(vertex), fragment_(fragment), defines_(std::move(defines)) {}
+
+GLuint LazyProgram::get() {
+  if (program_ != 0 || error_ || vertex_ == nullptr) return program_;
+  std::string label;
+  const std::string fragment = with_defines(fragment_, defines_, label);
+  auto linked = link_program(label.empty() ? name_ : name_ + " (" + label + ")", vertex_, fragment.c_str());
+  if (linked) {
+    program_ = *linked;
+  } else {
+    error_ = linked.error();
+  }
+  return program_;
+}
+
+void LazyProgram::destroy() {
+  if (program_ != 0) glDeleteProgram(program_);
+  program_ = 0;
 }
 
 }  // namespace arkiosk::render::detail

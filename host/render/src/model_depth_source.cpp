@@ -3,11 +3,7 @@
 namespace arkiosk::render {
 
 Result<DepthMap> artificial_depth_map(Compositor& compositor, const std::vector<Instance>& real) {
-  Frame f;
-  f.mode = OutputMode::luma_key;
-  f.occlusion = Occlusion::none;
-  f.virtual_objects = real;
-  if (auto ok = compositor.render(f); !ok) return tl::unexpected(ok.error());
+  if (auto ok = compositor.render_depth(real); !ok) return tl::unexpected(ok.error());
   return DepthMap{compositor.size(), compositor.read_camera_z()};
 }
 

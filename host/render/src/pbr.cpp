@@ -119,22 +119,47 @@ GLuint upload_texture(const TextureImage& image, GLint internal) {
 
 }  // namespace
 
+namespace {
+
+// The room's cube map, level by level and face by face (RGBA float), and its SH: a few
+// million pow()s, so computed once per process (and under emulation, as in the
+// kernel-in-the-loop VM, not once per compositor).
+struct RoomMaps {
+  std::array<Eigen::Vector3f, 9> sh{};
+  int levels = 0;
+  std::vector<std::array<std::vector<float>, 6>> faces;  // [level][face]
+};
+
+const RoomMaps& room_maps() {
+  static const RoomMaps maps = [] {
+    RoomMaps m;
+    const std::vector<Texel> texels = sample_room();
+    m.sh = irradiance_sh(texels);
+    for (int size = kEnvSize; size >= 1; size /= 2) ++m.levels;
+    for (int level = 0, size = kEnvSize; level < m.levels; ++level, size /= 2) {
+      const float roughness = static_cast<float>(level) / static_cast<float>(m.levels - 1);
+      auto& faces = m.faces.emplace_back();
+      for (int face = 0; face < 6; ++face) faces[static_cast<std::size_t>(face)] = prefiltered_face(texels, face, size, roughness);
+    }
+    return m;
+  }();
+  return maps;
+}
+
+}  // namespace
+
 Environment make_environment() {
+  const RoomMaps& maps = room_maps();
   Environment e;
-  const std::vector<Texel> texels = sample_room();
-  e.sh = irradiance_sh(texels);
+  e.sh = maps.sh;
+  e.levels = maps.levels;
   glGenTextures(1, &e.cube);
   glBindTexture(GL_TEXTURE_CUBE_MAP, e.cube);
-  e.levels = 0;
-  for (int size = kEnvSize; size >= 1; size /= 2) ++e.levels;
-  for (int level = 0, size = kEnvSize; level < e.levels; ++level, size /= 2) {
-    const float roughness = static_cast<float>(level) / static_cast<float>(e.levels - 1);
+  for (int level = 0, size = kEnvSize; level < e.levels; ++level, size /= 2)
     for (int face = 0; face < 6; ++face) {
-      const std::vector<float> rgba = prefiltered_face(texels, face, size, roughness);
       glTexImage2D(static_cast<GLenum>(GL_TEXTURE_CUBE_MAP_POSITIVE_X + face), level, GL_RGBA16F, size, size, 0, GL_RGBA,
-                   GL_FLOAT, rgba.data());
+                   GL_FLOAT, maps.faces[static_cast<std::size_t>(level)][static_cast<std::size_t>(face)].data());
     }
-  }
   glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
   glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAX_LEVEL, e.levels - 1);
@@ -241,6 +266,8 @@ double pixel_error_m(const Pass& p, const Instance& instance) {
 void draw_looks(const Pass& p, GLuint program, bool soft) {
   glUseProgram(program);
   set_matrix(program, "u_projection", p.projection);
+  // Made on the first frame that draws a look: a scene of OBJ models never needs it.
+  if (p.gl.environment.cube == 0) p.gl.environment = make_environment();
   set_lighting(program, p.frame.lighting, p.gl.environment);
   // Opaque and masked parts first; then the blended ones over them, depth-tested but
   // not writing depth (per part, not sorted: glTF leaves the order to the viewer).

@@ -36,7 +36,8 @@ struct Environment {
 };
 
 // A room as the environment: a bright ceiling with a light panel, pale walls, a darker
-// floor. Built on the CPU once per compositor (a few milliseconds).
+// floor. Its maps are computed on the CPU once per process; each compositor uploads them
+// on the first frame that draws a look.
 Environment make_environment();
 void destroy(Environment& e);
 

@@ -246,7 +246,7 @@ Status make_shadow_target(Compositor::Gl& gl, int size, ImageSize frame) {
 namespace {
 
 void draw_into_map(const Pass& p, const ShadowSpace& s, const std::vector<Instance>& instances, double allowed_m) {
-  const GLuint program = p.gl.shadow_map_program;
+  const GLuint program = p.gl.shadow_map_program.get();
   for (const Instance& i : instances) {
     const GpuMesh& m = p.gl.meshes[i.mesh];
     const Eigen::Matrix4f M = s.light_from_camera * i.T_camera_object.matrix().cast<float>();
@@ -265,7 +265,7 @@ void draw_into_map(const Pass& p, const ShadowSpace& s, const std::vector<Instan
 }  // namespace
 
 void shadow_map_pass(const Pass& p, const ShadowSpace& s, bool model) {
-  const Compositor::Gl& gl = p.gl;
+  Compositor::Gl& gl = p.gl;
   glViewport(0, 0, gl.shadow_size, gl.shadow_size);
   glDisable(GL_SCISSOR_TEST);
   glDisable(GL_BLEND);
@@ -273,7 +273,7 @@ void shadow_map_pass(const Pass& p, const ShadowSpace& s, bool model) {
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
-  const GLuint program = gl.shadow_map_program;
+  const GLuint program = gl.shadow_map_program.get();
   glUseProgram(program);
   glUniform4f(glGetUniformLocation(program, "u_light_box"), s.x0, s.y0, 2.0f / s.width, 2.0f / s.height);
   // A level whose error stays under a texel, or under a quarter of the soft edge, which
@@ -323,7 +323,7 @@ void shadow_passes(const Pass& p, const Rect& region, bool model, bool soft) {
 
 void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region, const std::vector<float>& triangles,
                          bool model, bool soft) {
-  const Compositor::Gl& gl = p.gl;
+  Compositor::Gl& gl = p.gl;
   const Shadows& shadows = p.frame.shadows;
   glBindVertexArray(gl.outline_vao);
   glBindBuffer(GL_ARRAY_BUFFER, gl.outline_vbo);
@@ -345,7 +345,7 @@ void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region
   glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
   glClear(GL_COLOR_BUFFER_BIT);
   const bool from_depth_buffer = model && !soft;
-  const GLuint program = gl.shadow_receive[from_depth_buffer ? 0 : model ? 1 : 2];
+  const GLuint program = gl.shadow_receive[from_depth_buffer ? 0 : model ? 1 : 2].get();
   glUseProgram(program);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, gl.depth);
@@ -380,12 +380,13 @@ void shadow_receive_pass(const Pass& p, const ShadowSpace& s, const Rect& region
   glScissor(region.x, region.y, region.width, region.height);
   glEnable(GL_BLEND);
   glBlendFuncSeparate(GL_ZERO, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  glUseProgram(gl.shadow_apply);
+  const GLuint apply = gl.shadow_apply.get();
+  glUseProgram(apply);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, gl.shadow_mask);
-  glUniform1i(glGetUniformLocation(gl.shadow_apply, "u_mask"), 0);
-  glUniform2fv(glGetUniformLocation(gl.shadow_apply, "u_viewport"), 1, p.viewport);
-  glUniform2f(glGetUniformLocation(gl.shadow_apply, "u_mask_size"), static_cast<float>(half.width), static_cast<float>(half.height));
+  glUniform1i(glGetUniformLocation(apply, "u_mask"), 0);
+  glUniform2fv(glGetUniformLocation(apply, "u_viewport"), 1, p.viewport);
+  glUniform2f(glGetUniformLocation(apply, "u_mask_size"), static_cast<float>(half.width), static_cast<float>(half.height));
   glDrawArrays(GL_TRIANGLES, 0, vertices);
   glDisable(GL_BLEND);
   glDisable(GL_SCISSOR_TEST);

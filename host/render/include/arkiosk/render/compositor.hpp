@@ -144,6 +144,9 @@ class Compositor {
   // Draws one frame into the compositor's framebuffer. Fails on an input that does not
   // fit (a missing video or depth map the frame asks for, an unknown mesh).
   Status render(const Frame& frame);
+  // Draws `objects` into the depth buffer alone (no colour, no light, no background):
+  // for read_camera_z, an artificial depth map at a fraction of a frame's cost.
+  Status render_depth(const std::vector<Instance>& objects);
 
   // Waits until the GPU has drawn everything asked of it (glFinish): when the frame has
   // left the renderer, for latency figures.
