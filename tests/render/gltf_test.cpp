@@ -27,10 +27,18 @@ namespace {
 using namespace test;
 namespace fs = std::filesystem;
 
+// The files this process writes, in a folder of its own that goes when it ends.
 fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("arkiosk-gltf-" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
+  struct Folder {
+    fs::path path = fs::temp_directory_path() / ("arkiosk-gltf-" + std::to_string(::getpid()));
+    Folder() { fs::create_directories(path); }
+    ~Folder() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  };
+  static const Folder folder;
+  return folder.path;
 }
 
 // The hierarchy's pose of the box: anything but the identity, so a loader that skipped
