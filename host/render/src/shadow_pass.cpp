@@ -1,3 +1,4 @@
+#include <cstdio>
 #include "shadow_pass.hpp"
 
 #include <algorithm>
@@ -28,12 +29,20 @@ Eigen::Matrix3d light_axes(const Vec3& to_light) {
 ShadowSpace shadow_space(const Pass& p) {
   ShadowSpace s;
   const Eigen::Matrix3d R = light_axes(p.frame.lighting.to_light_camera);
+  // Each object's extent in the light's frame: its bounds' corners, cut down to its
+  // bounding sphere's (a round model's box turned to an oblique light is up to 1.7
+  // times as wide: a map, and receivers' passes, as much larger for nothing).
   Eigen::AlignedBox3d box;
   for (const Instance& i : p.virtual_objects) {
-    const Eigen::AlignedBox3f& b = p.gl.meshes[i.mesh].bounds;
+    const GpuMesh& m = p.gl.meshes[i.mesh];
+    const Eigen::AlignedBox3f& b = m.bounds;
     if (b.isEmpty()) continue;
+    Eigen::AlignedBox3d corners;
     for (int c = 0; c < 8; ++c)
-      box.extend(R * (i.T_camera_object * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>()));
+      corners.extend(R * (i.T_camera_object * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>()));
+    const Vec3 centre = R * (i.T_camera_object * b.center().cast<double>());
+    const Vec3 reach = Vec3::Constant(static_cast<double>(m.reach));
+    box.extend(corners.intersection(Eigen::AlignedBox3d(centre - reach, centre + reach)));
   }
   if (box.isEmpty()) return s;
   const double grow = p.frame.shadows.penumbra_m;
@@ -318,6 +327,8 @@ void shadow_passes(const Pass& p, const Rect& region, bool model, bool soft) {
     }
     triangles = outline_triangles(outline, 2.0 + late_margin);
   }
+  { double a = 0; for (std::size_t t = 0; t + 5 < triangles.size(); t += 6) a += 0.5 * std::abs((triangles[t+2]-triangles[t])*(triangles[t+5]-triangles[t+1]) - (triangles[t+4]-triangles[t])*(triangles[t+3]-triangles[t+1]));
+    static int n = 0; if (n++ < 1) fprintf(stderr, "AREA %.0f px, light box %.3f x %.3f\n", a, space.width, space.height); }
   shadow_receive_pass(p, space, limit, triangles, model, soft);
 }
 
