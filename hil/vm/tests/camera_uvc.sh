@@ -86,8 +86,10 @@ back_with_frames() {  # connected again, and a frame drawn from a camera frame c
   l=$(line_of device_connected 2)
   [ -n "$l" ] || return 1
   t=$(sed -n "${l}p" "$events" | jq '.t_ns')
-  tail -n +"$((l + 1))" "$events" | jq -e --argjson t "$t" \
-    'select(.type == "frame_presented" and .capture_ns != null and .capture_ns > $t)' >/dev/null 2>&1
+  # any(inputs; ...): jq 1.6's -e judges the last input alone, so select() over the
+  # stream failed whenever a status line came after the frame (a fresh-clone run failed so).
+  tail -n +"$((l + 1))" "$events" | jq -n -e --argjson t "$t" \
+    'any(inputs; .type == "frame_presented" and .capture_ns != null and .capture_ns > $t)' >/dev/null 2>&1
 }
 
 # The start: 45-60 s under TCG alone, and up to twice that beside the second boot.
