@@ -55,7 +55,7 @@ Result<GLuint> link_program(std::string_view name, const char* vertex, const cha
 
 namespace {
 
-std::string with_defines(const char* fragment, const std::vector<std::pair<std::string, int>>& defines,
+std::string with_defines(const char* fragment, const std::vector<std::pair<const char*, int>>& defines,
                          std::string& label) {
   const std::string source = fragment;
   const std::size_t line = source.find('\n') + 1;
@@ -70,7 +70,7 @@ std::string with_defines(const char* fragment, const std::vector<std::pair<std::
 }  // namespace
 
 LazyProgram::LazyProgram(std::string name, const char* vertex, const char* fragment,
-                         std::vector<std::pair<std::string, int>> defines)
+                         std::vector<std::pair<const char*, int>> defines)
     : name_(std::move(name)), vertex_(vertex), fragment_(fragment), defines_(std::move(defines)) {}
 
 GLuint LazyProgram::get() {

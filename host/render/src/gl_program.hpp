@@ -22,8 +22,9 @@ Result<GLuint> link_program(std::string_view name, const char* vertex, const cha
 class LazyProgram {
  public:
   LazyProgram() = default;
+  // `defines`' names are string literals (they live as long as the program).
   LazyProgram(std::string name, const char* vertex, const char* fragment,
-              std::vector<std::pair<std::string, int>> defines = {});
+              std::vector<std::pair<const char*, int>> defines = {});
   // The program, linked on the first call; 0 if that failed, and error() says why.
   GLuint get();
   const std::optional<Error>& error() const { return error_; }
@@ -33,7 +34,7 @@ class LazyProgram {
   std::string name_;
   const char* vertex_ = nullptr;
   const char* fragment_ = nullptr;
-  std::vector<std::pair<std::string, int>> defines_;
+  std::vector<std::pair<const char*, int>> defines_;
   GLuint program_ = 0;
   std::optional<Error> error_;
 };
