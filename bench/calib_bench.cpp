@@ -1,9 +1,11 @@
 // Each calibration solve against OpenCV (or the closed form) on the same data:
 // the planar path vs cv::calibrateCamera on Debian's chessboard corners, the single view
 // vs cv::calibrateCamera with an intrinsic guess, PnP vs cv::solvePnP, registration vs
-// Eigen's bare Umeyama, pivot vs a plain cv::solve of the stacked system.
+// Eigen's bare Umeyama, pivot vs a plain cv::solve of the stacked system, the robust pivot
+// (least median of squares, then Ceres) vs the plain fit on a recording a quarter bad.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <random>
 
 #include <Eigen/Geometry>
@@ -218,6 +220,37 @@ void Pivot_opencv(benchmark::State& state) {
   }
 }
 
+// 500 poses swung 40 degrees about a pivot, 0.25 mm of noise, a quarter of them moved by
+// up to 40 mm a side: what --robust and the field flow solve.
+const std::vector<Transform>& bad_pivot_poses() {
+  static const std::vector<Transform> poses = [] {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::normal_distribution<double> noise(0.0, 0.25e-3);
+    const Vec3 tip(0.01, -0.005, 0.16), pivot(0.1, 0.2, -1.0);
+    std::vector<Transform> out;
+    for (int i = 0; i < 500; ++i) {
+      const Mat3 R = rotation_from_rotvec(Vec3(u(rng), u(rng), u(rng)).normalized() * (40.0 * std::abs(u(rng)) * M_PI / 180.0));
+      Vec3 t = pivot - R * tip + Vec3(noise(rng), noise(rng), noise(rng));
+      if (i % 4 == 0) t += 0.040 * Vec3(u(rng), u(rng), u(rng));
+      out.push_back(make_transform(R, t));
+    }
+    return out;
+  }();
+  return poses;
+}
+
+void PivotRobust_arkiosk(benchmark::State& state) {
+  PivotOptions robust;
+  robust.robust = true;
+  for (auto _ : state) benchmark::DoNotOptimize(calibrate_pivot(bad_pivot_poses(), robust));
+}
+
+// Today's default, the plain least-squares fit, on the same poses (it fails them).
+void PivotRobust_plain(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(calibrate_pivot(bad_pivot_poses()));
+}
+
 BENCHMARK(Planar_arkiosk)->Name("calibrate_planar_13_views/arkiosk")->Unit(benchmark::kMillisecond);
 BENCHMARK(Planar_opencv)->Name("calibrate_planar_13_views/baseline")->Unit(benchmark::kMillisecond);
 BENCHMARK(SingleView_arkiosk)->Name("calibrate_single_view_432/arkiosk");
@@ -230,6 +263,8 @@ BENCHMARK(Registration_arkiosk)->Name("register_points_6/arkiosk");
 BENCHMARK(Registration_umeyama)->Name("register_points_6/baseline");
 BENCHMARK(Pivot_arkiosk)->Name("calibrate_pivot_481/arkiosk");
 BENCHMARK(Pivot_opencv)->Name("calibrate_pivot_481/baseline");
+BENCHMARK(PivotRobust_arkiosk)->Name("calibrate_pivot_robust_500/arkiosk")->Unit(benchmark::kMillisecond);
+BENCHMARK(PivotRobust_plain)->Name("calibrate_pivot_robust_500/baseline")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace arkiosk::calib

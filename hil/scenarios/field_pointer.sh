@@ -38,7 +38,7 @@ print(json.dumps({"tip_mm": [1e3 * v for v in tip], "error_mm": 1e3 * math.dist(
 PY
 cat "$dir/check.json"
 json_true "$dir/check.json" "j['error_mm'] < 1.0" "the stored tip is the trajectory's within 1 mm"
-event_true "$dir/events.jsonl" "(r := of('calibration_result', flow='pointer')[0]) and [(x['title'], x['body'], x['legend']) for x in of('menu_screen', screen='verdict')][:1] == [('Calibrate pointer', [f\"Error {r['figures']['rms_m'] * 1e3:.2f} mm: good\", r['message']], 'OK: accept  Back: reject')]" \
-  "the verdict screen says it whole: the figure and its verdict, the solver's message, OK to accept"
+event_true "$dir/events.jsonl" "(r := of('calibration_result', flow='pointer')[0]) and [(x['title'], x['body'], x['legend']) for x in of('menu_screen', screen='verdict')][:1] == [('Calibrate pointer', [f\"Error {r['figures']['rms_m'] * 1e3:.2f} mm: good\", f\"Left out: {r['figures']['total'] - r['figures']['inliers']} of {r['figures']['total']} poses\", r['message']], 'OK: accept  Back: reject')]" \
+  "the verdict screen says it whole: the figure and its verdict, the poses the robust fit left out, the solver's message, OK to accept"
 screen_reads "$dir/verdict.png" '*Calibrate pointer*good*accept*' "the verdict screen reads the pointer's error as good, OK to accept"
 finish

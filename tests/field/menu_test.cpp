@@ -419,6 +419,20 @@ TEST(Menu, PointerFlowCountsDownOnTicksCollectsAndSolvesByItself) {
   EXPECT_EQ(k.view().hint, "Saving the pointer calibration");
 }
 
+TEST(Menu, ARobustPointerSolveSaysHowManyPosesItLeftOutBeforeTheAccept) {
+  MenuOptions o;
+  o.countdown_s = 0;
+  Kiosk k = open_kiosk(o);
+  k.choose(top::pointer);
+  k.menu.on_pointer_sample(400, 400);
+  k.take();
+  k.menu.on_pointer_solved(0.00041, Verdict::good, "ok: RMS 0.41 mm", {100, 400});
+  const MenuView v = k.view();
+  EXPECT_EQ(v.screen, Screen::verdict);
+  EXPECT_EQ(v.body, (std::vector<std::string>{"Error 0.41 mm: good", "Left out: 100 of 400 poses", "ok: RMS 0.41 mm"}));
+  EXPECT_EQ(v.legend, "OK: accept  Back: reject");
+}
+
 TEST(Menu, PointerCountdownOfZeroCollectsAtOnceAndBackCancelsIt) {
   MenuOptions o;
   o.countdown_s = 0;

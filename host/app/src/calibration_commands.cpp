@@ -13,6 +13,7 @@
 #include <optional>
 #include <thread>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "arkiosk/calib/camera_calibration.hpp"
@@ -274,6 +275,11 @@ int calibrate_pointer(const PointerRequest& r, const Settings& settings) {
                       {"rms_m", p->rms_m}, {"mean_m", p->mean_m}, {"max_m", p->max_m},
                       {"inliers", p->inliers}, {"total", p->total}, {"spread_deg", p->spread_deg},
                       {"robust", r.robust}, {"verdict", calib::to_string(p->verdict)}, {"message", p->message}};
+  if (r.robust) {
+    j["outliers"] = p->outliers;  // the poses left out, by their line in the recording (from 0)
+    j["robust_scale_m"] = p->scale_m;
+    if (!p->outliers.empty()) log()->info("outliers left out ({}): poses {}", p->outliers.size(), fmt::join(p->outliers, ", "));
+  }
   return finish(r.out, settings, passed, calib::kPointerState, calib::pointer_document(*p), j);
 }
 
@@ -309,7 +315,9 @@ void add_calibration_commands(CLI::App& calibrate, CLI::App& register_,
       ->check(CLI::Range(1.0, 600.0));
   ptr->add_option("--serial", pointer->serial, "--live: which tracker, when several are attached");
   ptr->add_option("--units", pointer->units, "units of x y z: mm or m")->capture_default_str();
-  ptr->add_flag("--robust", pointer->robust, "drop poses beyond 3 sigma, repeatedly");
+  ptr->add_flag("--robust", pointer->robust,
+                "a fit that survives up to half the poses bad (least median of squares over triples of "
+                "poses, then Ceres with a robust loss on the poses that agree); lists those left out");
   add_output_options(ptr, pointer->out);
   set_action(ptr, [pointer](const Settings& s) { return calibrate_pointer(*pointer, s); });
   calib_verbs::add_registration_commands(register_, set_action);

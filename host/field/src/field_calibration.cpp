@@ -305,7 +305,8 @@ void FieldCalibration::solve(Flow flow, Menu& menu) {
       }
       log()->info("pointer solve: {}", p->message);
       const Verdict v = p->verdict == calib::PivotVerdict::ok ? Verdict::good : Verdict::poor;
-      menu.on_pointer_solved(p->rms_m, v, p->message);
+      const LeftOut left_out = setup_.pivot.robust ? LeftOut{p->outliers.size(), p->total} : LeftOut{};
+      menu.on_pointer_solved(p->rms_m, v, p->message, left_out);
       solved_event(flow, v, p->message, calib::pointer_document(*p).data);
       pointer_result_ = std::move(*p);
       return;

@@ -383,6 +383,7 @@ void Menu::show_verdict(Flow flow, double figure, Verdict verdict, std::string m
   figure_ = figure;
   verdict_ = verdict;
   message_ = std::move(message);
+  left_out_.clear();
   screen_ = Screen::verdict;
   selected_ = 0;
   verdict_shown_at_ = now_;  // the newest time seen (buttons, ticks): when it appears
@@ -424,8 +425,10 @@ void Menu::on_pointer_sample(int distinct, int wanted) {
   }
 }
 
-void Menu::on_pointer_solved(double rms_m, Verdict verdict, std::string message) {
-  if (screen_ == Screen::pointer_solving) show_verdict(Flow::pointer, rms_m, verdict, std::move(message));
+void Menu::on_pointer_solved(double rms_m, Verdict verdict, std::string message, LeftOut left_out) {
+  if (screen_ != Screen::pointer_solving) return;
+  show_verdict(Flow::pointer, rms_m, verdict, std::move(message));
+  if (left_out.of > 0) left_out_ = fmt::format("Left out: {} of {} poses", left_out.count, left_out.of);
 }
 
 void Menu::on_registration_started(std::vector<std::string> landmarks) {

@@ -145,6 +145,7 @@ void Menu::view_verdict(MenuView& v) const {
     v.body.push_back(fmt::format("{} {:.2f} mm: {}", shown_flow_ == Flow::pointer ? "Error" : "FRE", figure_ * 1e3,
                                  to_string(verdict_)));
   }
+  if (!left_out_.empty()) v.body.push_back(left_out_);
   if (!message_.empty()) v.body.push_back(message_);
   if (verdict_ == Verdict::poor) v.body.push_back("Over the quality limit: try again");
   if (shown_flow_ == Flow::registration && verdict_ != Verdict::failed) v.overlay = Overlay::wireframe;

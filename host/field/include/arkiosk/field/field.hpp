@@ -199,6 +199,11 @@ struct MenuOptions {
   render::OutputMode output = render::OutputMode::composite;
 };
 
+// What a robust solve left out: `count` of `of` (none when `of` is 0).
+struct LeftOut {
+  std::size_t count = 0, of = 0;
+};
+
 class Menu {
  public:
   // Fails (invalid_argument), naming the option, on min_camera_views < 1 or a countdown
@@ -214,7 +219,9 @@ class Menu {
   void on_camera_solved(double rms_px, Verdict verdict, std::string message = {});
   // The pointer flow: distinct poses accepted so far, of those wanted.
   void on_pointer_sample(int distinct, int wanted);
-  void on_pointer_solved(double rms_m, Verdict verdict, std::string message = {});
+  // `left_out`: the poses a robust solve rejected, and of how many (the verdict screen
+  // says so before the technician accepts).
+  void on_pointer_solved(double rms_m, Verdict verdict, std::string message = {}, LeftOut left_out = {});
   // The registration flow: the landmarks to touch, in order (none: it cannot go on).
   void on_registration_started(std::vector<std::string> landmarks);
   void on_landmark_touched(int index);
@@ -283,6 +290,7 @@ class Menu {
   Verdict verdict_ = Verdict::failed;
   double figure_ = 0;
   std::string message_;
+  std::string left_out_;  // "Left out: 3 of 400 poses", or none
 };
 
 // Draws the field menu's view (MenuView, above) over the composite frame, with the
