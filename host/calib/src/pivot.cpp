@@ -135,7 +135,6 @@ Solution refine(std::span<const Transform> poses, const std::vector<bool>& use, 
   return {Vec3(tip[0], tip[1], tip[2]), Vec3(pivot[0], pivot[1], pivot[2])};
 }
 
-// The robust fit (PivotOptions), its inliers in r.inlier; none: the recording is mostly bad.
 // The per-axis noise a fit's residuals imply, from their median (a high-breakdown
 // scale: up to half the poses may be anywhere): a 3-D residual of Gaussian noise sigma a
 // side has the chi(3) distribution, whose median is 1.5382 sigma; with Rousseeuw's
@@ -151,6 +150,7 @@ double median_residual(std::span<const Transform> poses, const Solution& s) {
   return r[r.size() / 2];
 }
 
+// The robust fit (PivotOptions), its inliers in r.inlier; none: the recording is mostly bad.
 std::optional<Solution> robust_fit(std::span<const Transform> poses, const PivotOptions& options, PivotResult& r) {
   const std::size_t n = poses.size();
   const auto fit = least_median_fit(poses, options);

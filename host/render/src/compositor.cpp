@@ -315,6 +315,21 @@ const VideoPathStats& Compositor::video_path() const { return gl_->video->stats(
 void Compositor::forget_dmabufs() { gl_->video->forget_dmabufs(); }
 unsigned Compositor::framebuffer() const { return gl_->framebuffer; }
 
+namespace {
+
+// After a draw: the first program that did not link, or the GL error it left.
+Status drawn(Compositor::Gl& gl, const char* what) {
+  if (auto linked = gl.programs_linked(); !linked) return linked;
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
+    char code[16];
+    std::snprintf(code, sizeof code, "0x%04x", e);
+    return fail(Errc::device, std::string("GL error ") + code + " while rendering " + what);
+  }
+  return {};
+}
+
+}  // namespace
+
 Status Compositor::render(const Frame& frame) {
   Gl& gl = *gl_;
   if (auto ok = check_frame(frame, gl.meshes.size()); !ok) return ok;
@@ -363,13 +378,7 @@ Status Compositor::render(const Frame& frame) {
   detail::overlay_pass(pass, depth_view);
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, gl.framebuffer);
-  if (auto linked = gl.programs_linked(); !linked) return linked;
-  if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
-    char code[16];
-    std::snprintf(code, sizeof code, "0x%04x", e);
-    return fail(Errc::device, std::string("GL error ") + code + " while rendering the frame");
-  }
-  return {};
+  return drawn(gl, "the frame");
 }
 
 Status Compositor::render_depth(const std::vector<Instance>& objects) {
@@ -383,13 +392,8 @@ Status Compositor::render_depth(const std::vector<Instance>& objects) {
   detail::reset_state(pass, false);
   detail::depth_only_pass(pass);
   glBindVertexArray(0);
-  if (auto linked = gl.programs_linked(); !linked) return linked;
-  if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
-    char code[16];
-    std::snprintf(code, sizeof code, "0x%04x", e);
-    return fail(Errc::device, std::string("GL error ") + code + " while rendering the depth");
-  }
-  return {};
+  gl.copy_depth.get();  // read_camera_z's, linked here so that a failure is this call's error
+  return drawn(gl, "the depth");
 }
 
 void Compositor::finish() { glFinish(); }
