@@ -95,6 +95,28 @@ TEST(GpioHil, APressWith5msOfBounceIsExactlyOneEventThroughTheRealLibgpiod) {
   EXPECT_EQ(events[1].t_ns - events[0].t_ns, 150'000'000);
 }
 
+// A worn contact that chatters 30 ms, longer than the debounce time: 121 edges at each
+// end, which the driver finds queued (the emulator queues a bounce whole when its last
+// edge is due) and reads 16 at a time. Still one press and one release, at the times of
+// their first edges.
+TEST(GpioHil, ALongBounceFoundQueuedIsStillOnePressAndOneRelease) {
+  auto emulator = chip();
+  ASSERT_TRUE(emulator);
+  Recorder rec;
+  auto buttons = gpio::GpioButtons::open(by_name(), std::ref(rec));
+  ASSERT_TRUE(buttons) << buttons.error().message;
+  emulator->play({{/*line=*/2, /*at_ms=*/10, /*hold_ms=*/200, /*bounce_ms=*/30, /*step=*/0.25}});
+  emulator->wait_until_played();
+  const auto events = rec.wait_for(2);
+  const auto stats = (*buttons)->stats();
+  std::printf("%llu edges read, %zu events\n", static_cast<unsigned long long>(stats.edges), events.size());
+  EXPECT_GE(stats.edges, 240u) << "the bounce did reach the driver";
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].action, Action::press);
+  EXPECT_EQ(events[1].action, Action::release);
+  EXPECT_EQ(events[1].t_ns - events[0].t_ns, 200'000'000);
+}
+
 TEST(GpioHil, ALongPressAndAutoRepeatComeAsConfigured) {
   auto emulator = chip();
   ASSERT_TRUE(emulator);

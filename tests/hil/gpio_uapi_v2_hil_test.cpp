@@ -232,5 +232,29 @@ TEST_F(GpioUapiV2, BadRequestsGetTheKernelsErrnoAndANewRequestEndsTheOld) {
   EXPECT_EQ(values.bits, 0u) << "line 1 is low";
 }
 
+// A bounce reaches the reader whole: the first read after the line turns readable holds
+// every edge of the closing bounce (21 for 5 ms at 0.25 ms), stamped at the script's
+// times, and none is readable before the last of them is due. (Edge by edge, a script
+// thread that woke late mid-bounce let a reader see half a bounce, stamped in the past,
+// and judge the level stable before the rest came: extra presses on a loaded machine.)
+TEST_F(GpioUapiV2, ABounceIsQueuedWholeWhenItsLastEdgeIsDue) {
+  const int fd = request({2}, GPIO_V2_LINE_FLAG_INPUT | kBoth, 256);
+  ASSERT_GE(fd, 0) << std::strerror(-fd);
+  const TimeNs start = monotonic_ns();
+  chip_->play({{/*line=*/2, /*at_ms=*/20, /*hold_ms=*/300, /*bounce_ms=*/5, /*step=*/0.25}});
+  const auto first = read_events<gpio_v2_line_event>(fd);
+  const TimeNs read_at = monotonic_ns();
+  chip_->wait_until_played();
+  ASSERT_EQ(first.size(), 21u) << "the closing bounce, whole";
+  for (std::size_t k = 1; k < first.size(); ++k) {
+    EXPECT_EQ(first[k].timestamp_ns - first[k - 1].timestamp_ns, 250'000u) << "edge " << k;
+    EXPECT_NE(first[k].id, first[k - 1].id) << "edges alternate";
+  }
+  EXPECT_GE(read_at, static_cast<TimeNs>(first.back().timestamp_ns)) << "nothing was readable before its time";
+  EXPECT_GE(static_cast<TimeNs>(first.front().timestamp_ns) - start, 20'000'000);
+  const auto second = read_events<gpio_v2_line_event>(fd);
+  EXPECT_EQ(second.size(), 21u) << "the opening bounce, whole";
+}
+
 }  // namespace
 }  // namespace arkiosk

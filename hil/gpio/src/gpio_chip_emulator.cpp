@@ -16,7 +16,9 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
+#include <vector>
 
 #include <umockdev.h>
 
@@ -482,17 +484,23 @@ struct GpioChipEmulator::Impl {
   // a late-running script thread does not move its edges).
   void set_level(unsigned offset, bool high, TimeNs t_ns) {
     const std::lock_guard lock(mutex);
-    if (offset >= lines.size()) return;
+    if (const auto lead = queue_edge(offset, high, t_ns)) wake_reader(*lead);
+  }
+
+  // A level change and its event, if the line's request wants one; the request's
+  // leader line, whose reader to wake, when there is an event. Mutex held.
+  std::optional<unsigned> queue_edge(unsigned offset, bool high, TimeNs t_ns) {
+    if (offset >= lines.size()) return std::nullopt;
     Line& line = *lines[offset];
-    if (line.high == high) return;
+    if (line.high == high) return std::nullopt;
     line.high = high;
     ++counters.edges;
-    if (line.abi == 0) return;
+    if (line.abi == 0) return std::nullopt;
     const bool rising = high != line.active_low();  // as the requester sees the line
     const bool wanted = line.abi == 1
         ? (line.eventflags & (rising ? GPIOEVENT_REQUEST_RISING_EDGE : GPIOEVENT_REQUEST_FALLING_EDGE)) != 0
         : (line.settings.flags & (rising ? GPIO_V2_LINE_FLAG_EDGE_RISING : GPIO_V2_LINE_FLAG_EDGE_FALLING)) != 0;
-    if (!wanted) return;
+    if (!wanted) return std::nullopt;
     Line& lead = *lines[line.leader];
     if (lead.queue.size() >= lead.capacity) {  // full: the kernel drops the oldest
       lead.queue.pop_front();
@@ -503,13 +511,19 @@ struct GpioChipEmulator::Impl {
     ++counters.events_queued;
     const char one = 1;
     if (::write(lead.fifo, &one, 1) != 1) { /* a full FIFO still leaves the event queued */ }
-    if (lead.pending_read != nullptr) {
+    return line.leader;
+  }
+
+  void wake_reader(unsigned leader) {  // mutex held: a read waiting on an empty queue gets its events
+    Line& lead = *lines[leader];
+    if (lead.pending_read != nullptr && !lead.queue.empty()) {
       UMockdevIoctlClient* client = lead.pending_read;
       lead.pending_read = nullptr;
       complete_read(lead, client);
       g_object_unref(client);
     }
   }
+
 
   Status add_nodes() {
     // "\\n": the dev file ends with a newline, as the kernel writes it (libgpiod drops
@@ -559,15 +573,30 @@ struct GpioChipEmulator::Impl {
   int chip_fifo_fd = -1;
   bool sysfs_added = false;
 
+  // Each burst of edges (closer than 1 ms) is queued whole, under the chip's lock, when
+  // its last edge is due. A kernel's edge is readable as soon as it is stamped; a script
+  // thread that woke late in the middle of a bounce would hand the driver half a burst
+  // stamped in the past, and the rest only after the driver had judged the level stable.
+  // Whole, a late burst is what a slow reader finds queued, which the driver handles.
   void play(std::vector<ScriptedPress> presses) {
     const std::vector<ScriptedEdge> edges = press_edges(presses, monotonic_ns(), options.idle_high);
-    for (const ScriptedEdge& e : edges) {
-      const TimeNs wait = e.t - monotonic_ns();
+    constexpr TimeNs kBurstGap = 1'000'000;
+    for (std::size_t first = 0; first < edges.size();) {
+      std::size_t last = first;
+      while (last + 1 < edges.size() && edges[last + 1].t - edges[last].t < kBurstGap) ++last;
+      const TimeNs wait = edges[last].t - monotonic_ns();
       if (wait > 0) {
         std::unique_lock lock(script_mutex);
         if (script_stop.wait_for(lock, std::chrono::nanoseconds(wait), [&] { return stop_script; })) break;
       }
-      set_level(e.line, e.high, e.t);
+      {
+        const std::lock_guard lock(mutex);
+        std::vector<unsigned> leaders;
+        for (std::size_t k = first; k <= last; ++k)
+          if (const auto lead = queue_edge(edges[k].line, edges[k].high, edges[k].t)) leaders.push_back(*lead);
+        for (unsigned lead : leaders) wake_reader(lead);
+      }
+      first = last + 1;
     }
   }
 };

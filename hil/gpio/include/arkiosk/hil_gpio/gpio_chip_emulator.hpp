@@ -68,8 +68,10 @@ class GpioChipEmulator {
   // Sets a line's physical level now (an edge event when it changes and is watched).
   void set_level(unsigned line, bool high);
   bool level(unsigned line) const;
-  // Plays the presses on a thread of its own, each edge at its time; returns at once.
-  // A new play() waits for the previous script to finish first.
+  // Plays the presses on a thread of its own, each edge stamped with its time; returns
+  // at once. Each burst of edges (a bounce) is queued whole when its last edge is due,
+  // so a late script thread never hands a reader half a bounce. A new play() waits for
+  // the previous script to finish first.
   void play(std::vector<ScriptedPress> presses);
   void wait_until_played();
   GpioChipCounters counters() const;
