@@ -183,6 +183,31 @@ void Registration_arkiosk(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(register_points(model, world));
 }
 
+// Eight landmarks, one touched 20 mm off: robust mode names and leaves it out; the
+// baseline is the plain fit of the same eight (which keeps it).
+std::pair<std::vector<Vec3>, std::vector<Vec3>> landmark_pairs_one_wrong() {
+  auto [model, world] = landmark_pairs();
+  model.push_back({0.1, 0.05, 0.12});
+  model.push_back({0.15, 0.02, 0.06});
+  const Transform T = make_transform(rotation_from_rotvec(Vec3(0.4, -0.3, 0.9)), Vec3(0.5, -0.2, 0.8));
+  world.push_back(T * model[6]);
+  world.push_back(T * model[7]);
+  world[2] += Vec3(0.02, 0, 0);
+  return {model, world};
+}
+
+void RegistrationRobust_arkiosk(benchmark::State& state) {
+  const auto [model, world] = landmark_pairs_one_wrong();
+  PointRegistrationOptions options;
+  options.robust = true;
+  for (auto _ : state) benchmark::DoNotOptimize(register_points(model, world, {}, options));
+}
+
+void RegistrationRobust_plain(benchmark::State& state) {
+  const auto [model, world] = landmark_pairs_one_wrong();
+  for (auto _ : state) benchmark::DoNotOptimize(register_points(model, world));
+}
+
 void Registration_umeyama(benchmark::State& state) {
   const auto [model, world] = landmark_pairs();
   Eigen::Matrix3Xd src(3, 6), dst(3, 6);
@@ -261,6 +286,8 @@ BENCHMARK(PnpPlanar_arkiosk)->Name("register_image_planar_4/arkiosk");
 BENCHMARK(PnpPlanar_opencv)->Name("register_image_planar_4/baseline");
 BENCHMARK(Registration_arkiosk)->Name("register_points_6/arkiosk");
 BENCHMARK(Registration_umeyama)->Name("register_points_6/baseline");
+BENCHMARK(RegistrationRobust_arkiosk)->Name("register_points_robust_8/arkiosk");
+BENCHMARK(RegistrationRobust_plain)->Name("register_points_robust_8/baseline");
 BENCHMARK(Pivot_arkiosk)->Name("calibrate_pivot_481/arkiosk");
 BENCHMARK(Pivot_opencv)->Name("calibrate_pivot_481/baseline");
 BENCHMARK(PivotRobust_arkiosk)->Name("calibrate_pivot_robust_500/arkiosk")->Unit(benchmark::kMillisecond);

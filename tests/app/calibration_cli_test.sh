@@ -134,6 +134,19 @@ run 0 "register points" -- "$arkiosk" register points --model "$data/model.txt" 
   --world "$data/world.txt" --targets "$data/targets.txt" --json
 json_true "$out" "abs(j['transform']['rotation_deg'] - 40) < 0.2 and j['fre_m'] < 0.0005 and len(j['targets']) == 2" \
   "recovers the pose, with FRE and two TREs"
+# One touch 20 mm off (landmark 2): plain least squares fails the gate, --robust names it.
+awk '!/^#/ && ++n == 2 {$1 += 0.02} {print}' "$data/world.txt" >"$state/world_one_off.txt"
+run 1 "register points with one touch 20 mm off" -- "$arkiosk" register points --model "$data/model.txt" \
+  --world "$state/world_one_off.txt"
+says "$err" "error too high: FRE 6.686 mm exceeds 5.000 mm; landmark 2 is off by 14.228 mm (a wrong pairing or a bad touch?)" \
+  "the plain fit fails the gate, naming the worst landmark"
+run 0 "register points --robust with one touch 20 mm off" -- "$arkiosk" register points --model "$data/model.txt" \
+  --world "$state/world_one_off.txt" --robust --json
+json_true "$out" "j['outliers'] == [1] and j['max_left_out'] == 1 and j['fre_m'] < 0.0005 and abs(j['transform']['rotation_deg'] - 40) < 0.2" \
+  "--robust leaves out landmark 2 alone and recovers the pose from the other five"
+says "$err" "ok: FRE 0.266 mm over 5 of 6 landmarks (implied FLE 0.343 mm); left out landmark 2 (off by 19.8 mm): a wrong pairing or a bad touch" \
+  "and says which, and by how much"
+says "$err" "  landmark 2: 19.777 mm (left out)" "the residuals mark it"
 run 1 "collinear landmarks are refused" -- "$arkiosk" register points --model "$data/collinear_model.txt" \
   --world "$data/collinear_model.txt"
 says "$err" "the model landmarks are collinear (they spread 0 mm off their line): a rotation about that line is not determined; add a landmark off the line" \

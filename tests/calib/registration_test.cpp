@@ -1,8 +1,12 @@
 // Landmark registration (Eq. 3), image-landmark registration (PnP) and the tracker
 // chain, against synthetic scenes with known poses and the closed-form statistics of
 // Fitzpatrick's FRE/TRE model.
+#include <algorithm>
 #include <numbers>
+#include <numeric>
 #include <random>
+
+#include <fmt/format.h>
 
 #include <gtest/gtest.h>
 
@@ -137,6 +141,171 @@ TEST(PointRegistration, AWrongPairingFailsTheGateAndARobustLossSurvivesOneBadTou
   std::printf("one bad touch: translation error %.2f mm plain, %.2f mm with a Huber loss\n",
               1e3 * plain_error, 1e3 * huber_error);
   EXPECT_LT(huber_error, 0.5 * plain_error);
+}
+
+// Eight landmarks on a 20 cm object, and a target inside it.
+std::vector<Vec3> eight_landmarks() {
+  std::vector<Vec3> model = kLandmarks;
+  model.push_back({0.1, 0.05, 0.12});
+  model.push_back({0.15, 0.02, 0.06});
+  return model;
+}
+
+struct Touched {
+  std::vector<Vec3> world;
+  std::vector<std::size_t> wrong;  // sorted
+};
+
+// The landmarks touched with per-axis noise `sigma`; `wrong` of them wrong: either
+// moved 5 to 40 mm in a random direction (a touch off its mark), or their points passed
+// round (wrong pairings: two swapped, three in a cycle).
+Touched touch(const std::vector<Vec3>& model, const Transform& truth, double sigma, int wrong, bool swap,
+              std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, sigma), direction(0.0, 1.0);
+  std::uniform_real_distribution<double> distance(0.005, 0.040);
+  Touched t;
+  for (const Vec3& p : model) t.world.push_back(truth * p + Vec3(noise(rng), noise(rng), noise(rng)));
+  std::vector<std::size_t> order(model.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  t.wrong.assign(order.begin(), order.begin() + wrong);
+  std::sort(t.wrong.begin(), t.wrong.end());
+  if (swap) {  // each wrong one given the next one's point
+    const Vec3 first = t.world[t.wrong[0]];
+    for (std::size_t k = 0; k + 1 < t.wrong.size(); ++k) t.world[t.wrong[k]] = t.world[t.wrong[k + 1]];
+    t.world[t.wrong.back()] = first;
+  } else {
+    for (std::size_t i : t.wrong)
+      t.world[i] += distance(rng) * Vec3(direction(rng), direction(rng), direction(rng)).normalized();
+  }
+  return t;
+}
+
+PointRegistrationOptions robust_options() {
+  PointRegistrationOptions o;
+  o.robust = true;
+  return o;
+}
+
+// Acceptance (issue 25): one or two wrong landmarks among eight are found, named and left
+// out, and the figures are those of the landmarks kept (a plain fit on them is the
+// independent answer). A good landmark is left out as rarely as the gate says.
+TEST(PointRegistration, RobustModeNamesAndLeavesOutOneOrTwoWrongLandmarksAmongEight) {
+  const std::vector<Vec3> model = eight_landmarks();
+  const std::vector<Vec3> targets = {{0.1, 0.07, 0.04}};
+  const double sigma = 0.00025;
+  std::mt19937 rng(11);
+  int cases = 0, exact = 0;
+  std::size_t good_left_out = 0, good = 0;
+  for (int wrong : {1, 2}) {
+    for (bool swap : {false, true}) {
+      if (swap && wrong == 1) continue;
+      for (int trial = 0; trial < 100; ++trial, ++cases) {
+        const Transform truth = random_pose(rng, 1.0);
+        const Touched t = touch(model, truth, sigma, wrong, swap, rng);
+        const auto r = register_points(model, t.world, targets, robust_options());
+        ASSERT_TRUE(r) << r.error().message;
+        EXPECT_EQ(r->verdict, RegistrationVerdict::ok) << r->message;
+        EXPECT_EQ(r->max_left_out, 2u);
+        for (std::size_t i : t.wrong) {
+          EXPECT_NE(std::find(r->outliers.begin(), r->outliers.end(), i), r->outliers.end())
+              << "trial " << trial << ": wrong landmark " << i + 1 << " kept: " << r->message;
+          EXPECT_NE(r->message.find(fmt::format("{} (off by", i + 1)), std::string::npos) << r->message;
+          EXPECT_GT(r->residual_m[i], 0.003);  // reported against the good landmarks' fit
+        }
+        good_left_out += r->outliers.size() - std::min(r->outliers.size(), t.wrong.size());
+        good += model.size() - t.wrong.size();
+        exact += r->outliers == t.wrong;
+        EXPECT_NE(r->message.find(fmt::format("over {} of 8 landmarks", 8 - r->outliers.size())), std::string::npos)
+            << r->message;
+
+        std::vector<Vec3> kept_model, kept_world;
+        for (std::size_t i = 0; i < model.size(); ++i) {
+          if (std::find(r->outliers.begin(), r->outliers.end(), i) != r->outliers.end()) continue;
+          kept_model.push_back(model[i]);
+          kept_world.push_back(t.world[i]);
+        }
+        const auto plain = register_points(kept_model, kept_world, targets);
+        ASSERT_TRUE(plain);
+        EXPECT_LT((r->T_world_model.matrix() - plain->T_world_model.matrix()).norm(), 1e-9);
+        EXPECT_NEAR(r->fre_m, plain->fre_m, 1e-12);
+        EXPECT_NEAR(r->fle_m, plain->fle_m, 1e-12);
+        EXPECT_NEAR(r->targets[0].tre_m, plain->targets[0].tre_m, 1e-12);
+        EXPECT_LT((r->targets[0].target_world - truth * targets[0]).norm(), 6 * plain->targets[0].tre_m);
+      }
+    }
+  }
+  std::printf("%d sets of eight with one or two wrong landmarks: every wrong one named; exactly the wrong "
+              "ones in %d; %zu of %zu good landmarks left out too\n",
+              cases, exact, good_left_out, good);
+  EXPECT_LE(good_left_out, good / 200);  // 0.5 %, five times the gate's design rate
+}
+
+// With six landmarks one wrong one can be left out; the five kept still judge it.
+TEST(PointRegistration, RobustModeNamesOneWrongLandmarkAmongSix) {
+  std::mt19937 rng(14);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Touched t = touch(kLandmarks, random_pose(rng, 1.0), 0.00025, 1, false, rng);
+    const auto r = register_points(kLandmarks, t.world, {}, robust_options());
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->max_left_out, 1u);
+    EXPECT_EQ(r->verdict, RegistrationVerdict::ok) << r->message;
+    EXPECT_EQ(r->outliers, t.wrong) << "trial " << trial << ": " << r->message;
+  }
+}
+
+// Good sets lose (almost) nothing: the gate leaves out 1 good landmark in 1000 by design.
+TEST(PointRegistration, RobustModeKeepsTheLandmarksOfAGoodSet) {
+  const std::vector<Vec3> model = eight_landmarks();
+  std::mt19937 rng(12);
+  std::size_t left_out = 0, landmarks = 0;
+  for (double sigma : {0.0, 0.0001, 0.00025, 0.001}) {
+    for (int trial = 0; trial < 500; ++trial) {
+      const Touched t = touch(model, random_pose(rng, 1.0), sigma, 0, false, rng);
+      const auto r = register_points(model, t.world, {}, robust_options());
+      ASSERT_TRUE(r) << r.error().message;
+      EXPECT_EQ(r->verdict, RegistrationVerdict::ok) << r->message;
+      if (sigma == 0.0) {
+        EXPECT_TRUE(r->outliers.empty()) << r->message;
+      }
+      left_out += r->outliers.size();
+      landmarks += model.size();
+    }
+  }
+  std::printf("good sets: %zu of %zu good landmarks left out\n", left_out, landmarks);
+  EXPECT_LE(left_out, landmarks / 200);  // 0.5 %, five times the gate's design rate
+}
+
+TEST(PointRegistration, RobustModeSaysWhenTheLandmarksDisagreeOrAreTooFewToJudge) {
+  const std::vector<Vec3> model = eight_landmarks();
+  std::mt19937 rng(13);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Touched t = touch(model, random_pose(rng, 1.0), 0.00025, 3, trial % 2 == 0, rng);
+    const auto r = register_points(model, t.world, {}, robust_options());
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->verdict, RegistrationVerdict::landmarks_disagree) << r->message;
+    EXPECT_NE(r->message.find("the landmarks disagree: no 6 of the 8 agree on one pose, so more than the 2 that "
+                              "can be left out are wrong"),
+              std::string::npos)
+        << r->message;
+  }
+  // Five landmarks, one wrong: nothing can be told apart, and the message says so.
+  const Transform truth = random_pose(rng, 1.0);
+  std::vector<Vec3> five(model.begin(), model.begin() + 5), world;
+  for (const Vec3& p : five) world.push_back(truth * p);
+  world[2] += Vec3(0.02, 0, 0);
+  const auto r = register_points(five, world, {}, robust_options());
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->outliers.empty());
+  EXPECT_EQ(r->max_left_out, 0u);
+  EXPECT_EQ(r->verdict, RegistrationVerdict::error_too_high) << r->message;
+  EXPECT_NE(r->message.find("with 5 landmarks a wrong one cannot be told apart"), std::string::npos) << r->message;
+
+  PointRegistrationOptions bad = robust_options();
+  bad.outlier_p = 0.7;
+  const auto refused = register_points(model, model, {}, bad);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("outlier_p 0.7"), std::string::npos) << refused.error().message;
 }
 
 CameraModel test_camera(Distortion d = {}) {

@@ -77,12 +77,18 @@ struct Bench {
     run();
     pivot(tip, poses);
   }
+  // Calibrates the pointer (10 poses about `tip`), accepts it, and starts the registration.
+  void start_registration(const Vec3& tip) {
+    pointer_flow(tip, 10);
+    EXPECT_EQ(menu.screen(), Screen::verdict);
+    press(Button::ok);  // accept: registration needs the tip
+    while (menu.view().selected != place_of(TopItem::registration)) press(Button::down);
+    press(Button::ok);
+  }
 };
 
-Bench bench(const fs::path& dir, int poses = 10) {
-  field::FieldCalibrationSetup setup;
-  setup.state_dir = dir;
-  setup.pivot_poses = poses;
+// The flows of `setup` with an open menu.
+Bench bench(const field::FieldCalibrationSetup& setup) {
   auto field = field::FieldCalibration::create(setup);
   EXPECT_TRUE(field) << field.error().message;
   field::MenuOptions options;
@@ -92,6 +98,13 @@ Bench bench(const fs::path& dir, int poses = 10) {
   Bench b{std::move(*menu), std::move(*field)};
   b.press(Button::ok);  // open the menu
   return b;
+}
+
+Bench bench(const fs::path& dir, int poses = 10) {
+  field::FieldCalibrationSetup setup;
+  setup.state_dir = dir;
+  setup.pivot_poses = poses;
+  return bench(setup);
 }
 
 TEST(FieldCalibration, BadSetupsAreRefusedNamingTheSetting) {
@@ -185,20 +198,9 @@ TEST(FieldCalibration, ATouchTakesTheHeldPoseButRefusesOneMeasuredLongBefore) {
   setup.state_dir = dir;
   setup.pivot_poses = 10;
   setup.landmarks = {{"a", Vec3(0, 0, 0)}, {"b", Vec3(1, 0, 0)}, {"c", Vec3(0, 1, 0)}};
-  auto field = field::FieldCalibration::create(setup);
-  ASSERT_TRUE(field) << field.error().message;
-  field::MenuOptions options;
-  options.countdown_s = 1.0;
-  auto menu = field::Menu::create(options);
-  ASSERT_TRUE(menu);
-  Bench b{std::move(*menu), std::move(*field)};
-  b.press(Button::ok);
+  Bench b = bench(setup);
   const Vec3 tip(0.0, 0.0, 0.15);
-  b.pointer_flow(tip, 10);
-  ASSERT_EQ(b.menu.screen(), Screen::verdict);
-  b.press(Button::ok);  // accept: registration needs the tip
-  while (b.menu.view().selected != place_of(TopItem::registration)) b.press(Button::down);
-  b.press(Button::ok);
+  b.start_registration(tip);
   ASSERT_EQ(b.menu.screen(), Screen::registration_touch);
   ASSERT_EQ(b.menu.view().landmark, 0);
 
@@ -219,6 +221,51 @@ TEST(FieldCalibration, ATouchTakesTheHeldPoseButRefusesOneMeasuredLongBefore) {
   hold(Vec3(1, 0, 0), 0);
   b.press(Button::ok);
   EXPECT_EQ(b.menu.view().landmark, 2) << "held again, it is";
+  fs::remove_all(dir);
+}
+
+// Acceptance (issue 25): the field's registration is robust. Eight landmarks, one
+// touched 20 mm off its mark: the verdict screen names it as left out before the
+// technician accepts, and the pose saved is the one the seven others give (the truth:
+// the identity, as the tip is held exactly on the other seven).
+TEST(FieldCalibration, ARobustRegistrationNamesTheWrongTouchAndSavesThePoseWithoutIt) {
+  const fs::path dir = fresh_dir("field-robust-reg");
+  field::FieldCalibrationSetup setup;
+  setup.state_dir = dir;
+  setup.pivot_poses = 10;
+  setup.registration.robust = true;
+  setup.touch_window_s = 0.002;
+  const std::vector<Vec3> marks = {{0, 0, 0},         {0.2, 0, 0},        {0, 0.15, 0},    {0, 0, 0.1},
+                                   {0.18, 0.14, 0.02}, {0.05, 0.12, 0.09}, {0.1, 0.05, 0.12}, {0.15, 0.02, 0.06}};
+  const std::vector<std::string> names = {"a", "b", "knob", "d", "e", "f", "g", "h"};
+  for (std::size_t i = 0; i < marks.size(); ++i) setup.landmarks.push_back({names[i], marks[i]});
+  Bench b = bench(setup);
+  const Vec3 tip(0.0, 0.0, 0.15);
+  b.start_registration(tip);
+  ASSERT_EQ(b.menu.screen(), Screen::registration_touch);
+  for (std::size_t i = 0; i < marks.size(); ++i) {
+    // Each touch's samples on their own, 5 ms after the last touch's, in a 2 ms window.
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    const Vec3 touched = marks[i] + (i == 2 ? Vec3(0.02, 0, 0) : Vec3::Zero());
+    for (int k = 0; k < 5; ++k) {
+      b.field.on_pointer(
+          control::pointer_sample(monotonic_ns(), true, false, Transform(Eigen::Translation3d(touched - tip))), b.menu);
+    }
+    b.press(Button::ok);
+  }
+  ASSERT_EQ(b.menu.screen(), Screen::verdict);
+  const field::MenuView v = b.menu.view();
+  ASSERT_GE(v.body.size(), 3u);
+  EXPECT_EQ(v.body[1], "Left out: 1 of 8 landmarks (knob)");
+  EXPECT_NE(v.body[2].find("left out landmark 3 (off by 20.0 mm)"), std::string::npos) << v.body[2];
+  EXPECT_EQ(v.legend, "OK: accept  Back: reject");
+  b.press(Button::ok);
+  auto store = StateStore::open(dir);
+  ASSERT_TRUE(store);
+  auto saved = store->load(calib::kObjectState, "object_registration");
+  ASSERT_TRUE(saved) << saved.error().message;
+  const auto& t = saved->data["transform"]["translation_m"];
+  EXPECT_LT(Vec3(t[0].get<double>(), t[1].get<double>(), t[2].get<double>()).norm(), 1e-6) << saved->data.dump();
   fs::remove_all(dir);
 }
 

@@ -426,11 +426,38 @@ TEST(Menu, ARobustPointerSolveSaysHowManyPosesItLeftOutBeforeTheAccept) {
   k.choose(top::pointer);
   k.menu.on_pointer_sample(400, 400);
   k.take();
-  k.menu.on_pointer_solved(0.00041, Verdict::good, "ok: RMS 0.41 mm", {100, 400});
+  k.menu.on_pointer_solved(0.00041, Verdict::good, "ok: RMS 0.41 mm", {100, 400, {}});
   const MenuView v = k.view();
   EXPECT_EQ(v.screen, Screen::verdict);
   EXPECT_EQ(v.body, (std::vector<std::string>{"Error 0.41 mm: good", "Left out: 100 of 400 poses", "ok: RMS 0.41 mm"}));
   EXPECT_EQ(v.legend, "OK: accept  Back: reject");
+}
+
+TEST(Menu, ARobustRegistrationNamesTheLandmarksItLeftOutBeforeTheAccept) {
+  Kiosk k = open_kiosk();
+  k.choose(top::registration);
+  const std::vector<std::string> names = {"a", "b", "knob", "d", "e", "foot", "g", "h"};
+  k.menu.on_registration_started(names);
+  for (int i = 0; i < 8; ++i) {
+    k.press(Button::ok);
+    k.menu.on_landmark_touched(i);
+  }
+  k.take();
+  k.menu.on_registration_solved(0.0004, Verdict::good, "ok: FRE 0.40 mm", {2, 8, {2, 5}});
+  const MenuView v = k.view();
+  EXPECT_EQ(v.screen, Screen::verdict);
+  EXPECT_EQ(v.body, (std::vector<std::string>{"FRE 0.40 mm: good", "Left out: 2 of 8 landmarks (knob, foot)",
+                                              "ok: FRE 0.40 mm"}));
+  EXPECT_EQ(v.legend, "OK: accept  Back: reject");
+  k.press(Button::back);  // rejected: the next solve starts with no such line
+  k.choose(top::registration);
+  k.menu.on_registration_started({"a", "b", "c"});
+  for (int i = 0; i < 3; ++i) {
+    k.press(Button::ok);
+    k.menu.on_landmark_touched(i);
+  }
+  k.menu.on_registration_solved(0.0004, Verdict::good, "ok");
+  EXPECT_EQ(k.view().body, (std::vector<std::string>{"FRE 0.40 mm: good", "ok"}));
 }
 
 TEST(Menu, PointerCountdownOfZeroCollectsAtOnceAndBackCancelsIt) {

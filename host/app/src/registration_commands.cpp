@@ -1,5 +1,6 @@
 // `arkiosk register points|image|tracker`: a real object (Eq. 3, or PnP on clicked
 // landmarks) or the tracker registered to the world.
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -20,6 +21,7 @@ struct RegisterPointsRequest {
   Output out;
   std::string model, world, targets, units = "m";
   double robust_loss_mm = 0;
+  bool robust = false;
 };
 
 struct RegisterImageRequest {
@@ -30,6 +32,7 @@ struct RegisterImageRequest {
 struct RegisterTrackerRequest {
   Output out;
   std::string poses, world, units = "mm", world_units = "m";
+  bool robust = false;
 };
 
 nlohmann::json registration_json(const calib::PointRegistration& reg) {
@@ -42,14 +45,18 @@ nlohmann::json registration_json(const calib::PointRegistration& reg) {
           {"fre_m", reg.fre_m},
           {"fle_m", reg.fle_m},
           {"residuals_m", reg.residual_m},
+          {"outliers", reg.outliers},  // robust: the landmarks left out, by their line in the files (from 0)
+          {"max_left_out", reg.max_left_out},
           {"targets", targets},
           {"verdict", calib::to_string(reg.verdict)},
           {"message", reg.message}};
 }
 
 void log_registration(const calib::PointRegistration& reg) {
-  for (std::size_t i = 0; i < reg.residual_m.size(); ++i)
-    log()->info("  landmark {}: {:.3f} mm", i + 1, 1e3 * reg.residual_m[i]);
+  for (std::size_t i = 0; i < reg.residual_m.size(); ++i) {
+    const bool left_out = std::find(reg.outliers.begin(), reg.outliers.end(), i) != reg.outliers.end();
+    log()->info("  landmark {}: {:.3f} mm{}", i + 1, 1e3 * reg.residual_m[i], left_out ? " (left out)" : "");
+  }
   for (const auto& t : reg.targets)
     log()->info("  target ({:.4f}, {:.4f}, {:.4f}) m: expected TRE {:.3f} mm", t.target_model.x(),
                 t.target_model.y(), t.target_model.z(), 1e3 * t.tre_m);
@@ -72,6 +79,7 @@ int register_points(const RegisterPointsRequest& r, const Settings& settings) {
   }
   calib::PointRegistrationOptions options;
   options.robust_loss_m = r.robust_loss_mm * 1e-3;
+  options.robust = r.robust;
   auto reg = calib::register_points(*model, *world, targets, options);
   if (!reg) return failed(reg.error());
   log_registration(*reg);
@@ -79,7 +87,7 @@ int register_points(const RegisterPointsRequest& r, const Settings& settings) {
   const bool passed = reg->verdict == calib::RegistrationVerdict::ok;
   return finish(r.out, settings, passed, calib::kObjectState,
                 calib::transform_document("object_registration", reg->T_world_model,
-                                          {{"method", "points"}, {"fre_m", reg->fre_m}}),
+                                          {{"method", "points"}, {"fre_m", reg->fre_m}, {"left_out", reg->outliers}}),
                 j);
 }
 
@@ -170,13 +178,17 @@ int register_tracker(const RegisterTrackerRequest& r, const Settings& settings) 
   if (!poses) return failed(poses.error());
   auto world = calib::load_points(r.world, *world_scale);
   if (!world) return failed(world.error());
-  auto reg = calib::register_tracker_to_world(*poses, *tip, *world);
+  calib::PointRegistrationOptions options;
+  options.robust = r.robust;
+  auto reg = calib::register_tracker_to_world(*poses, *tip, *world, options);
   if (!reg) return failed(reg.error());
   log_registration(*reg);
   nlohmann::json j = registration_json(*reg);
   return finish(r.out, settings, reg->verdict == calib::RegistrationVerdict::ok,
                 calib::kTrackerToWorldState,
-                calib::transform_document("tracker_to_world", reg->T_world_model, {{"fre_m", reg->fre_m}}), j);
+                calib::transform_document("tracker_to_world", reg->T_world_model,
+                                          {{"fre_m", reg->fre_m}, {"left_out", reg->outliers}}),
+                j);
 }
 
 }  // namespace
@@ -189,6 +201,7 @@ void add_registration_commands(CLI::App& register_, const std::function<void(CLI
   pts->add_option("--targets", points->targets, "points of interest in the model's frame: their expected TRE");
   pts->add_option("--units", points->units, "units of every file: m or mm")->capture_default_str();
   pts->add_option("--robust-loss", points->robust_loss_mm, "a Huber loss of this scale, mm (0: least squares)");
+  pts->add_flag("--robust", points->robust, "name and leave out wrong landmarks (up to N/2 - 2 of N, from 6)");
   add_output_options(pts, points->out);
   set_action(pts, [points](const Settings& s) { return register_points(*points, s); });
 
@@ -207,6 +220,7 @@ void add_registration_commands(CLI::App& register_, const std::function<void(CLI
   trk->add_option("--world", tracker->world, "the touched landmarks' world positions, 'x y z' lines, same order")->required();
   trk->add_option("--units", tracker->units, "units of the poses: mm or m")->capture_default_str();
   trk->add_option("--world-units", tracker->world_units, "units of the world file: m or mm")->capture_default_str();
+  trk->add_flag("--robust", tracker->robust, "name and leave out wrong touches (up to N/2 - 2 of N, from 6)");
   add_output_options(trk, tracker->out);
   set_action(trk, [tracker](const Settings& s) { return register_tracker(*tracker, s); });
 }

@@ -1,10 +1,16 @@
 #include "arkiosk/calib/point_registration.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include <ceres/ceres.h>
 #include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <unsupported/Eigen/SpecialFunctions>
 
 #include "point_sets.hpp"
 
@@ -68,10 +74,189 @@ Status check_landmarks(std::span<const Vec3> points, std::string_view what,
   return {};
 }
 
+
+// Umeyama's rigid fit on the landmarks `use` names.
+Transform fit(std::span<const Vec3> model, std::span<const Vec3> world, std::span<const std::size_t> use) {
+  const auto m = static_cast<Eigen::Index>(use.size());
+  Eigen::Matrix3Xd src(3, m), dst(3, m);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    src.col(k) = model[use[static_cast<std::size_t>(k)]];
+    dst.col(k) = world[use[static_cast<std::size_t>(k)]];
+  }
+  Transform T;
+  T.matrix() = Eigen::umeyama(src, dst, /*with_scaling=*/false);
+  return T;
+}
+
+std::vector<std::size_t> indices_of(const std::vector<bool>& kept) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < kept.size(); ++i)
+    if (kept[i]) out.push_back(i);
+  return out;
+}
+
+// The (1 - p) quantile of F(3, nu): its CDF is I_{3x / (3x + nu)}(3/2, nu/2).
+double f3_quantile(double p, double nu) {
+  const auto cdf = [nu](double x) { return Eigen::numext::betainc(1.5, nu / 2.0, 3.0 * x / (3.0 * x + nu)); };
+  double lo = 0, hi = 1;
+  for (int k = 0; k < 200 && cdf(hi) < 1.0 - p; ++k) hi *= 2;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (cdf(mid) < 1.0 - p ? lo : hi) = mid;
+  }
+  return hi;
+}
+
+// The (1 - p) quantile of chi-squared with 3 degrees of freedom, and the mean of such a
+// variable below its p quantile over its mean: E[X | X <= q] / 3 = P(chi2(5) <= q) / p.
+double chi2_3_quantile(double p) {
+  double lo = 0, hi = 1;
+  for (int k = 0; k < 200 && Eigen::numext::igamma(1.5, hi / 2) < p; ++k) hi *= 2;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (Eigen::numext::igamma(1.5, mid / 2) < p ? lo : hi) = mid;
+  }
+  return hi;
+}
+
+double trimmed_mean_factor(double kept_fraction) {
+  if (kept_fraction >= 1.0) return 1.0;
+  return Eigen::numext::igamma(2.5, chi2_3_quantile(kept_fraction) / 2) / kept_fraction;
+}
+
+// How many landmarks of n robust mode may leave out: at least n/2 + 2 are kept (so the
+// kept judge each other with a few to spare), and at most `max_sets` sets of the kept
+// size are tried.
+std::size_t most_left_out(std::size_t n, std::size_t max_sets) {
+  if (n < 6) return 0;
+  std::size_t k = 0, choose = 1;  // C(n, k)
+  while (k < n / 2 - 2) {
+    const std::size_t next = choose * (n - k) / (k + 1);
+    if (next > max_sets) break;
+    choose = next;
+    ++k;
+  }
+  return k;
+}
+
+double squared_residual(std::span<const Vec3> model, std::span<const Vec3> world, std::span<const std::size_t> use) {
+  const Transform T = fit(model, world, use);
+  double sq = 0;
+  for (std::size_t j : use) sq += (T * model[j] - world[j]).squaredNorm();
+  return sq;
+}
+
+// Least trimmed squares: the `keep` landmarks whose own fit leaves the least squared
+// residual (every such set is tried). Unless more than n - keep are wrong, one set holds
+// none of them, and its residual (trimmed: the best `keep` of n) gives the noise.
+std::vector<bool> least_trimmed_set(std::span<const Vec3> model, std::span<const Vec3> world, std::size_t keep,
+                                    double& squared) {
+  const std::size_t n = model.size();
+  std::vector<bool> set(n, false), best;
+  std::fill(set.begin() + static_cast<std::ptrdiff_t>(n - keep), set.end(), true);
+  squared = std::numeric_limits<double>::infinity();
+  do {
+    const double sq = squared_residual(model, world, indices_of(set));
+    if (sq < squared) {
+      squared = sq;
+      best = set;
+    }
+  } while (std::next_permutation(set.begin(), set.end()));
+  return best;
+}
+
+// Each landmark judged against the fit of the others in `set`: its squared miss over
+// FLE^2 + TRE^2 at it (FLE^2 = 3 sigma^2, Fitzpatrick's TRE from the others), as a
+// fraction of `gate` (> 1: it fails).
+std::vector<double> gate_ratios(std::span<const Vec3> model, std::span<const Vec3> world, const std::vector<bool>& set,
+                                double sigma, double gate) {
+  const std::size_t n = model.size();
+  const double fle = std::sqrt(3.0) * sigma;
+  std::vector<double> ratio(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<bool> others = set;
+    others[i] = false;
+    const std::vector<std::size_t> use = indices_of(others);
+    std::vector<Vec3> fiducials;
+    for (std::size_t j : use) fiducials.push_back(model[j]);
+    const double tre = expected_tre(fiducials, model[i], fle);
+    const double miss2 = (fit(model, world, use) * model[i] - world[i]).squaredNorm();
+    ratio[i] = miss2 / (fle * fle + tre * tre) / gate;
+  }
+  return ratio;
+}
+
+// Whether each landmark of `set` agrees with the others in it, judged with the noise
+// their own fit shows (so a sigma that wrong landmarks inflated cannot hide one among
+// them): its miss over that FLE^2 + TRE^2, as a fraction of F(3, 3m - 6)'s (1 - p)
+// quantile.
+std::vector<double> agreement_ratios(std::span<const Vec3> model, std::span<const Vec3> world,
+                                     const std::vector<bool>& set, const PointRegistrationOptions& options, double p) {
+  const std::size_t m = indices_of(set).size() - 1;
+  const double dof = 3.0 * static_cast<double>(m) - 6.0;
+  const double gate = f3_quantile(p, dof);
+  std::vector<double> ratio(model.size(), 0.0);
+  for (std::size_t i = 0; i < model.size(); ++i) {
+    if (!set[i]) continue;
+    std::vector<bool> others = set;
+    others[i] = false;
+    const std::vector<std::size_t> use = indices_of(others);
+    const double sigma = std::max(std::sqrt(squared_residual(model, world, use) / dof), options.noise_m);
+    ratio[i] = gate_ratios(model, world, others, sigma, gate)[i];
+  }
+  return ratio;
+}
+
+// The landmarks to keep (robust mode), Rousseeuw's reweighted least trimmed squares: the
+// least trimmed set of n - max_out gives the fit and the noise sigma (corrected for the
+// trimming); a landmark whose miss from the others' fit is beyond the (1 - outlier_p)
+// quantile of F(3, 3h - 6) (a good one's, sigma having that many degrees of freedom) is
+// left out; again against those kept, until the set holds still. `disagree`: more than
+// max_out failed, or the trimmed set's own landmarks do not agree among themselves.
+std::vector<bool> robust_landmarks(std::span<const Vec3> model, std::span<const Vec3> world, std::size_t max_out,
+                                   const PointRegistrationOptions& options, bool& disagree) {
+  const std::size_t n = model.size(), keep = n - max_out;
+  double squared = 0;
+  const std::vector<bool> trimmed = least_trimmed_set(model, world, keep, squared);
+  const double dof = 3.0 * static_cast<double>(keep) - 6.0;
+  const double sigma = std::max(std::sqrt(squared / dof / trimmed_mean_factor(static_cast<double>(keep) / static_cast<double>(n))),
+                                options.noise_m);
+  const double gate = f3_quantile(options.outlier_p, dof);
+  // More than max_out wrong: every trimmed set holds one. Then even the best misses the
+  // quality gate, or the others in it, with their own noise, put one far from where it
+  // was touched (any one landmark failing, at the chance disagree_p for a good set).
+  const std::vector<double> agreement =
+      agreement_ratios(model, world, trimmed, options, options.disagree_p / static_cast<double>(keep));
+  disagree = std::sqrt(squared / static_cast<double>(keep)) > options.max_fre_m ||
+             *std::max_element(agreement.begin(), agreement.end()) > 1.0;
+
+  std::vector<bool> set = trimmed;
+  for (std::size_t round = 0; round < 2 * n; ++round) {
+    const std::vector<double> ratio = gate_ratios(model, world, set, sigma, gate);
+    std::vector<bool> next(n);
+    for (std::size_t i = 0; i < n; ++i) next[i] = ratio[i] <= 1.0;
+    if (indices_of(next).size() < 3 || next == set) break;
+    set = std::move(next);
+  }
+  disagree = disagree || indices_of(set).size() < keep;
+  return set;
+}
+
+std::string landmark_list(std::span<const std::size_t> which, std::span<const double> residual_m) {
+  std::vector<std::string> parts;
+  for (std::size_t i : which) parts.push_back(fmt::format("{} (off by {:.1f} mm)", i + 1, 1e3 * residual_m[i]));
+  return fmt::format("landmark{} {}", which.size() > 1 ? "s" : "", fmt::join(parts, ", "));
+}
+
 }  // namespace
 
 std::string_view to_string(RegistrationVerdict v) {
-  return v == RegistrationVerdict::ok ? "ok" : "error too high";
+  switch (v) {
+    case RegistrationVerdict::ok: return "ok";
+    case RegistrationVerdict::error_too_high: return "error too high";
+    case RegistrationVerdict::landmarks_disagree: return "landmarks disagree";
+  }
+  return "unknown";
 }
 
 double expected_tre(std::span<const Vec3> fiducials, const Vec3& target, double fle_m) {
@@ -108,39 +293,75 @@ Result<PointRegistration> register_points(std::span<const Vec3> model, std::span
   if (auto ok = check_landmarks(world, "world", options); !ok) return tl::unexpected(ok.error());
   if (auto ok = detail::check_finite(targets_model, "target"); !ok) return tl::unexpected(ok.error());
 
-  const auto n = static_cast<Eigen::Index>(model.size());
-  Eigen::Matrix3Xd src(3, n), dst(3, n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    src.col(i) = model[static_cast<std::size_t>(i)];
-    dst.col(i) = world[static_cast<std::size_t>(i)];
+  if (options.robust && !(options.outlier_p > 0 && options.outlier_p < 0.5)) {
+    return fail(Errc::invalid_argument,
+                fmt::format("robust registration: outlier_p {} must be more than 0 and less than 0.5", options.outlier_p));
   }
+  if (options.robust && !(options.disagree_p > 0 && options.disagree_p < 0.5)) {
+    return fail(Errc::invalid_argument,
+                fmt::format("robust registration: disagree_p {} must be more than 0 and less than 0.5", options.disagree_p));
+  }
+  if (options.robust && !(options.noise_m > 0 && std::isfinite(options.noise_m))) {
+    return fail(Errc::invalid_argument, "robust registration: noise_m must be a positive number of metres");
+  }
+
+  const std::size_t n = model.size();
   PointRegistration out;
-  out.T_world_model.matrix() = Eigen::umeyama(src, dst, /*with_scaling=*/false);
-  if (options.refine) out.T_world_model = refine(out.T_world_model, model, world, options.robust_loss_m);
+  std::vector<bool> kept(n, true);
+  bool disagree = false;
+  out.max_left_out = options.robust ? most_left_out(n, options.max_sets) : 0;
+  if (out.max_left_out > 0) kept = robust_landmarks(model, world, out.max_left_out, options, disagree);
+  const std::vector<std::size_t> use = indices_of(kept);
+  std::vector<Vec3> model_kept, world_kept;
+  for (std::size_t i : use) {
+    model_kept.push_back(model[i]);
+    world_kept.push_back(world[i]);
+  }
+  out.T_world_model = fit(model, world, use);
+  if (options.refine) out.T_world_model = refine(out.T_world_model, model_kept, world_kept, options.robust_loss_m);
 
   double sq = 0;
-  for (std::size_t i = 0; i < model.size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     const double r = (out.T_world_model * model[i] - world[i]).norm();
     out.residual_m.push_back(r);
-    sq += r * r;
+    if (kept[i]) sq += r * r;
+    else out.outliers.push_back(i);
   }
-  const double count = static_cast<double>(model.size());
+  const double count = static_cast<double>(use.size());
   out.fre_m = std::sqrt(sq / count);
   out.fle_m = count > 2 ? out.fre_m * std::sqrt(count / (count - 2)) : out.fre_m;
   for (const Vec3& t : targets_model)
-    out.targets.push_back({t, out.T_world_model * t, expected_tre(model, t, out.fle_m)});
-  if (out.fre_m > options.max_fre_m) {
+    out.targets.push_back({t, out.T_world_model * t, expected_tre(model_kept, t, out.fle_m)});
+
+  std::string left_out;
+  if (!out.outliers.empty()) left_out = "; left out " + landmark_list(out.outliers, out.residual_m);
+  if (options.robust && n < 6) {
+    left_out = fmt::format("; with {} landmarks a wrong one cannot be told apart (touch 6 or more to have "
+                           "them checked)", n);
+  }
+  if (disagree) {
+    out.verdict = RegistrationVerdict::landmarks_disagree;
+    out.message = fmt::format("the landmarks disagree: no {} of the {} agree on one pose, so more than the {} that "
+                              "can be left out are wrong{}; check that they were touched in the order asked, and "
+                              "touch them again",
+                              n - out.max_left_out, n, out.max_left_out,
+                              out.outliers.empty() ? "" : " (worst: " + landmark_list(out.outliers, out.residual_m) + ")");
+  } else if (out.fre_m > options.max_fre_m) {
     out.verdict = RegistrationVerdict::error_too_high;
-    std::size_t worst = 0;
-    for (std::size_t i = 1; i < out.residual_m.size(); ++i)
+    std::size_t worst = use.front();
+    for (std::size_t i : use)
       if (out.residual_m[i] > out.residual_m[worst]) worst = i;
     out.message = fmt::format("error too high: FRE {:.3f} mm exceeds {:.3f} mm; landmark {} is off "
-                              "by {:.3f} mm (a wrong pairing or a bad touch?)",
+                              "by {:.3f} mm (a wrong pairing or a bad touch?){}",
                               1e3 * out.fre_m, 1e3 * options.max_fre_m, worst + 1,
-                              1e3 * out.residual_m[worst]);
+                              1e3 * out.residual_m[worst], left_out);
+  } else if (use.size() < n) {
+    out.message = fmt::format("ok: FRE {:.3f} mm over {} of {} landmarks (implied FLE {:.3f} mm){}: a wrong "
+                              "pairing or a bad touch",
+                              1e3 * out.fre_m, use.size(), n, 1e3 * out.fle_m, left_out);
   } else {
-    out.message = fmt::format("ok: FRE {:.3f} mm over {} landmarks (implied FLE {:.3f} mm)",
-                              1e3 * out.fre_m, model.size(), 1e3 * out.fle_m);
+    out.message = fmt::format("ok: FRE {:.3f} mm over {} landmarks (implied FLE {:.3f} mm){}",
+                              1e3 * out.fre_m, n, 1e3 * out.fle_m, left_out);
   }
   return out;
 }

@@ -305,7 +305,7 @@ void FieldCalibration::solve(Flow flow, Menu& menu) {
       }
       log()->info("pointer solve: {}", p->message);
       const Verdict v = p->verdict == calib::PivotVerdict::ok ? Verdict::good : Verdict::poor;
-      const LeftOut left_out = setup_.pivot.robust ? LeftOut{p->outliers.size(), p->total} : LeftOut{};
+      const LeftOut left_out = setup_.pivot.robust ? LeftOut{p->outliers.size(), p->total, {}} : LeftOut{};
       menu.on_pointer_solved(p->rms_m, v, p->message, left_out);
       solved_event(flow, v, p->message, calib::pointer_document(*p).data);
       pointer_result_ = std::move(*p);
@@ -323,10 +323,12 @@ void FieldCalibration::solve(Flow flow, Menu& menu) {
       }
       log()->info("registration of {}: {}", setup_.object, r->message);
       const Verdict v = r->verdict == calib::RegistrationVerdict::ok ? Verdict::good : Verdict::poor;
-      menu.on_registration_solved(r->fre_m, v, r->message);
+      // Shown whenever the set was big enough to be judged (at least 6 landmarks).
+      const LeftOut left_out = r->max_left_out > 0 ? LeftOut{r->outliers.size(), touched_.size(), r->outliers} : LeftOut{};
+      menu.on_registration_solved(r->fre_m, v, r->message, left_out);
       solved_event(flow, v, r->message,
-                   {{"fre_m", r->fre_m}, {"landmarks", touched_.size()}, {"object", setup_.object},
-                    {"pose_in_world", transform_json(r->T_world_model)}});
+                   {{"fre_m", r->fre_m}, {"landmarks", touched_.size()}, {"left_out", r->outliers},
+                    {"object", setup_.object}, {"pose_in_world", transform_json(r->T_world_model)}});
       registration_result_ = std::move(*r);
       return;
     }

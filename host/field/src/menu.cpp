@@ -5,6 +5,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace arkiosk::field {
 namespace {
@@ -455,8 +456,15 @@ void Menu::on_landmark_touched(int index) {
   }
 }
 
-void Menu::on_registration_solved(double fre_m, Verdict verdict, std::string message) {
-  if (screen_ == Screen::registration_solving) show_verdict(Flow::registration, fre_m, verdict, std::move(message));
+void Menu::on_registration_solved(double fre_m, Verdict verdict, std::string message, LeftOut left_out) {
+  if (screen_ != Screen::registration_solving) return;
+  show_verdict(Flow::registration, fre_m, verdict, std::move(message));
+  if (left_out.of == 0) return;
+  std::vector<std::string> names;
+  for (std::size_t i : left_out.which)
+    names.push_back(i < landmarks_.size() ? landmarks_[i] : fmt::format("landmark {}", i + 1));
+  left_out_ = fmt::format("Left out: {} of {} landmarks", left_out.count, left_out.of);
+  if (!names.empty()) left_out_ += fmt::format(" ({})", fmt::join(names, ", "));
 }
 
 void Menu::on_flow_failed(Flow flow, std::string message) {

@@ -36,6 +36,7 @@ Result<field::FieldCalibrationSetup> field_setup(const Settings& s, const render
   setup.state_dir = s.state_dir;
   setup.pivot_poses = s.field_pivot_poses;
   setup.pivot.robust = true;  // in the field a glitch or a slipped tip must not spoil the pivot
+  setup.registration.robust = true;  // nor a wrong touch the object's registration
   setup.distinct_deg = s.field_distinct_deg;
   auto board = calib::parse_board_size(s.field_board);
   if (!board) return tl::unexpected(board.error());

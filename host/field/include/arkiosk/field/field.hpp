@@ -199,9 +199,11 @@ struct MenuOptions {
   render::OutputMode output = render::OutputMode::composite;
 };
 
-// What a robust solve left out: `count` of `of` (none when `of` is 0).
+// What a robust solve left out: `count` of `of` (none when `of` is 0), and for the
+// landmarks, which (indices into the registration's landmarks).
 struct LeftOut {
   std::size_t count = 0, of = 0;
+  std::vector<std::size_t> which;
 };
 
 class Menu {
@@ -225,7 +227,8 @@ class Menu {
   // The registration flow: the landmarks to touch, in order (none: it cannot go on).
   void on_registration_started(std::vector<std::string> landmarks);
   void on_landmark_touched(int index);
-  void on_registration_solved(double fre_m, Verdict verdict, std::string message = {});
+  // `left_out`: the landmarks a robust solve rejected ("Left out: 1 of 8 landmarks (knob)").
+  void on_registration_solved(double fre_m, Verdict verdict, std::string message = {}, LeftOut left_out = {});
   // The app ended the flow itself (no camera, no tracker fix, ...): an error screen, no command.
   void on_flow_failed(Flow flow, std::string message);
 
