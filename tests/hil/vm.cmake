@@ -115,13 +115,16 @@ set_tests_properties(hil_vm_inputs PROPERTIES FIXTURES_SETUP hil_vm_inputs TIMEO
 file(GENERATE OUTPUT "${_vm_dir}/plan.txt" CONTENT "${_vm_plan_1}")
 file(GENERATE OUTPUT "${_vm_dir}/plan-2.txt" CONTENT "${_vm_plan_2}")
 # The stage's limit: the first boot's plan, or the second's after the 2 minutes the
-# first takes to time the kernel, whichever is longer; 10 minutes of CI at most.
+# first takes to time the kernel, whichever is longer; 13 minutes of CI at most. At 570 s
+# a slow hour of TCG (every guest test 1.3-1.5x its usual time) ran both boots past it
+# with one test each to go (0ef6433's fresh-clone run, 2026-12-25); by the times of
+# those tests they would have ended at 620-700 s. In a usual hour both end near 505 s.
 math(EXPR _vm_seconds "${_vm_seconds_2} + 120")
 if(_vm_seconds_1 GREATER _vm_seconds)
   set(_vm_seconds ${_vm_seconds_1})
 endif()
-if(_vm_seconds GREATER 570)
-  set(_vm_seconds 570)
+if(_vm_seconds GREATER 780)
+  set(_vm_seconds 780)
 endif()
 add_test(NAME hil_vm_boot
   COMMAND bash "${PROJECT_SOURCE_DIR}/hil/vm/stage" --first "${_vm_dir}/plan.txt" --results "${_vm_dir}/results-1"
