@@ -278,17 +278,26 @@ TEST(PointRegistration, RobustModeKeepsTheLandmarksOfAGoodSet) {
 
 TEST(PointRegistration, RobustModeSaysWhenTheLandmarksDisagreeOrAreTooFewToJudge) {
   const std::vector<Vec3> model = eight_landmarks();
+  // Three wrong of eight is past what can be left out: no guarantee holds there (a
+  // third wrong touch of a few mm can pass among the kept), but nearly every such set
+  // is refused, and one refused as disagreeing says so.
   std::mt19937 rng(13);
+  int disagree = 0, not_ok = 0;
   for (int trial = 0; trial < 100; ++trial) {
     const Touched t = touch(model, random_pose(rng, 1.0), 0.00025, 3, trial % 2 == 0, rng);
     const auto r = register_points(model, t.world, {}, robust_options());
     ASSERT_TRUE(r) << r.error().message;
-    EXPECT_EQ(r->verdict, RegistrationVerdict::landmarks_disagree) << r->message;
+    not_ok += r->verdict != RegistrationVerdict::ok;
+    if (r->verdict != RegistrationVerdict::landmarks_disagree) continue;
+    ++disagree;
     EXPECT_NE(r->message.find("the landmarks disagree: no 6 of the 8 agree on one pose, so more than the 2 that "
                               "can be left out are wrong"),
               std::string::npos)
         << r->message;
   }
+  std::printf("three wrong of eight: %d of 100 refused, %d of them as disagreeing\n", not_ok, disagree);
+  EXPECT_GE(not_ok, 95);
+  EXPECT_GE(disagree, 90);
   // Five landmarks, one wrong: nothing can be told apart, and the message says so.
   const Transform truth = random_pose(rng, 1.0);
   std::vector<Vec3> five(model.begin(), model.begin() + 5), world;

@@ -165,46 +165,59 @@ std::vector<bool> least_trimmed_set(std::span<const Vec3> model, std::span<const
   return best;
 }
 
-// Each landmark judged against the fit of the others in `set`: its squared miss over
-// FLE^2 + TRE^2 at it (FLE^2 = 3 sigma^2, Fitzpatrick's TRE from the others), as a
-// fraction of `gate` (> 1: it fails).
+// Landmark i's squared miss from the fit of the landmarks `use`, over FLE^2 + TRE^2 at
+// it (FLE^2 = 3 sigma^2, Fitzpatrick's TRE from those landmarks), as a fraction of
+// `gate` (> 1: it fails).
+double miss_ratio(std::span<const Vec3> model, std::span<const Vec3> world, std::span<const std::size_t> use,
+                  std::size_t i, double sigma, double gate) {
+  const double fle = std::sqrt(3.0) * sigma;
+  std::vector<Vec3> fiducials;
+  for (std::size_t j : use) fiducials.push_back(model[j]);
+  const double tre = expected_tre(fiducials, model[i], fle);
+  const double miss2 = (fit(model, world, use) * model[i] - world[i]).squaredNorm();
+  return miss2 / (fle * fle + tre * tre) / gate;
+}
+
+// Each landmark judged against the fit of the others in `set`.
 std::vector<double> gate_ratios(std::span<const Vec3> model, std::span<const Vec3> world, const std::vector<bool>& set,
                                 double sigma, double gate) {
-  const std::size_t n = model.size();
-  const double fle = std::sqrt(3.0) * sigma;
-  std::vector<double> ratio(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<double> ratio(model.size());
+  for (std::size_t i = 0; i < model.size(); ++i) {
     std::vector<bool> others = set;
     others[i] = false;
-    const std::vector<std::size_t> use = indices_of(others);
-    std::vector<Vec3> fiducials;
-    for (std::size_t j : use) fiducials.push_back(model[j]);
-    const double tre = expected_tre(fiducials, model[i], fle);
-    const double miss2 = (fit(model, world, use) * model[i] - world[i]).squaredNorm();
-    ratio[i] = miss2 / (fle * fle + tre * tre) / gate;
+    ratio[i] = miss_ratio(model, world, indices_of(others), i, sigma, gate);
   }
   return ratio;
 }
 
-// Whether each landmark of `set` agrees with the others in it, judged with the noise
-// their own fit shows (so a sigma that wrong landmarks inflated cannot hide one among
-// them): its miss over that FLE^2 + TRE^2, as a fraction of F(3, 3m - 6)'s (1 - p)
-// quantile.
-std::vector<double> agreement_ratios(std::span<const Vec3> model, std::span<const Vec3> world,
-                                     const std::vector<bool>& set, const PointRegistrationOptions& options, double p) {
-  const std::size_t m = indices_of(set).size() - 1;
-  const double dof = 3.0 * static_cast<double>(m) - 6.0;
-  const double gate = f3_quantile(p, dof);
-  std::vector<double> ratio(model.size(), 0.0);
-  for (std::size_t i = 0; i < model.size(); ++i) {
-    if (!set[i]) continue;
+// Whether the landmarks of `set` agree among themselves: each judged with the noise the
+// others' own fit shows (so no sigma that wrong landmarks inflated can hide one), first
+// against all the others, then with each other landmark left out in turn too (so two
+// wrong ones cannot vouch for each other). The worst miss ratio, each test against
+// F(3, 3m - 6)'s quantile at its share of p (half to each kind, split over the tests).
+double worst_disagreement(std::span<const Vec3> model, std::span<const Vec3> world, const std::vector<bool>& set,
+                          const PointRegistrationOptions& options) {
+  const std::vector<std::size_t> members = indices_of(set);
+  const auto k = static_cast<double>(members.size());
+  double worst = 0;
+  const auto judge = [&](std::size_t i, const std::vector<bool>& others, double p) {
+    const std::vector<std::size_t> use = indices_of(others);
+    const double dof = 3.0 * static_cast<double>(use.size()) - 6.0;
+    const double sigma = std::max(std::sqrt(squared_residual(model, world, use) / dof), options.noise_m);
+    worst = std::max(worst, miss_ratio(model, world, use, i, sigma, f3_quantile(p, dof)));
+  };
+  for (std::size_t i : members) {
     std::vector<bool> others = set;
     others[i] = false;
-    const std::vector<std::size_t> use = indices_of(others);
-    const double sigma = std::max(std::sqrt(squared_residual(model, world, use) / dof), options.noise_m);
-    ratio[i] = gate_ratios(model, world, others, sigma, gate)[i];
+    judge(i, others, options.disagree_p / 2 / k);
+    for (std::size_t j : members) {
+      if (j == i) continue;
+      others[j] = false;
+      judge(i, others, options.disagree_p / 2 / (k * (k - 1)));
+      others[j] = true;
+    }
   }
-  return ratio;
+  return worst;
 }
 
 // The landmarks to keep (robust mode), Rousseeuw's reweighted least trimmed squares: the
@@ -223,13 +236,10 @@ std::vector<bool> robust_landmarks(std::span<const Vec3> model, std::span<const 
                                 options.noise_m);
   const double gate = f3_quantile(options.outlier_p, dof);
   // More than max_out wrong: every trimmed set holds one. Then even the best misses the
-  // quality gate, or the others in it, with their own noise, put one far from where it
-  // was touched (any one landmark failing, at the chance disagree_p for a good set).
-  const std::vector<double> agreement =
-      agreement_ratios(model, world, trimmed, options, options.disagree_p / static_cast<double>(keep));
+  // quality gate, or its own landmarks do not agree (at the chance disagree_p for a good
+  // set).
   disagree = std::sqrt(squared / static_cast<double>(keep)) > options.max_fre_m ||
-             *std::max_element(agreement.begin(), agreement.end()) > 1.0;
-
+             worst_disagreement(model, world, trimmed, options) > 1.0;
   std::vector<bool> set = trimmed;
   for (std::size_t round = 0; round < 2 * n; ++round) {
     const std::vector<double> ratio = gate_ratios(model, world, set, sigma, gate);
