@@ -240,6 +240,9 @@ TEST_F(GpioUapiV2, BadRequestsGetTheKernelsErrnoAndANewRequestEndsTheOld) {
 TEST_F(GpioUapiV2, ABounceIsQueuedWholeWhenItsLastEdgeIsDue) {
   const int fd = request({2}, GPIO_V2_LINE_FLAG_INPUT | kBoth, 256);
   ASSERT_GE(fd, 0) << std::strerror(-fd);
+  // Through the chip's lock, as ThreadSanitizer can see: the request's fd was opened on
+  // umockdev's thread, and this thread reads it (the other tests set a level first).
+  ASSERT_TRUE(chip_->level(2)) << "idle high";
   const TimeNs start = monotonic_ns();
   chip_->play({{/*line=*/2, /*at_ms=*/20, /*hold_ms=*/300, /*bounce_ms=*/5, /*step=*/0.25}});
   const auto first = read_events<gpio_v2_line_event>(fd);
