@@ -95,33 +95,29 @@ std::vector<std::size_t> indices_of(const std::vector<bool>& kept) {
   return out;
 }
 
+// Where an increasing CDF on [0, inf) reaches `level`, by bisection.
+template <class Cdf>
+double quantile(const Cdf& cdf, double level) {
+  double lo = 0, hi = 1;
+  for (int k = 0; k < 200 && cdf(hi) < level; ++k) hi *= 2;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (cdf(mid) < level ? lo : hi) = mid;
+  }
+  return hi;
+}
+
 // The (1 - p) quantile of F(3, nu): its CDF is I_{3x / (3x + nu)}(3/2, nu/2).
 double f3_quantile(double p, double nu) {
-  const auto cdf = [nu](double x) { return Eigen::numext::betainc(1.5, nu / 2.0, 3.0 * x / (3.0 * x + nu)); };
-  double lo = 0, hi = 1;
-  for (int k = 0; k < 200 && cdf(hi) < 1.0 - p; ++k) hi *= 2;
-  for (int k = 0; k < 100; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (cdf(mid) < 1.0 - p ? lo : hi) = mid;
-  }
-  return hi;
+  return quantile([nu](double x) { return Eigen::numext::betainc(1.5, nu / 2.0, 3.0 * x / (3.0 * x + nu)); }, 1.0 - p);
 }
 
-// The (1 - p) quantile of chi-squared with 3 degrees of freedom, and the mean of such a
-// variable below its p quantile over its mean: E[X | X <= q] / 3 = P(chi2(5) <= q) / p.
-double chi2_3_quantile(double p) {
-  double lo = 0, hi = 1;
-  for (int k = 0; k < 200 && Eigen::numext::igamma(1.5, hi / 2) < p; ++k) hi *= 2;
-  for (int k = 0; k < 100; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (Eigen::numext::igamma(1.5, mid / 2) < p ? lo : hi) = mid;
-  }
-  return hi;
-}
-
+// The mean of a chi-squared(3) variable below its `kept_fraction` quantile q, over its
+// whole mean: E[X | X <= q] / 3 = P(chi2(5) <= q) / kept_fraction.
 double trimmed_mean_factor(double kept_fraction) {
   if (kept_fraction >= 1.0) return 1.0;
-  return Eigen::numext::igamma(2.5, chi2_3_quantile(kept_fraction) / 2) / kept_fraction;
+  const double q = quantile([](double x) { return Eigen::numext::igamma(1.5, x / 2); }, kept_fraction);
+  return Eigen::numext::igamma(2.5, q / 2) / kept_fraction;
 }
 
 // How many landmarks of n robust mode may leave out: at least n/2 + 2 are kept (so the
@@ -199,21 +195,24 @@ double worst_disagreement(std::span<const Vec3> model, std::span<const Vec3> wor
                           const PointRegistrationOptions& options) {
   const std::vector<std::size_t> members = indices_of(set);
   const auto k = static_cast<double>(members.size());
+  // Against the k - 1 others, and against k - 2 of them: one dof and one gate for each.
+  const double dof_one = 3.0 * (k - 1) - 6.0, dof_pair = 3.0 * (k - 2) - 6.0;
+  const double gate_one = f3_quantile(options.disagree_p / 2 / k, dof_one);
+  const double gate_pair = f3_quantile(options.disagree_p / 2 / (k * (k - 1)), dof_pair);
   double worst = 0;
-  const auto judge = [&](std::size_t i, const std::vector<bool>& others, double p) {
+  const auto judge = [&](std::size_t i, const std::vector<bool>& others, double dof, double gate) {
     const std::vector<std::size_t> use = indices_of(others);
-    const double dof = 3.0 * static_cast<double>(use.size()) - 6.0;
     const double sigma = std::max(std::sqrt(squared_residual(model, world, use) / dof), options.noise_m);
-    worst = std::max(worst, miss_ratio(model, world, use, i, sigma, f3_quantile(p, dof)));
+    worst = std::max(worst, miss_ratio(model, world, use, i, sigma, gate));
   };
   for (std::size_t i : members) {
     std::vector<bool> others = set;
     others[i] = false;
-    judge(i, others, options.disagree_p / 2 / k);
+    judge(i, others, dof_one, gate_one);
     for (std::size_t j : members) {
       if (j == i) continue;
       others[j] = false;
-      judge(i, others, options.disagree_p / 2 / (k * (k - 1)));
+      judge(i, others, dof_pair, gate_pair);
       others[j] = true;
     }
   }
